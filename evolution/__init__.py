@@ -1,0 +1,1 @@
+"""Genotypes, SAGA, fitness, the episode runner and the generation loop."""

@@ -1,0 +1,1 @@
+"""The subcommands of ``rig``; each module exposes a click command named ``command``."""

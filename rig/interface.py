@@ -1,0 +1,287 @@
+"""The Rig contract and the types every backend shares (DESIGN.md, "The Rig contract").
+
+A backend drives ``robots`` robots at once. The loop every user writes::
+
+    with make_rig(...) as rig:
+        obs = rig.reset(scene, optics, poses, seed=7)
+        for _ in range(steps):
+            motors = controller.step(obs)        # (robots, 2) in [-1, 1]
+            obs = rig.step(motors)
+        truth = rig.poses()                      # the experimenter's view, never a sensor
+
+Units: metres, seconds, radians; world frame z up, heading 0 along +x, angles
+counter-clockwise (so a receptor at +beta looks to the robot's left).
+
+This module also holds what both backends must agree on so that one genotype means the
+same robot on both: the five motor rates and their quantisation rule, the robot's body
+(``RobotParams``) with its wheel kinematics, and the ray grid of a receptor's field.
+It imports nothing of the project.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol, Sequence, runtime_checkable
+
+import numpy as np
+
+# ---------------------------------------------------------------------------- touch
+
+TOUCH_SENSORS: tuple[str, ...] = (
+    "front_bumper",
+    "back_bumper",
+    "front_left_whisker",
+    "front_right_whisker",
+    "back_left_whisker",
+    "back_right_whisker",
+)
+"""The fixed order of ``Observation.touch`` columns."""
+
+# ---------------------------------------------------------------------------- motors
+
+MOTOR_RATES: np.ndarray = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
+"""The paper's five wheel rates as fractions of full speed: full and half backward,
+stationary, half and full forward (paper §3.2.2)."""
+
+MOTOR_THRESHOLDS: np.ndarray = np.array([-0.75, -0.25, 0.25, 0.75])
+"""Boundaries between the rates: a signal s maps to the rate nearest to it, that is
+|s| < 0.25 → stop, 0.25 ≤ |s| < 0.75 → half, |s| ≥ 0.75 → full, sign kept."""
+
+
+def quantise_motors(signals: np.ndarray) -> np.ndarray:
+    """Map motor signals in [-1, 1] to the five wheel rates (the one rule every rig uses).
+
+    Values outside [-1, 1] (or NaN) never reach the wheels: NaN means stop, the rest
+    is clipped first. Ties at a boundary go to the faster rate.
+    """
+    s = np.nan_to_num(np.asarray(signals, dtype=float), nan=0.0)
+    s = np.clip(s, -1.0, 1.0)
+    mag = np.where(np.abs(s) >= 0.75, 1.0, np.where(np.abs(s) >= 0.25, 0.5, 0.0))
+    return np.copysign(mag, s) * (mag > 0)
+
+
+# ---------------------------------------------------------------------------- body
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """The simulated robot's body and drive: every physical constant of the robot.
+
+    Defaults are plausible for the Sussex robot of the paper (a cylinder about 20 cm
+    across, two front drive wheels and a trailing castor): they are the project's
+    stated choice, not values given in the paper.
+    """
+
+    radius: float = 0.10            # m, body radius (arrow length in the figures = 2 × this)
+    wheel_base: float = 0.16        # m, distance between the two drive wheels
+    axle_offset: float = 0.04       # m, wheel axle ahead of the body centre (castor trails)
+    full_speed: float = 0.20        # m/s, wheel surface speed at rate ±1
+    control_period: float = 0.10    # s, one Rig.step
+    eye_height: float = 0.15        # m, photoreceptor height above the floor
+    whisker_reach: float = 0.05     # m, beyond the body, where a whisker feels a wall
+    whisker_angle: float = math.radians(40)  # off the long axis, front and back pairs
+    wheel_noise: float = 0.05       # relative s.d. of each wheel's speed per step
+    heading_noise: float = 0.01     # rad s.d. added to heading per step
+    receptor_noise: float = 0.02    # s.d. of additive noise on a receptor value
+    brightness_levels: int = 32     # a receptor reports one of this many levels in [0, 1]
+
+    def __post_init__(self) -> None:
+        for name in ("radius", "wheel_base", "full_speed", "control_period", "eye_height"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"RobotParams.{name} must be positive, got {getattr(self, name)!r}")
+        for name in ("axle_offset", "whisker_reach", "wheel_noise", "heading_noise", "receptor_noise"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"RobotParams.{name} must be >= 0, got {getattr(self, name)!r}")
+        if self.brightness_levels < 2:
+            raise ValueError("RobotParams.brightness_levels must be at least 2")
+        if self.wheel_base / 2 > self.radius:
+            raise ValueError("RobotParams: the wheels must lie inside the body")
+
+
+def wheel_kinematics(
+    poses: np.ndarray, left: np.ndarray, right: np.ndarray, dt: float, params: RobotParams
+) -> np.ndarray:
+    """Exact arc motion of a differential drive for one period (no noise, no walls).
+
+    ``poses`` (n, 3) are body-centre poses; ``left``/``right`` (n,) are wheel surface
+    speeds in m/s. The robot turns about the midpoint of its axle, which sits
+    ``axle_offset`` ahead of the body centre, so turning on the spot swings the
+    centre round that point, as on the real robot with a trailing castor.
+    """
+    x, y, th = poses[:, 0], poses[:, 1], poses[:, 2]
+    v = 0.5 * (left + right)
+    w = (right - left) / params.wheel_base
+    a = params.axle_offset
+    ax = x + a * np.cos(th)
+    ay = y + a * np.sin(th)
+    dth = w * dt
+    small = np.abs(dth) < 1e-9
+    safe = np.where(small, 1.0, dth)
+    # displacement of the axle midpoint along the arc
+    fwd = np.where(small, v * dt, v * dt * np.sin(safe) / safe)
+    side = np.where(small, 0.5 * v * dt * dth, v * dt * (1.0 - np.cos(safe)) / safe)
+    ax2 = ax + fwd * np.cos(th) - side * np.sin(th)
+    ay2 = ay + fwd * np.sin(th) + side * np.cos(th)
+    th2 = th + dth
+    out = np.empty_like(poses, dtype=float)
+    out[:, 0] = ax2 - a * np.cos(th2)
+    out[:, 1] = ay2 - a * np.sin(th2)
+    out[:, 2] = np.arctan2(np.sin(th2), np.cos(th2))
+    return out
+
+
+# ---------------------------------------------------------------------------- optics
+
+
+@dataclass(frozen=True)
+class Optics:
+    """One robot's eyes: k receptors sharing an acceptance angle, each with a direction.
+
+    ``directions`` are azimuths relative to the heading (counter-clockwise, so the
+    paper's pair is (+beta, -beta): left eye, right eye). Each receptor's field is a
+    square ``acceptance`` wide in azimuth and elevation around a horizontal axis,
+    sampled on a ``grid`` × ``grid`` regular grid of rays.
+    """
+
+    acceptance: float = math.pi / 2
+    directions: tuple[float, ...] = ()
+    grid: int = 4
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "directions", tuple(float(d) for d in self.directions))
+        if not (0.0 < self.acceptance <= math.pi + 1e-12):
+            raise ValueError(f"acceptance angle must be in (0, pi], got {self.acceptance}")
+        if self.grid < 1:
+            raise ValueError(f"ray grid must be at least 1, got {self.grid}")
+
+    @classmethod
+    def paired(cls, acceptance: float, eccentricity: float, grid: int = 4) -> "Optics":
+        """The paper's bilaterally symmetric pair at ±eccentricity (β)."""
+        return cls(acceptance, (eccentricity, -eccentricity), grid)
+
+    @classmethod
+    def blind(cls) -> "Optics":
+        return cls(math.pi / 2, (), 4)
+
+    @property
+    def count(self) -> int:
+        return len(self.directions)
+
+    @property
+    def eccentricity(self) -> float:
+        """β of a paired layout (the largest |direction|); 0 for blind robots."""
+        return max((abs(d) for d in self.directions), default=0.0)
+
+    def ray_offsets(self) -> np.ndarray:
+        """Angular offsets of the grid along one side: (i + ½)/g·α − α/2."""
+        return ray_offsets(self.acceptance, self.grid)
+
+    def ray_angles(self) -> tuple[np.ndarray, np.ndarray]:
+        """Azimuth (relative to heading) and elevation of every ray: two (k, g*g) arrays."""
+        off = self.ray_offsets()
+        du, dv = np.meshgrid(off, off, indexing="xy")  # du azimuth offset, dv elevation
+        d = np.asarray(self.directions, dtype=float).reshape(-1, 1)
+        az = d + du.reshape(1, -1)
+        el = np.broadcast_to(dv.reshape(1, -1), az.shape).copy()
+        return az, el
+
+
+def ray_offsets(acceptance: np.ndarray | float, grid: int) -> np.ndarray:
+    """Offsets (i + ½)/g·α − α/2 for i in 0..g-1; broadcasts over an array of α."""
+    i = (np.arange(grid) + 0.5) / grid
+    a = np.asarray(acceptance, dtype=float)[..., None]
+    return i * a - a / 2
+
+
+def stack_optics(optics: "Optics | Sequence[Optics]", robots: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-robot optics as arrays: acceptance (n,), directions (n, kmax), mask (n, kmax).
+
+    Robots with fewer than kmax receptors have their unused columns masked out; a
+    backend reports 0 there. All robots in one batch share the ray grid size.
+    """
+    if isinstance(optics, Optics):
+        optics = [optics] * robots
+    optics = list(optics)
+    if len(optics) != robots:
+        raise ValueError(f"got optics for {len(optics)} robots, expected {robots}")
+    grids = {o.grid for o in optics}
+    if len(grids) > 1:
+        raise ValueError(f"all robots in a batch must share a ray grid, got {sorted(grids)}")
+    kmax = max((o.count for o in optics), default=0)
+    acc = np.array([o.acceptance for o in optics], dtype=float)
+    dirs = np.zeros((robots, kmax))
+    mask = np.zeros((robots, kmax), dtype=bool)
+    for i, o in enumerate(optics):
+        dirs[i, : o.count] = o.directions
+        mask[i, : o.count] = True
+    return acc, dirs, mask
+
+
+# ---------------------------------------------------------------------------- observation
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the robots sense after a reset or step, nothing more.
+
+    ``eyes`` (robots, k) brightness in [0, 1] (k = the largest receptor count in the
+    batch; 0 in the unused columns of robots with fewer); ``touch`` (robots, 6) in [0, 1]
+    in the order of ``TOUCH_SENSORS``; ``time`` in seconds since the reset.
+    """
+
+    eyes: np.ndarray
+    touch: np.ndarray
+    time: float = 0.0
+
+    @property
+    def robots(self) -> int:
+        return self.touch.shape[0]
+
+
+# ---------------------------------------------------------------------------- the protocol
+
+
+class ToytownError(Exception):
+    """Base of every error a user can cause (bad file, bad flag, no device): the CLI
+    prints its message as one line and exits non-zero, without a traceback."""
+
+
+class RigError(ToytownError, RuntimeError):
+    """A backend failure the user must see in one line (device, calibration, timeout)."""
+
+
+@runtime_checkable
+class Rig(Protocol):
+    """A world of ``robots`` robots, simulated or real (DESIGN.md)."""
+
+    robots: int
+
+    def reset(self, scene, optics, poses: np.ndarray, *, seed: int | None = None) -> Observation: ...
+
+    def step(self, motors: np.ndarray) -> Observation: ...
+
+    def poses(self) -> np.ndarray: ...
+
+    def close(self) -> None: ...
+
+
+class RigBase:
+    """Mixin giving every backend context-manager closing (close must be idempotent)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+
+def as_motor_array(motors: np.ndarray, robots: int) -> np.ndarray:
+    """Validate a step's motor array: shape (robots, 2), finite values clipped to [-1, 1]."""
+    m = np.asarray(motors, dtype=float)
+    if m.shape != (robots, 2):
+        raise ValueError(f"motors must have shape ({robots}, 2), got {m.shape}")
+    return np.clip(np.nan_to_num(m, nan=0.0), -1.0, 1.0)

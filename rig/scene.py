@@ -1,0 +1,321 @@
+"""The scene model: an arena, its brightnesses, and the objects in it, loaded from TOML.
+
+A scene file looks like this (all lengths in metres, brightness in [0, 1])::
+
+    name = "cylinder"
+    wall_height = 0.5
+
+    [arena]
+    shape = "circle"        # or "rectangle" with width = ..., depth = ...
+    radius = 1.0
+
+    [brightness]
+    wall = 0.0
+    floor = 1.0
+    ceiling = 1.0
+
+    [[objects]]             # optional, any number
+    kind = "cylinder"       # cylinder | box | wall | mark
+    x = 0.3
+    y = -0.2
+    radius = 0.05           # cylinder, mark (a dark disc on the floor)
+    # width, depth, angle   # box (angle in radians); wall: x2, y2, thickness
+    height = 0.3
+    brightness = 0.2
+    stripes = 0             # vertical stripes round/along the object; 0 = plain
+    stripe_brightness = 1.0
+    path = [[0.3, -0.2], [0.3, 0.4]]   # moving object: waypoints, looped
+    speed = 0.05
+
+The room is closed: a circular arena has a flat ceiling at ``wall_height``. Unknown
+keys, wrong types and impossible sizes are refused with a ``SceneError`` naming the
+file and the problem. The paper's room (§3.2.1) is the built-in scene ``cylinder``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+class SceneError(ValueError):
+    """A scene file or table that cannot be used; the message names the file."""
+
+
+OBJECT_KINDS = ("cylinder", "box", "wall", "mark")
+
+
+@dataclass(frozen=True)
+class Arena:
+    shape: str = "circle"
+    radius: float = 1.0
+    width: float = 0.0
+    depth: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.shape == "circle":
+            if not self.radius > 0:
+                raise ValueError(f"arena radius must be positive, got {self.radius}")
+        elif self.shape == "rectangle":
+            if not (self.width > 0 and self.depth > 0):
+                raise ValueError(f"rectangle arena needs positive width and depth, got {self.width} x {self.depth}")
+        else:
+            raise ValueError(f"arena shape must be 'circle' or 'rectangle', got {self.shape!r}")
+
+    @property
+    def half_extent(self) -> float:
+        """Radius of the smallest centred circle holding the arena."""
+        if self.shape == "circle":
+            return self.radius
+        return math.hypot(self.width, self.depth) / 2
+
+    def inscribed(self) -> float:
+        """Radius of the largest centred circle inside the arena."""
+        return self.radius if self.shape == "circle" else min(self.width, self.depth) / 2
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    kind: str
+    x: float = 0.0
+    y: float = 0.0
+    radius: float = 0.0
+    width: float = 0.0
+    depth: float = 0.0
+    angle: float = 0.0
+    x2: float = 0.0
+    y2: float = 0.0
+    thickness: float = 0.02
+    height: float = 0.0
+    brightness: float = 0.0
+    stripes: int = 0
+    stripe_brightness: float = 1.0
+    path: tuple[tuple[float, float], ...] = ()
+    speed: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in OBJECT_KINDS:
+            raise ValueError(f"object kind must be one of {', '.join(OBJECT_KINDS)}, got {self.kind!r}")
+        if self.kind in ("cylinder", "mark") and not self.radius > 0:
+            raise ValueError(f"a {self.kind} needs a positive radius, got {self.radius}")
+        if self.kind == "box" and not (self.width > 0 and self.depth > 0):
+            raise ValueError(f"a box needs positive width and depth, got {self.width} x {self.depth}")
+        if self.kind == "wall":
+            if math.hypot(self.x2 - self.x, self.y2 - self.y) <= 0:
+                raise ValueError("a wall needs two distinct ends (x, y) and (x2, y2)")
+            if not self.thickness > 0:
+                raise ValueError(f"a wall needs a positive thickness, got {self.thickness}")
+        if self.height < 0:
+            raise ValueError(f"object height must be >= 0, got {self.height}")
+        _check_unit("object brightness", self.brightness)
+        _check_unit("object stripe_brightness", self.stripe_brightness)
+        if self.stripes < 0:
+            raise ValueError(f"stripes must be >= 0, got {self.stripes}")
+        if self.speed < 0:
+            raise ValueError(f"speed must be >= 0, got {self.speed}")
+        object.__setattr__(self, "path", tuple((float(p[0]), float(p[1])) for p in self.path))
+        if self.path and len(self.path) < 2:
+            raise ValueError("a path needs at least two waypoints")
+
+    @property
+    def moving(self) -> bool:
+        return bool(self.path) and self.speed > 0
+
+
+@dataclass(frozen=True)
+class Scene:
+    """An arena with a wall height, brightness of walls, floor and ceiling, and objects."""
+
+    name: str = "cylinder"
+    arena: Arena = field(default_factory=Arena)
+    wall_height: float = 0.5
+    wall_brightness: float = 0.0
+    floor_brightness: float = 1.0
+    ceiling_brightness: float = 1.0
+    wall_stripes: int = 0
+    wall_stripe_brightness: float = 1.0
+    objects: tuple[SceneObject, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.wall_height > 0:
+            raise ValueError(f"wall_height must be positive, got {self.wall_height}")
+        for n in ("wall_brightness", "floor_brightness", "ceiling_brightness", "wall_stripe_brightness"):
+            _check_unit(n, getattr(self, n))
+        if self.wall_stripes < 0:
+            raise ValueError(f"wall_stripes must be >= 0, got {self.wall_stripes}")
+        object.__setattr__(self, "objects", tuple(self.objects))
+
+    def scaled(self, factor: float) -> "Scene":
+        """The same scene with every length multiplied by ``factor`` (e.g. to fit a rig)."""
+        if not factor > 0:
+            raise ValueError("scale factor must be positive")
+        a = self.arena
+        arena = Arena(a.shape, a.radius * factor, a.width * factor, a.depth * factor)
+        objs = tuple(
+            SceneObject(
+                **{
+                    **o.__dict__,
+                    **{k: getattr(o, k) * factor for k in ("x", "y", "radius", "width", "depth", "x2", "y2", "thickness", "height", "speed")},
+                    "path": tuple((px * factor, py * factor) for px, py in o.path),
+                }
+            )
+            for o in self.objects
+        )
+        return Scene(self.name, arena, self.wall_height * factor, self.wall_brightness, self.floor_brightness,
+                     self.ceiling_brightness, self.wall_stripes, self.wall_stripe_brightness, objs)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A TOML-ready table that ``scene_from_dict`` reads back to an equal scene."""
+        a = self.arena
+        arena: dict[str, Any] = {"shape": a.shape}
+        if a.shape == "circle":
+            arena["radius"] = a.radius
+        else:
+            arena.update(width=a.width, depth=a.depth)
+        d: dict[str, Any] = {
+            "name": self.name,
+            "wall_height": self.wall_height,
+            "arena": arena,
+            "brightness": {"wall": self.wall_brightness, "floor": self.floor_brightness, "ceiling": self.ceiling_brightness},
+        }
+        if self.wall_stripes:
+            d["wall_stripes"] = self.wall_stripes
+            d["wall_stripe_brightness"] = self.wall_stripe_brightness
+        if self.objects:
+            defaults = SceneObject("cylinder", radius=1.0).__dict__
+            d["objects"] = [
+                {k: ([list(p) for p in v] if k == "path" else v) for k, v in o.__dict__.items() if k == "kind" or v != defaults[k]}
+                for o in self.objects
+            ]
+        return d
+
+
+def _check_unit(name: str, v: float) -> None:
+    if not (0.0 <= v <= 1.0):
+        raise ValueError(f"{name} must be in [0, 1], got {v}")
+
+
+_TOP_KEYS = {"name", "wall_height", "arena", "brightness", "wall_stripes", "wall_stripe_brightness", "objects"}
+_ARENA_KEYS = {"shape", "radius", "width", "depth"}
+_BRIGHT_KEYS = {"wall", "floor", "ceiling"}
+_NUM_FIELDS = {"x", "y", "radius", "width", "depth", "angle", "x2", "y2", "thickness", "height", "brightness",
+               "stripe_brightness", "speed"}
+
+
+def _num(where: str, key: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise SceneError(f"{where}: '{key}' must be a number, got {type(v).__name__} {v!r}")
+    if not math.isfinite(v):
+        raise SceneError(f"{where}: '{key}' must be finite, got {v!r}")
+    return float(v)
+
+
+def _int(where: str, key: str, v: Any) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise SceneError(f"{where}: '{key}' must be a whole number, got {v!r}")
+    return v
+
+
+def _table(where: str, key: str, v: Any) -> dict:
+    if not isinstance(v, dict):
+        raise SceneError(f"{where}: '{key}' must be a table, got {type(v).__name__}")
+    return v
+
+
+def _unknown(where: str, got: dict, allowed: set[str]) -> None:
+    extra = sorted(set(got) - allowed)
+    if extra:
+        raise SceneError(f"{where}: unknown field(s) {', '.join(extra)} (allowed: {', '.join(sorted(allowed))})")
+
+
+def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
+    """Build and validate a scene from a parsed TOML table; errors name ``source``."""
+    _table(source, "scene", d)
+    _unknown(source, d, _TOP_KEYS)
+    for key in ("arena", "wall_height"):
+        if key not in d:
+            raise SceneError(f"{source}: missing required field '{key}'")
+    name = d.get("name", Path(source).stem)
+    if not isinstance(name, str):
+        raise SceneError(f"{source}: 'name' must be a string")
+    arena_d = _table(source, "arena", d["arena"])
+    _unknown(f"{source} [arena]", arena_d, _ARENA_KEYS)
+    shape = arena_d.get("shape", "circle")
+    if not isinstance(shape, str):
+        raise SceneError(f"{source} [arena]: 'shape' must be a string")
+    kw = {k: _num(f"{source} [arena]", k, arena_d[k]) for k in ("radius", "width", "depth") if k in arena_d}
+    if shape == "circle" and "radius" not in kw:
+        raise SceneError(f"{source} [arena]: a circle arena needs 'radius'")
+    if shape == "rectangle" and not {"width", "depth"} <= set(kw):
+        raise SceneError(f"{source} [arena]: a rectangle arena needs 'width' and 'depth'")
+    bright = _table(source, "brightness", d.get("brightness", {}))
+    _unknown(f"{source} [brightness]", bright, _BRIGHT_KEYS)
+    objects = []
+    raw_objs = d.get("objects", [])
+    if not isinstance(raw_objs, list):
+        raise SceneError(f"{source}: 'objects' must be an array of tables ([[objects]])")
+    for i, od in enumerate(raw_objs):
+        where = f"{source} objects[{i}]"
+        od = _table(source, f"objects[{i}]", od)
+        _unknown(where, od, _NUM_FIELDS | {"kind", "stripes", "path"})
+        if "kind" not in od:
+            raise SceneError(f"{where}: missing required field 'kind'")
+        okw: dict[str, Any] = {k: _num(where, k, v) for k, v in od.items() if k in _NUM_FIELDS}
+        if "stripes" in od:
+            okw["stripes"] = _int(where, "stripes", od["stripes"])
+        if "path" in od:
+            p = od["path"]
+            if not isinstance(p, list) or not all(isinstance(q, list) and len(q) == 2 for q in p):
+                raise SceneError(f"{where}: 'path' must be a list of [x, y] pairs")
+            okw["path"] = tuple((_num(where, "path", q[0]), _num(where, "path", q[1])) for q in p)
+        try:
+            objects.append(SceneObject(kind=str(od["kind"]), **okw))
+        except ValueError as e:
+            raise SceneError(f"{where}: {e}") from None
+    try:
+        return Scene(
+            name=name,
+            arena=Arena(shape=shape, **kw),
+            wall_height=_num(source, "wall_height", d["wall_height"]),
+            wall_brightness=_num(f"{source} [brightness]", "wall", bright.get("wall", 0.0)),
+            floor_brightness=_num(f"{source} [brightness]", "floor", bright.get("floor", 1.0)),
+            ceiling_brightness=_num(f"{source} [brightness]", "ceiling", bright.get("ceiling", 1.0)),
+            wall_stripes=_int(source, "wall_stripes", d.get("wall_stripes", 0)),
+            wall_stripe_brightness=_num(source, "wall_stripe_brightness", d.get("wall_stripe_brightness", 1.0)),
+            objects=tuple(objects),
+        )
+    except ValueError as e:
+        if isinstance(e, SceneError):
+            raise
+        raise SceneError(f"{source}: {e}") from None
+
+
+BUILTIN_DIR = Path(__file__).parent / "scenes"
+
+
+def builtin_scenes() -> list[str]:
+    return sorted(p.stem for p in BUILTIN_DIR.glob("*.toml"))
+
+
+def load_scene(name_or_path: str | Path) -> Scene:
+    """Load a built-in scene by name (``cylinder``) or a TOML file by path."""
+    p = Path(name_or_path)
+    if not p.suffix and (BUILTIN_DIR / f"{p.name}.toml").exists() and not p.exists():
+        p = BUILTIN_DIR / f"{p.name}.toml"
+    if not p.exists():
+        raise SceneError(f"{name_or_path}: no such scene file or built-in scene (built-in: {', '.join(builtin_scenes())})")
+    try:
+        d = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError(f"{p}: not valid TOML: {e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise SceneError(f"{p}: cannot read: {e}") from None
+    return scene_from_dict(d, str(p))
+
+
+def cylinder() -> Scene:
+    """The paper's room: a closed cylinder, black walls, white floor and ceiling."""
+    return load_scene("cylinder")

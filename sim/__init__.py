@@ -1,0 +1,1 @@
+"""The simulated world: SimRig and the simulated gantry hardware."""
