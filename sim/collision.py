@@ -1,0 +1,141 @@
+"""Collisions of the cylindrical robot with the room's walls (paper §3.2.2), batched over robots.
+
+After the drive proposes a pose, a robot whose body (a circle of ``radius``) would
+cross a wall has collided with it. Its response depends on two numbers taken at the
+wall's outward normal n: the speed of its centre into the wall, v_n (the proposed
+displacement · n over the control period), and the incidence angle φ between its
+long axis (the end facing the wall) and n (0 = square on, π/2 = parallel):
+
+- fast and near-normal (v_n ≥ ``fast_speed`` and φ ≤ ``reflect_angle``): a noisy
+  reflection. The overshoot into the wall is undone and ``restitution`` of it is
+  bounced back, and the heading is reflected about the normal (axis at n + δ turns to
+  n − δ, a rotation of −2δ set by the original direction of motion) plus
+  ``reflect_noise``·N(0, 1);
+- otherwise, φ ≤ ``normal_angle``: the overshoot is removed (the robot slides along
+  the wall by the tangential part of its motion) and it rotates toward the normal;
+- otherwise (φ > ``normal_angle``): the same slide, and it skids round toward
+  parallel to the wall.
+
+Rotations of the last two cases are bounded by ``turn_rate × control_period`` per
+step (they are about the body's centre, which never moves the body into the wall).
+Finally every body is projected inside the room, so no robot ends a step in a wall.
+A rectangle's four walls are treated alike; in a corner the deeper wall sets the
+response and the projection clears the other.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rig.scene import Arena
+from sim.physics import SimParams, wrap
+
+NONE, REFLECT, TO_NORMAL, SKID = 0, 1, 2, 3
+"""Collision kinds reported per robot and step."""
+
+
+def walls(arena: Arena, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Clearance of points (x, y) from each wall (m; negative outside) and the walls'
+    outward unit normals there: three arrays shaped (walls, *x.shape)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if arena.shape == "circle":
+        rho = np.hypot(x, y)
+        safe = np.where(rho > 0, rho, 1.0)
+        nx = np.where(rho > 0, x / safe, 1.0)
+        ny = np.where(rho > 0, y / safe, 0.0)
+        return (arena.radius - rho)[None], nx[None], ny[None]
+    hw, hd = arena.width / 2, arena.depth / 2
+    clear = np.stack([hw - x, hd - y, x + hw, y + hd])
+    one = np.ones_like(x)
+    zero = np.zeros_like(x)
+    return clear, np.stack([one, zero, -one, zero]), np.stack([zero, one, zero, -one])
+
+
+def body_clearance(arena: Arena, poses: np.ndarray, radius: float) -> np.ndarray:
+    """Gap (m) between each robot's body and the nearest wall; negative = in a wall."""
+    clear, _, _ = walls(arena, poses[:, 0], poses[:, 1])
+    return clear.min(axis=0) - radius
+
+
+def project_inside(arena: Arena, poses: np.ndarray, radius: float) -> None:
+    """Move every body that crosses a wall back onto it, in place (headings unchanged)."""
+    if arena.shape == "circle":
+        free = arena.radius - radius
+        rho = np.hypot(poses[:, 0], poses[:, 1])
+        scale = np.where(rho > free, free / np.where(rho > 0, rho, 1.0), 1.0)
+        poses[:, 0] *= scale
+        poses[:, 1] *= scale
+    else:
+        hw, hd = arena.width / 2 - radius, arena.depth / 2 - radius
+        np.clip(poses[:, 0], -hw, hw, out=poses[:, 0])
+        np.clip(poses[:, 1], -hd, hd, out=poses[:, 1])
+
+
+@dataclass(frozen=True)
+class Impact:
+    """What happened at the walls in one step, per robot (arrays of shape (n,))."""
+
+    kind: np.ndarray        # NONE, REFLECT, TO_NORMAL or SKID
+    normal: np.ndarray      # angle of the wall's outward normal at the impact (rad)
+    heading: np.ndarray     # the heading the robot had when it struck
+    speed: np.ndarray       # its centre's speed into the wall (m/s)
+
+    @property
+    def hit(self) -> np.ndarray:
+        return self.kind != NONE
+
+
+def collide(
+    arena: Arena,
+    before: np.ndarray,
+    after: np.ndarray,
+    params: SimParams,
+    reflect_noise: np.ndarray | None = None,
+) -> tuple[np.ndarray, Impact]:
+    """Resolve wall collisions of the proposed poses ``after`` (from ``before``).
+
+    Returns the final poses (n, 3), every body inside the room, and the ``Impact``.
+    ``reflect_noise`` (n,) standard normal draws scale ``params.reflect_noise``; None
+    makes reflections exact.
+    """
+    r = params.robot.radius
+    dt = params.robot.control_period
+    out = np.array(after, dtype=float, copy=True)
+    x, y, th = out[:, 0], out[:, 1], out[:, 2]
+    n = out.shape[0]
+    clear, nx_all, ny_all = walls(arena, x, y)
+    pen_all = r - clear
+    j = np.argmax(pen_all, axis=0)
+    idx = np.arange(n)
+    pen = pen_all[j, idx]
+    nx = nx_all[j, idx]
+    ny = ny_all[j, idx]
+    hit = pen > 0
+    speed = ((x - before[:, 0]) * nx + (y - before[:, 1]) * ny) / dt
+    normal = np.arctan2(ny, nx)
+    delta = wrap(th - normal)                                   # axis off the normal, (-π, π]
+    delta = np.where(np.abs(delta) > math.pi / 2, wrap(delta - math.pi), delta)  # end facing the wall
+    phi = np.abs(delta)
+    reflect = hit & (speed >= params.fast_speed) & (phi <= params.reflect_angle)
+    to_normal = hit & ~reflect & (phi <= params.normal_angle)
+    skid = hit & ~reflect & ~to_normal
+    kind = np.where(reflect, REFLECT, np.where(to_normal, TO_NORMAL, np.where(skid, SKID, NONE))).astype(np.int8)
+
+    push = np.where(hit, pen * (1.0 + params.restitution * reflect), 0.0)
+    x -= push * nx
+    y -= push * ny
+    mt = params.max_turn
+    turn = np.where(to_normal, -np.sign(delta) * np.minimum(phi, mt), 0.0)
+    turn = np.where(skid, np.sign(delta) * np.minimum(math.pi / 2 - phi, mt), turn)
+    bounce = -2.0 * delta
+    if reflect_noise is not None:
+        bounce = bounce + params.reflect_noise * reflect_noise
+    turn = np.where(reflect, bounce, turn)
+    impact_heading = th.copy()
+    out[:, 2] = wrap(th + turn)
+    project_inside(arena, out, r)
+    return out, Impact(kind, normal, impact_heading, speed)

@@ -1,0 +1,89 @@
+"""The simulated robot's constants and its drive: wheel rates to a noisy new pose (paper §3.2.2).
+
+The body and drive constants are ``rig.interface.RobotParams`` (shared with the gantry
+so one genotype means one robot); ``SimParams`` adds the constants only the simulation
+has: the collision model of ``sim.collision`` and the touch contact gap. Every physical
+constant of the simulated robot is a field of one ``SimParams``.
+
+Motion per control period: each wheel turns at its quantised rate × ``full_speed``,
+times ``1 + wheel_noise·N(0, 1)`` (independent per wheel and step, so a stopped wheel
+stays stopped); the pose follows the exact differential-drive arc of
+``wheel_kinematics`` (turning about the axle midpoint ahead of the centre, the castor
+trailing); a robot whose wheels turn then gets ``heading_noise·N(0, 1)`` added to its
+heading. Walls are handled afterwards by ``sim.collision``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rig.interface import RobotParams, wheel_kinematics
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Every constant of the simulated robot: its body (``robot``) and its collisions.
+
+    A collision is *fast* when the centre's speed into the wall (from the motion the
+    wheels asked for) is at least ``fast_speed``; 0.15 m/s lies between half speed
+    (0.10) and full speed (0.20), so a full-speed drive at a wall is fast and a
+    half-speed one slow. The incidence angle is the angle between the robot's long
+    axis (the end facing the wall) and the wall's normal.
+    """
+
+    robot: RobotParams = field(default_factory=RobotParams)
+    fast_speed: float = 0.15                   # m/s into the wall: at or above, a hit is fast
+    reflect_angle: float = math.radians(30)    # fast hits at most this far off normal reflect
+    normal_angle: float = math.radians(45)     # other hits: below rotate to normal, above skid parallel
+    turn_rate: float = 3.0                     # rad/s, the bound on rotation while at the wall
+    restitution: float = 0.5                   # fraction of the overshoot a reflection bounces back
+    reflect_noise: float = 0.1                 # rad s.d. added to the heading in a reflection
+    contact_gap: float = 0.002                 # m, a body this close to a wall touches it
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.robot, RobotParams):
+            raise TypeError(f"SimParams.robot must be a RobotParams, got {type(self.robot).__name__}")
+        for name in ("fast_speed", "turn_rate", "reflect_noise", "contact_gap"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"SimParams.{name} must be >= 0, got {getattr(self, name)!r}")
+        if not 0.0 <= self.restitution <= 1.0:
+            raise ValueError(f"SimParams.restitution must be in [0, 1], got {self.restitution!r}")
+        for name in ("reflect_angle", "normal_angle"):
+            if not 0.0 <= getattr(self, name) <= math.pi / 2:
+                raise ValueError(f"SimParams.{name} must be in [0, pi/2], got {getattr(self, name)!r}")
+
+    @property
+    def max_turn(self) -> float:
+        """Largest rotation (rad) a slow collision applies in one control period."""
+        return self.turn_rate * self.robot.control_period
+
+
+def wrap(angle: np.ndarray) -> np.ndarray:
+    """Angles wrapped into [-π, π)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def drive(
+    poses: np.ndarray,
+    rates: np.ndarray,
+    params: RobotParams,
+    wheel_noise: np.ndarray | None = None,
+    heading_noise: np.ndarray | None = None,
+) -> np.ndarray:
+    """The poses after one control period at wheel ``rates`` (n, 2), ignoring walls.
+
+    ``wheel_noise`` (n, 2) and ``heading_noise`` (n,) are standard normal draws (or
+    None for a noiseless drive); they are scaled here by ``params.wheel_noise`` and
+    ``params.heading_noise``.
+    """
+    speeds = rates * params.full_speed
+    if wheel_noise is not None:
+        speeds = speeds * (1.0 + params.wheel_noise * wheel_noise)
+    out = wheel_kinematics(poses, speeds[:, 0], speeds[:, 1], params.control_period, params)
+    if heading_noise is not None:
+        moving = (rates[:, 0] != 0) | (rates[:, 1] != 0)
+        out[:, 2] = wrap(out[:, 2] + params.heading_noise * heading_noise * moving)
+    return out

@@ -1,0 +1,155 @@
+"""Vision by ray casting in the closed room, and the photoreceptors that sample it (paper §3.1, §3.2.1).
+
+A ray leaves the eye at a constant height, with a world-frame azimuth (CCW from +x)
+and an elevation (up from horizontal), and scores the brightness of the first surface
+it meets: the room's wall (plain, or striped in equal sectors), its floor or its
+ceiling. Because every wall is vertical, the horizontal distance ``s`` from the eye to
+a wall depends on the azimuth only; the ray meets that wall if its height there,
+``eye + s·tan(elevation)``, lies between floor and ceiling, and otherwise it meets the
+floor or the ceiling first. Surfaces are gathered as vertical hits (distance, height
+range, brightness) and the nearest visible one wins, so objects can later be added as
+more vertical hits.
+
+A receptor's value is the mean of a ``grid`` × ``grid`` square of rays spaced
+(i + ½)/g·α − α/2 in azimuth and elevation round its horizontal axis (DESIGN.md),
+plus Gaussian noise, clipped to [0, 1] and quantised to a few brightness levels.
+Everything is batched over robots and rays; no Python loop runs per robot or per ray.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rig.interface import ray_offsets
+from rig.scene import Arena, Scene
+
+TWO_PI = 2.0 * math.pi
+
+
+def cast_rays(scene: Scene, x, y, eye_height: float, azimuth, elevation) -> np.ndarray:
+    """Brightness of the surface each ray first meets; all array arguments broadcast.
+
+    ``x``, ``y``: eye positions (m, world frame); ``azimuth``: radians CCW from +x;
+    ``elevation``: radians up from horizontal, |elevation| < π/2. The eye must be
+    inside the room and below its ceiling.
+    """
+    x, y, az, el = np.broadcast_arrays(
+        np.asarray(x, dtype=float), np.asarray(y, dtype=float),
+        np.asarray(azimuth, dtype=float), np.asarray(elevation, dtype=float),
+    )
+    s, wall = wall_hits(scene, x, y, np.cos(az), np.sin(az))
+    z = eye_height + s * np.tan(el)
+    return _shade(scene, z, wall)
+
+
+def wall_hits(scene: Scene, x, y, ux, uy) -> tuple[np.ndarray, np.ndarray]:
+    """Horizontal distance from (x, y) along the unit direction (ux, uy) to the room's
+    wall, and the wall's brightness there (stripes included)."""
+    a = scene.arena
+    if a.shape == "circle":
+        b = x * ux + y * uy
+        c = x * x + y * y - a.radius * a.radius
+        s = np.sqrt(np.maximum(b * b - c, 0.0)) - b
+    else:
+        s, _ = _box_hits(a, x, y, ux, uy)
+    if scene.wall_stripes <= 0:
+        return s, np.full_like(s, scene.wall_brightness)
+    hx = x + s * ux
+    hy = y + s * uy
+    if a.shape == "circle":
+        pos = np.arctan2(hy, hx) % TWO_PI
+        period = TWO_PI
+    else:
+        pos = perimeter_position(a, hx, hy)
+        period = 2.0 * (a.width + a.depth)
+    sector = np.floor(pos * (2 * scene.wall_stripes / period)).astype(np.int64)
+    wall = np.where(sector % 2 == 1, scene.wall_stripe_brightness, scene.wall_brightness)
+    return s, wall
+
+
+def _box_hits(a: Arena, x, y, ux, uy) -> tuple[np.ndarray, np.ndarray]:
+    """Distance to a rectangle's walls from inside, and whether the hit is on an x-wall."""
+    hw, hd = a.width / 2, a.depth / 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sx = np.where(ux > 0, (hw - x) / ux, np.where(ux < 0, (-hw - x) / ux, np.inf))
+        sy = np.where(uy > 0, (hd - y) / uy, np.where(uy < 0, (-hd - y) / uy, np.inf))
+    on_x = sx <= sy
+    return np.where(on_x, sx, sy), on_x
+
+
+def perimeter_position(a: Arena, hx, hy) -> np.ndarray:
+    """Arc length along a rectangle's wall, CCW from the point (width/2, 0) on the +x wall.
+
+    This places stripe boundaries the way the circle's start at azimuth 0 does.
+    """
+    hw, hd = a.width / 2, a.depth / 2
+    w, d = a.width, a.depth
+    # distances of the hit from each wall; the nearest one is the wall that was hit
+    gaps = np.stack([np.abs(hw - hx), np.abs(hd - hy), np.abs(hx + hw), np.abs(hy + hd)])
+    side = np.argmin(gaps, axis=0)
+    east = hy + hd                       # from corner (hw, -hd), going up
+    north = d + (hw - hx)
+    west = d + w + (hd - hy)
+    south = 2 * d + w + (hx + hw)
+    pc = np.choose(side, [east, north, west, south])
+    return (pc - hd) % (2.0 * (w + d))
+
+
+def _shade(scene: Scene, z: np.ndarray, wall: np.ndarray) -> np.ndarray:
+    """Brightness given the ray's height where it reaches the wall: above the ceiling
+    the ray met the ceiling first, below the floor the floor, else the wall."""
+    return np.where(z > scene.wall_height, scene.ceiling_brightness,
+                    np.where(z < 0.0, scene.floor_brightness, wall))
+
+
+def receptor_values(
+    scene: Scene,
+    poses: np.ndarray,
+    acceptance: np.ndarray,
+    directions: np.ndarray,
+    mask: np.ndarray,
+    grid: int,
+    eye_height: float,
+    noise_std: float,
+    levels: int | None,
+    rng: np.random.Generator | None,
+) -> np.ndarray:
+    """Every robot's receptor readings: an (n, k) array in [0, 1].
+
+    ``poses`` (n, 3); ``acceptance`` (n,) α per robot; ``directions`` (n, k) receptor
+    azimuths relative to the heading; ``mask`` (n, k) False where a robot has no
+    receptor (its column reads 0). Each value is the mean of the receptor's grid of
+    rays, then ``+ N(0, noise_std)``, clipped to [0, 1], then quantised to ``levels``
+    levels, ``round(v·(levels−1))/(levels−1)``. ``noise_std=0`` and ``levels`` None or 0
+    switch noise and quantisation off (``rng`` may then be None).
+    """
+    poses = np.asarray(poses, dtype=float)
+    n, k = np.shape(directions)
+    if k == 0:
+        return np.zeros((n, 0))
+    off = ray_offsets(np.asarray(acceptance, dtype=float), grid)        # (n, g)
+    x = poses[:, 0, None, None]
+    y = poses[:, 1, None, None]
+    az = (poses[:, 2, None] + directions)[:, :, None] + off[:, None, :]  # (n, k, g) ray azimuths
+    s, wall = wall_hits(scene, x, y, np.cos(az), np.sin(az))            # per azimuth column
+    tan_el = np.tan(off)[:, None, None, :]                                # (n, 1, 1, g) elevations
+    z = eye_height + s[..., None] * tan_el                                # (n, k, g_az, g_el)
+    ceiling = z > scene.wall_height
+    floor = z < 0.0
+    n_ceil = ceiling.sum(axis=3)
+    n_floor = floor.sum(axis=3)
+    total = (n_ceil * scene.ceiling_brightness + n_floor * scene.floor_brightness
+             + (grid - n_ceil - n_floor) * wall).sum(axis=2)
+    v = total / (grid * grid)
+    if noise_std > 0:
+        v += noise_std * rng.standard_normal((n, k))
+        np.clip(v, 0.0, 1.0, out=v)
+    if levels:
+        if levels < 2:
+            raise ValueError(f"levels must be at least 2 (or None/0 for no quantisation), got {levels}")
+        q = levels - 1
+        v = np.round(v * q) / q
+    v[~np.asarray(mask, dtype=bool)] = 0.0
+    return v
