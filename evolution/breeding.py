@@ -1,0 +1,58 @@
+"""One generation's breeding: rank selection, SAGA crossover and mutation (paper §5).
+
+The network and optics chromosomes are crossed and mutated separately: each child
+takes its network from a SAGA crossover of its two parents' networks and its optics
+from a one-point crossover of their optics, then every bit of both is flipped with the
+per-bit probability that gives ``mutation`` expected flips over the whole genotype.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Sequence
+
+import numpy as np
+
+from evolution.genotype import Genotype
+from evolution.saga import mutate, one_point_crossover, per_bit_rate, rank_select, saga_crossover
+
+
+def _bits(s: str) -> np.ndarray:
+    return (np.frombuffer(s.encode("ascii"), dtype=np.uint8) - 48).astype(np.uint8)
+
+
+def _str(b: np.ndarray) -> str:
+    return (b.astype(np.uint8) + 48).tobytes().decode("ascii")
+
+
+def make_child(a: Genotype, b: Genotype, rng: np.random.Generator, *, crossover: float, mutation: float) -> Genotype:
+    na, nb = _bits(a.network), _bits(b.network)
+    oa, ob = _bits(a.optics), _bits(b.optics)
+    if rng.random() < crossover:
+        net = saga_crossover(na, nb, rng)
+        opt = one_point_crossover(oa, ob, rng) if len(oa) == len(ob) and len(oa) else oa.copy()
+    else:
+        net, opt = na.copy(), oa.copy()
+    rate = per_bit_rate(mutation, len(net) + len(opt))
+    net = mutate(net, rate, rng)
+    opt = mutate(opt, rate, rng)
+    return dataclasses.replace(a, network=_str(net), optics=_str(opt))
+
+
+def next_generation(
+    population: Sequence[Genotype],
+    fitness: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    crossover: float = 1.0,
+    mutation: float = 1.0,
+    pressure: float = 2.0,
+    elitism: int = 0,
+) -> list[Genotype]:
+    """The next population, the same size: ``elitism`` best kept, the rest bred."""
+    n = len(population)
+    f = np.nan_to_num(np.asarray(fitness, dtype=float), nan=-np.inf)
+    elite = [population[i] for i in np.argsort(-f, kind="stable")[:elitism]]
+    parents = rank_select(f, 2 * (n - elitism), rng, pressure).reshape(-1, 2)
+    children = [make_child(population[i], population[j], rng, crossover=crossover, mutation=mutation) for i, j in parents]
+    return elite + children

@@ -1,0 +1,146 @@
+"""The experiment configuration: one frozen dataclass, read from and written to TOML.
+
+The defaults are the paper's settings (§5): population 40, crossover probability 1,
+about one mutated bit per genotype, linear rank selection with the fittest twice as
+likely to breed as the median, four trials scored by the worst, E3 on sighted robots.
+Choices the paper does not name are off by default (``elitism = 0``) or stated here:
+300 steps of 0.1 s per trial (30 s, enough to cross the 2 m room several times), and
+generation-0 network chromosomes of ``initial_genes`` random genes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from rig.interface import ToytownError
+
+
+class ConfigError(ToytownError, ValueError):
+    """An experiment config that cannot be used; the message names the file or key."""
+
+
+BACKENDS = ("sim", "gantry")
+FITNESS_NAMES = ("e1", "e2", "e3")
+RECORD_MODES = ("all", "best", "none")
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """Everything that determines a run's result (with the code version)."""
+
+    backend: str = "sim"
+    fitness: str = "e3"
+    blind: bool = False
+    scene: str = "cylinder"
+    task: str = ""                  # a named task of the curriculum; "" = the paper's room
+    population: int = 40
+    generations: int = 30
+    trials: int = 4
+    steps: int = 300
+    seed: int = 1
+    crossover: float = 1.0          # probability that a child is made by crossover
+    mutation: float = 1.0           # expected flipped bits per genotype
+    selection_pressure: float = 2.0 # expected offspring of the best (median: 1)
+    elitism: int = 0                # best individuals copied unchanged (not in the paper)
+    initial_genes: int = 12         # network genes per chromosome in generation 0
+    record: str = "all"             # all | best | none episodes to MCAP
+    link_cost: float = 0.0          # fitness cost per link (off in the paper)
+
+    def __post_init__(self) -> None:
+        def need(cond: bool, msg: str) -> None:
+            if not cond:
+                raise ConfigError(msg)
+
+        need(self.backend in BACKENDS, f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        need(self.fitness in FITNESS_NAMES, f"fitness must be one of {', '.join(FITNESS_NAMES)}, got {self.fitness!r}")
+        need(not (self.blind and self.fitness == "e2"),
+             "E2 scores the photoreceptors' brightness: it cannot evolve blind robots (the paper ran E2 sighted only)")
+        need(self.population >= 2, f"population must be at least 2, got {self.population}")
+        need(self.generations >= 1, f"generations must be at least 1, got {self.generations}")
+        need(self.trials >= 1, f"trials must be at least 1, got {self.trials}")
+        need(self.steps >= 1, f"steps must be at least 1, got {self.steps}")
+        need(0 <= self.seed < 2**63, f"seed must be in [0, 2^63), got {self.seed}")
+        need(0.0 <= self.crossover <= 1.0, f"crossover probability must be in [0, 1], got {self.crossover}")
+        need(self.mutation >= 0, f"mutation must be >= 0 bits per genotype, got {self.mutation}")
+        need(1.0 <= self.selection_pressure <= 2.0, f"selection_pressure must be in [1, 2], got {self.selection_pressure}")
+        need(0 <= self.elitism < self.population, f"elitism must be in [0, population), got {self.elitism}")
+        need(self.initial_genes >= 0, f"initial_genes must be >= 0, got {self.initial_genes}")
+        need(self.record in RECORD_MODES, f"record must be one of {', '.join(RECORD_MODES)}, got {self.record!r}")
+        need(self.link_cost >= 0, f"link_cost must be >= 0, got {self.link_cost}")
+
+    def replace(self, **changes: Any) -> "Experiment":
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def experiment_from_dict(d: dict[str, Any], source: str) -> Experiment:
+    """Validate a parsed ``[experiment]`` table: unknown keys and wrong types refused."""
+    known = {f.name: f for f in fields(Experiment)}
+    extra = sorted(set(d) - set(known))
+    if extra:
+        raise ConfigError(f"{source}: unknown experiment key(s) {', '.join(extra)}")
+    kw: dict[str, Any] = {}
+    defaults = Experiment()
+    for k, v in d.items():
+        want = type(getattr(defaults, k))
+        if want is float and isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)
+        if type(v) is not want:
+            raise ConfigError(f"{source}: '{k}' must be {want.__name__}, got {type(v).__name__} {v!r}")
+        if want is float and not math.isfinite(v):
+            raise ConfigError(f"{source}: '{k}' must be finite")
+        kw[k] = v
+    try:
+        return Experiment(**kw)
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {e}") from None
+
+
+def load_experiment(path: Path) -> Experiment:
+    """Read an experiment TOML (an ``[experiment]`` table; other tables are ignored)."""
+    try:
+        d = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such config file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML: {e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: cannot read: {e}") from None
+    if "experiment" not in d or not isinstance(d["experiment"], dict):
+        raise ConfigError(f"{path}: missing the [experiment] table")
+    return experiment_from_dict(d["experiment"], str(path))
+
+
+def toml_value(v: Any) -> str:
+    """A TOML literal for a scalar, string or list (what the run files need)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        if math.isnan(v):
+            return "nan"
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def dump_toml(tables: dict[str, dict[str, Any]], header: str = "") -> str:
+    """Tables of scalars as TOML text (a tiny writer: the stdlib reads TOML only)."""
+    out = [f"# {line}" for line in header.splitlines()]
+    for name, table in tables.items():
+        out.append(f"\n[{name}]")
+        out.extend(f"{k} = {toml_value(v)}" for k, v in table.items())
+    return "\n".join(out).lstrip("\n") + "\n"

@@ -1,0 +1,158 @@
+"""The episode runner: genotypes on a Rig for a fixed number of steps, scored.
+
+Every episode is fixed by its own seed, drawn by the generation loop for each
+(individual, trial): the seed gives the random start pose and the noise streams of
+the robot and of its network, so an episode's outcome does not depend on which
+other episodes share its batch — the in-process, process-pool and Ray executors
+give identical fitness. A batch runs as many episodes at once as the rig drives
+(every trial of a generation at once on the sim; one at a time on the gantry).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from controller import NetworkBatch, NetworkParams
+from evolution.fitness import FITNESS
+from evolution.genotype import Genotype
+from rig.interface import Optics, Rig, RobotParams, stack_optics
+from rig.record import EpisodeMeta, RecordingRig
+from rig.scene import Scene
+
+START_MARGIN = 0.02
+"""m between the body and the wall at the farthest random start."""
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One trial of one individual: who, which trial, and the seed that fixes it."""
+
+    individual: int
+    trial: int
+    seed: int
+
+
+def start_pose(seed: int, scene: Scene, robot: RobotParams) -> np.ndarray:
+    """A random start: position uniform over the floor the body can stand on, any heading.
+
+    Circular arenas sample the disc; rectangles their inner rectangle. Drawn from the
+    episode's own seed (its first stream), so a trial starts where it always starts.
+    """
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
+    a = scene.arena
+    clear = robot.radius + START_MARGIN
+    if a.shape == "circle":
+        r = (a.radius - clear) * math.sqrt(rng.random())
+        phi = rng.uniform(-math.pi, math.pi)
+        x, y = r * math.cos(phi), r * math.sin(phi)
+    else:
+        x = rng.uniform(-(a.width / 2 - clear), a.width / 2 - clear)
+        y = rng.uniform(-(a.depth / 2 - clear), a.depth / 2 - clear)
+    return np.array([x, y, rng.uniform(-math.pi, math.pi)])
+
+
+def noise_seeds(specs: Sequence[EpisodeSpec]) -> tuple[np.ndarray, np.ndarray]:
+    """Per-episode seeds of the robot's and the network's noise streams."""
+    rig = np.array([np.random.SeedSequence([s.seed, 1]).generate_state(2, np.uint64)[0] for s in specs], dtype=np.uint64)
+    net = np.array([np.random.SeedSequence([s.seed, 2]).generate_state(2, np.uint64)[0] for s in specs], dtype=np.uint64)
+    return rig, net
+
+
+@dataclass
+class BatchResult:
+    scores: np.ndarray               # (n,) trial scores under the evaluation function
+    episodes: list | None            # rig.record.Episode per spec when recorded
+
+
+def run_batch(
+    rig: Rig,
+    scene: Scene,
+    genotypes: Sequence[Genotype],
+    specs: Sequence[EpisodeSpec],
+    *,
+    steps: int,
+    fitness: str,
+    robot: RobotParams,
+    network: NetworkParams,
+    generation: int = 0,
+    record: bool = True,
+    link_cost: float = 0.0,
+    score_fn: Callable | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> BatchResult:
+    """Run ``specs`` (episodes of ``genotypes[spec.individual]``) in chunks of ``rig.robots``."""
+    decoded = {i: genotypes[i].decode(network) for i in sorted({s.individual for s in specs})}
+    scores = np.empty(len(specs))
+    episodes: list = []
+    for lo in range(0, len(specs), rig.robots):
+        chunk = list(specs[lo: lo + rig.robots])
+        done = lo / len(specs)
+        share = len(chunk) / len(specs)
+        tick = None if progress is None else (lambda f, d=done, s=share: progress(d + s * f))
+        res = _run_chunk(rig, scene, genotypes, decoded, chunk, steps=steps, fitness=fitness, robot=robot,
+                         network=network, generation=generation, record=record, link_cost=link_cost,
+                         score_fn=score_fn, progress=tick)
+        scores[lo: lo + len(chunk)] = res.scores
+        if record:
+            episodes.extend(res.episodes)
+    return BatchResult(scores, episodes if record else None)
+
+
+def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, network, generation, record,
+               link_cost, score_fn, progress=None) -> BatchResult:
+    n = len(chunk)
+    if n < rig.robots:
+        raise ValueError(f"a chunk of {n} episodes cannot fill a rig of {rig.robots} robots")
+    nets = [decoded[s.individual][0] for s in chunk]
+    optics: list[Optics] = [decoded[s.individual][1] for s in chunk]
+    poses = np.stack([start_pose(s.seed, scene, robot) for s in chunk])
+    rig_seeds, net_seeds = noise_seeds(chunk)
+    rec = RecordingRig(rig)
+    rec.begin([
+        EpisodeMeta(
+            episode_id=f"g{generation:04d}-i{s.individual:03d}-t{s.trial}",
+            generation=generation, individual=s.individual, trial=s.trial, seed=int(s.seed),
+            genotype=genotypes[s.individual].to_json(), acceptance=o.acceptance if o.count else 0.0,
+            directions=o.directions, network=nets[i].to_dict() if record else None, scene=scene.to_dict(),
+            task=scene.name, robot_radius=robot.radius,
+        )
+        for i, (s, o) in enumerate(zip(chunk, optics))
+    ])
+    batch = NetworkBatch(nets, network)
+    batch.reset(net_seeds)
+    obs = rec.reset(scene, optics, poses, seed=rig_seeds)
+    every = max(1, steps // 50)
+    for t in range(steps):
+        motors, outputs = batch.step(obs.touch, obs.eyes)
+        rec.note_activity(outputs)
+        obs = rec.step(motors)
+        if progress is not None and (t + 1) % every == 0:
+            progress((t + 1) / steps)
+    eps = rec.episodes()
+    all_poses = np.stack([e.poses for e in eps])
+    _, _, mask = stack_optics(optics, n)
+    all_eyes = np.stack([e.eyes for e in eps]) if mask.shape[1] else np.zeros((n, steps + 1, 0))
+    fn = score_fn or FITNESS[fitness]
+    scores = np.asarray(fn(all_poses, all_eyes, scene.arena.inscribed(), mask=mask), dtype=float)
+    if link_cost:
+        scores = scores - link_cost * np.array([net.links for net in nets])
+    if record:
+        for e, sc in zip(eps, scores):
+            e.meta.trial_score = float(sc)
+    return BatchResult(scores, eps if record else None)
+
+
+def genotype_summary(g: Genotype, network: NetworkParams) -> dict:
+    """α, β and network size of a genotype, for the per-generation line and CSVs."""
+    net, optics = g.decode(network)
+    return {
+        "acceptance": optics.acceptance if optics.count else 0.0,
+        "eccentricity": optics.eccentricity,
+        "hidden": int(net.n_hidden),
+        "links": int(net.links),
+    }

@@ -1,0 +1,209 @@
+"""The generation loop: evaluate, record, report, breed, checkpoint — and resume.
+
+``ask``/``tell`` in spirit (evosax, pycma): the loop owns the bookkeeping (best so far,
+generation count, NaN as worst, files), the operators are the small pure functions of
+``evolution.saga`` and ``evolution.breeding``. One generation:
+
+1. draw an episode seed for every (individual, trial) from the run's RNG;
+2. evaluate every episode (one batch, or shares across workers) and score each
+   individual by its worst trial;
+3. write the generation's episodes (``episodes/gen-NNNN.mcap``), its rows of
+   ``fitness.csv`` and ``population.csv``, and ``best.json`` when the best improves;
+4. breed the next population and write the checkpoint atomically.
+
+A stop at any point keeps the checkpoint of the last whole generation; resuming
+restores the population and the RNG state, so the run continues exactly as an
+uninterrupted one with the same seed would.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from controller import NetworkParams
+from evolution.breeding import next_generation
+from evolution.config import ConfigError, Experiment, dump_toml, experiment_from_dict
+from evolution.episode import genotype_summary
+from evolution.executors import Job
+from evolution.fitness import worst_of_trials
+from evolution.genotype import genotype_from_json, random_genotype
+from evolution.rundir import RunDir, RunError, atomic_write
+from rig.interface import RobotParams
+from rig.record import GenerationWriter
+from rig.scene import Scene
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class GenerationReport:
+    generation: int
+    best: float
+    median: float
+    worst: float
+    mean: float
+    best_individual: int
+    summary: dict            # α, β, hidden units, links of the generation's best
+    wall_time: float
+    episodes_file: str | None
+    best_episode: object | None = None   # the best individual's worst trial, if recorded
+
+
+def _rng_state(rng: np.random.Generator) -> dict:
+    return rng.bit_generator.state
+
+
+def _restore_rng(state: dict) -> np.random.Generator:
+    bg = np.random.PCG64()
+    bg.state = state
+    return np.random.Generator(bg)
+
+
+class Evolution:
+    """A run of the SAGA generation loop in a run directory."""
+
+    def __init__(self, exp: Experiment, run: RunDir, scene: Scene, *, robot: RobotParams | None = None,
+                 network: NetworkParams | None = None, backend_options: dict | None = None):
+        self.exp = exp
+        self.run = run
+        self.scene = scene
+        self.robot = robot or RobotParams()
+        self.network = network or NetworkParams()
+        self.backend_options = backend_options or {}
+        self.generation = 0
+        self.population: list = []
+        self.rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(exp.seed)))
+        self.best: dict | None = None
+
+    # ---------------------------------------------------------------- start / resume
+
+    def config_tables(self) -> dict:
+        return {
+            "experiment": self.exp.to_dict(),
+            "robot": dict(self.robot.__dict__),
+            "network": dict(self.network.__dict__),
+        }
+
+    def start(self) -> None:
+        self.run.create()
+        atomic_write(self.run.config, dump_toml(self.config_tables(), "toytown run: the resolved experiment"))
+        self.population = [random_genotype(self.rng, blind=self.exp.blind, genes=self.exp.initial_genes)
+                           for _ in range(self.exp.population)]
+        self._checkpoint()
+
+    @classmethod
+    def resume(cls, run: RunDir, scene: Scene, requested: Experiment | None = None, *, allow_changes: bool = False,
+               **kw) -> "Evolution":
+        """Reopen a run at its last checkpoint; a changed config is refused unless allowed.
+
+        ``generations`` may always grow (continuing a run for longer is the point).
+        """
+        state = run.read_checkpoint()
+        stored = experiment_from_dict(state["experiment"], str(run.checkpoint))
+        exp = stored
+        if requested is not None:
+            diff = {k: (v, getattr(requested, k)) for k, v in stored.to_dict().items()
+                    if k != "generations" and getattr(requested, k) != v}
+            if diff and not allow_changes:
+                what = ", ".join(f"{k} {a!r} -> {b!r}" for k, (a, b) in diff.items())
+                raise ConfigError(f"{run.root}: resuming with a changed config ({what}); "
+                                  "pass --allow-config-change to accept it")
+            exp = requested
+        ev = cls(exp, run, scene, **kw)
+        ev.generation = int(state["generation"])
+        ev.population = [genotype_from_json(g, f"{run.checkpoint} population[{i}]") for i, g in enumerate(state["population"])]
+        if len(ev.population) != exp.population:
+            raise RunError(f"{run.root}: checkpoint holds {len(ev.population)} individuals, config says {exp.population}")
+        ev.rng = _restore_rng(state["rng"])
+        ev.best = state.get("best")
+        run.truncate_from(ev.generation)
+        if ev.exp != stored:
+            atomic_write(run.config, dump_toml(ev.config_tables(), "toytown run: the resolved experiment"))
+        return ev
+
+    def _checkpoint(self) -> None:
+        self.run.write_checkpoint({
+            "generation": self.generation,
+            "experiment": self.exp.to_dict(),
+            "population": [g.to_json() for g in self.population],
+            "rng": _rng_state(self.rng),
+            "best": self.best,
+        })
+
+    # ---------------------------------------------------------------- one generation
+
+    @property
+    def done(self) -> bool:
+        return self.generation >= self.exp.generations
+
+    def make_job(self, seeds: np.ndarray) -> Job:
+        specs = tuple((i, t, int(seeds[i, t])) for i in range(self.exp.population) for t in range(self.exp.trials))
+        return Job(
+            genotypes=tuple(g.to_json() for g in self.population), specs=specs, scene=self.scene.to_dict(),
+            steps=self.exp.steps, fitness=self.exp.fitness, generation=self.generation,
+            record=self.exp.record != "none", link_cost=self.exp.link_cost,
+            robot=dict(self.robot.__dict__), network=dict(self.network.__dict__),
+            backend_options=self.backend_options,
+        )
+
+    def step(self, executor, progress: Callable[[float], None] | None = None) -> GenerationReport:
+        """Evaluate, record and breed one generation; returns its report."""
+        t0 = time.perf_counter()
+        g = self.generation
+        seeds = self.rng.integers(0, 2**63 - 1, size=(self.exp.population, self.exp.trials), dtype=np.int64)
+        scores, episodes = executor.evaluate(self.make_job(seeds), progress)
+        trial_scores = scores.reshape(self.exp.population, self.exp.trials)
+        fitness = worst_of_trials(trial_scores)
+        best_i = int(np.argmax(fitness))
+        best_episode = None
+        path = None
+        if episodes is not None:
+            for e in episodes:
+                e.meta.fitness = float(fitness[e.meta.individual])
+            worst_trial = int(np.argmin(trial_scores[best_i]))
+            best_episode = next(e for e in episodes if e.meta.individual == best_i and e.meta.trial == worst_trial)
+            keep = episodes if self.exp.record == "all" else [e for e in episodes if e.meta.individual == best_i]
+            path = self.run.episode_file(g)
+            with GenerationWriter(path, g, run_info={"seed": self.exp.seed, "fitness": self.exp.fitness}) as w:
+                for e in keep:
+                    w.write(e)
+        summaries = [genotype_summary(x, self.network) for x in self.population]
+        self.run.append_rows(self.run.population_csv, (
+            [g, i, f"{fitness[i]:.6g}", f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"]]
+            for i, s in enumerate(summaries)))
+        finite = np.where(np.isfinite(fitness), fitness, np.nan)
+        report = GenerationReport(
+            generation=g, best=float(fitness[best_i]), median=float(np.nanmedian(finite)),
+            worst=float(np.nanmin(finite)), mean=float(np.nanmean(finite)), best_individual=best_i,
+            summary=summaries[best_i], wall_time=0.0, episodes_file=str(path) if path else None,
+            best_episode=best_episode,
+        )
+        if self.best is None or report.best > self.best["fitness"]:
+            self.best = {"fitness": report.best, "generation": g, "individual": best_i,
+                         "genotype": self.population[best_i].to_json()}
+            atomic_write(self.run.best, self.population[best_i].to_json() + "\n")
+        self.population = next_generation(
+            self.population, fitness, self.rng, crossover=self.exp.crossover, mutation=self.exp.mutation,
+            pressure=self.exp.selection_pressure, elitism=self.exp.elitism)
+        self.generation = g + 1
+        report.wall_time = time.perf_counter() - t0
+        s = report.summary
+        self.run.append_rows(self.run.fitness_csv, [[
+            g, f"{report.best:.6g}", f"{report.median:.6g}", f"{report.worst:.6g}", f"{report.mean:.6g}", best_i,
+            f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"], f"{report.wall_time:.3f}"]])
+        self._checkpoint()
+        return report
+
+    def run_all(self, executor, on_generation: Callable[[GenerationReport], None] | None = None) -> list[GenerationReport]:
+        reports = []
+        while not self.done:
+            r = self.step(executor)
+            reports.append(r)
+            if on_generation:
+                on_generation(r)
+        return reports

@@ -1,0 +1,157 @@
+"""``rig evolve``: the project's main job (SAGA on the sim or the gantry)."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import sys
+from pathlib import Path
+
+import click
+
+OPTION_FIELDS = ("backend", "fitness", "blind", "population", "generations", "trials", "steps", "seed", "record",
+                 "elitism", "scene", "task", "link_cost")
+
+
+def default_run_dir(fitness: str, blind: bool) -> Path:
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    base = Path("runs") / f"{stamp}-{fitness}-{'blind' if blind else 'sighted'}"
+    p, n = base, 1
+    while p.exists():
+        n += 1
+        p = base.with_name(f"{base.name}-{n}")
+    return p
+
+
+@click.command("evolve")
+@click.option("--backend", type=click.Choice(["sim", "gantry"]), default=None, help="Where robots are evaluated [sim].")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="An experiment TOML ([experiment] table); flags override it.")
+@click.option("--fitness", type=click.Choice(["e1", "e2", "e3"]), default=None, help="Evaluation function [e3].")
+@click.option("--blind/--sighted", default=None, help="Evolve robots without photoreceptors [sighted].")
+@click.option("--population", type=click.IntRange(min=2), default=None, help="Individuals per generation [40].")
+@click.option("--generations", type=click.IntRange(min=1), default=None, help="Generations to run [30].")
+@click.option("--trials", type=click.IntRange(min=1), default=None, help="Trials per individual, scored by the worst [4].")
+@click.option("--steps", type=click.IntRange(min=1), default=None, help="Time steps per trial [300 = 30 s].")
+@click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed of the whole run [1].")
+@click.option("--elitism", type=click.IntRange(min=0), default=None, help="Best individuals kept unchanged [0, not in the paper].")
+@click.option("--scene", default=None, help="Scene name or TOML file [cylinder].")
+@click.option("--task", default=None, help="A task of `rig tasks` (sets scene, starts and fitness).")
+@click.option("--link-cost", type=click.FloatRange(min=0), default=None, help="Fitness cost per network link [0].")
+@click.option("--record", type=click.Choice(["all", "best", "none"]), default=None, help="Episodes written to MCAP [all].")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None, help="New run directory.")
+@click.option("--resume", type=click.Path(file_okay=False, path_type=Path), default=None, help="Continue this run.")
+@click.option("--allow-config-change", is_flag=True, help="With --resume: accept flags that differ from the run's config.")
+@click.option("--executor", type=click.Choice(["local", "process", "ray"]), default="local", show_default=True,
+              help="In-process batch, a process pool on this machine, or Ray.")
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="Workers for process/ray [all cores].")
+@click.option("--ray-address", default=None, help="Ray cluster address (default: start a local Ray).")
+@click.option("--rerun", "rerun_mode", type=click.Choice(["spawn", "serve"]), default=None, is_flag=False,
+              flag_value="spawn", help="Stream each generation's best episode to the Rerun viewer.")
+@click.option("--port", default=None, help="Gantry: GRBL serial port or pyserial URL (mockgrbl://NAME for the mock).")
+@click.option("--camera", default=None, help="Gantry: camera index, file, URL, or sim://NAME.")
+@click.option("--calibration", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Gantry: calibration TOML from `rig calibrate`.")
+@click.option("--touch-port", default=None, help="Gantry: touch board serial port (default: virtual touch).")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+def command(config_file, resume, out, allow_config_change, executor, workers, ray_address, rerun_mode, port, camera,
+            calibration, touch_port, quiet, **flags):
+    """Evolve networks and eyes with SAGA (the paper's E3 sighted experiment by default)."""
+    from evolution.config import Experiment, load_experiment
+    from evolution.executors import make_executor
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from rig.scene import load_scene
+
+    flags = {k: v for k, v in flags.items() if v is not None}
+    if resume is not None and out is not None:
+        raise click.UsageError("give either --out (a new run) or --resume (an existing run), not both")
+    if resume is not None:
+        run = RunDir(resume)
+        state = run.read_checkpoint()
+        from evolution.config import experiment_from_dict
+        stored = experiment_from_dict(state["experiment"], str(run.checkpoint))
+        base = load_experiment(config_file) if config_file else stored
+        requested = base.replace(**flags) if flags or config_file else None
+        exp = requested or stored
+    else:
+        base = load_experiment(config_file) if config_file else Experiment()
+        exp = base.replace(**flags)
+        run = RunDir(out or default_run_dir(exp.fitness, exp.blind))
+
+    scene, task_opts = _scene_for(exp, load_scene)
+    rig = None
+    if exp.backend == "gantry":
+        rig = _open_gantry(port, camera, calibration, touch_port, scene, exp.seed)
+    try:
+        ex = make_executor(executor, workers=workers, address=ray_address, rig=rig)
+        if resume is not None:
+            ev = Evolution.resume(run, scene, exp if requested is not None else None,
+                                  allow_changes=allow_config_change, backend_options=task_opts)
+            click.echo(f"resuming {run.root} at generation {ev.generation} of {ev.exp.generations}")
+        else:
+            ev = Evolution(exp, run, scene, backend_options=task_opts)
+            ev.start()
+            click.echo(f"run {run.root}: {exp.fitness.upper()} {'blind' if exp.blind else 'sighted'}, "
+                       f"population {exp.population}, {exp.trials} trials x {exp.steps} steps, "
+                       f"{exp.generations} generations, seed {exp.seed}, backend {exp.backend}, executor {ex.name}")
+        streamer = _streamer(rerun_mode)
+        try:
+            while not ev.done:
+                rep = _one_generation(ev, ex, quiet)
+                s = rep.summary
+                click.echo(f"gen {rep.generation:4d}  best {rep.best:9.4g}  median {rep.median:9.4g}  "
+                           f"worst {rep.worst:9.4g}  | best: alpha {s['acceptance']:.3f} beta {s['eccentricity']:.3f} "
+                           f"hidden {s['hidden']} links {s['links']}  ({rep.wall_time:.2f} s)")
+                if streamer is not None and rep.best_episode is not None:
+                    streamer.log_best(rep.best_episode, rep.generation)
+        except KeyboardInterrupt:
+            click.echo(f"\ninterrupted: generation {ev.generation} was not finished; the checkpoint of the last whole "
+                       f"generation is kept. Continue with: rig evolve --resume {run.root}", err=True)
+            sys.exit(130)
+        finally:
+            ex.close()
+    finally:
+        if rig is not None:
+            rig.close()
+    click.echo(f"done: {ev.generation} generations in {run.root}  (fitness.csv, best.json, episodes/; "
+               f"`rig plot {run.root}` draws the figures, `rig replay {run.root}/episodes/gen-{ev.generation - 1:04d}.mcap --best` replays)")
+
+
+def _one_generation(ev, ex, quiet):
+    if quiet:
+        return ev.step(ex)
+    with click.progressbar(length=1000, label=f"gen {ev.generation:4d}", file=sys.stderr, width=30) as bar:
+        state = {"n": 0}
+
+        def progress(frac: float) -> None:
+            n = int(frac * 1000)
+            if n > state["n"]:
+                bar.update(n - state["n"])
+                state["n"] = n
+
+        return ev.step(ex, progress)
+
+
+def _scene_for(exp, load_scene):
+    """The scene (and backend options) of the experiment: a task's, or a scene file's."""
+    if exp.task:
+        from evolution.tasks import get_task  # the curriculum issue
+        task = get_task(exp.task)
+        return task.scene, task.backend_options
+    return load_scene(exp.scene), {}
+
+
+def _open_gantry(port, camera, calibration, touch_port, scene, seed):
+    if not port or not camera:
+        raise click.UsageError("--backend gantry needs --port (GRBL serial port or mockgrbl://NAME) and --camera")
+    from rig.gantry import open_gantry_rig
+    if port.startswith("mockgrbl://") or str(camera).startswith("sim://"):
+        import sim.gantry  # noqa: F401  registers mockgrbl:// and sim:// (the simulated gantry)
+    return open_gantry_rig(port, camera, calibration, scene, touch_port=touch_port, seed=seed)
+
+
+def _streamer(mode):
+    if mode is None:
+        return None
+    from rig.record import LiveStreamer
+    return LiveStreamer(spawn=mode == "spawn", serve=mode == "serve")
