@@ -253,11 +253,16 @@ class RigError(ToytownError, RuntimeError):
 
 @runtime_checkable
 class Rig(Protocol):
-    """A world of ``robots`` robots, simulated or real (DESIGN.md)."""
+    """A world of ``robots`` robots, simulated or real (DESIGN.md).
+
+    ``reset(seed=...)`` takes one int or one seed per robot (see ``robot_keys``): a
+    backend draws each robot's noise from that robot's own stream, so an episode's
+    outcome does not depend on the other episodes in its batch.
+    """
 
     robots: int
 
-    def reset(self, scene, optics, poses: np.ndarray, *, seed: int | None = None) -> Observation: ...
+    def reset(self, scene, optics, poses: np.ndarray, *, seed=None) -> Observation: ...
 
     def step(self, motors: np.ndarray) -> Observation: ...
 
@@ -285,3 +290,62 @@ def as_motor_array(motors: np.ndarray, robots: int) -> np.ndarray:
     if m.shape != (robots, 2):
         raise ValueError(f"motors must have shape ({robots}, 2), got {m.shape}")
     return np.clip(np.nan_to_num(m, nan=0.0), -1.0, 1.0)
+
+
+# ---------------------------------------------------------------------------- noise streams
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+
+
+def splitmix64(x: np.ndarray) -> np.ndarray:
+    """The splitmix64 finaliser on uint64 arrays (wrapping arithmetic)."""
+    z = np.asarray(x, dtype=np.uint64) + _GOLDEN
+    z = (z ^ (z >> np.uint64(30))) * _M1
+    z = (z ^ (z >> np.uint64(27))) * _M2
+    return z ^ (z >> np.uint64(31))
+
+
+def stream_uniforms(keys: np.ndarray, counter: int, count: int) -> np.ndarray:
+    """Uniforms in [0, 1) from per-robot counter-based streams: (len(keys), count).
+
+    Robot i's numbers depend only on its key and the counter, never on which other
+    robots share the batch — so an episode's noise is the same whether it runs alone,
+    in a batch of 160, or on another machine. Draw j of call c is
+    splitmix64(key + (c·count + j)·φ), φ the 64-bit golden ratio; the numba kernels
+    of the controller use the same formula.
+    """
+    keys = np.asarray(keys, dtype=np.uint64).reshape(-1, 1)
+    idx = np.uint64(counter) * np.uint64(count) + np.arange(count, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        h = splitmix64(keys + idx * _GOLDEN)
+    return (h >> np.uint64(11)).astype(np.float64) * (1.0 / 9007199254740992.0)
+
+
+def stream_normals(keys: np.ndarray, counter: int, count: int) -> np.ndarray:
+    """Standard normals from the per-robot streams (Box–Muller on ``stream_uniforms``)."""
+    pairs = (count + 1) // 2
+    u = stream_uniforms(keys, counter, 2 * pairs)
+    r = np.sqrt(-2.0 * np.log1p(-u[:, 0::2]))
+    a = 2.0 * np.pi * u[:, 1::2]
+    z = np.empty((u.shape[0], 2 * pairs))
+    z[:, 0::2] = r * np.cos(a)
+    z[:, 1::2] = r * np.sin(a)
+    return z[:, :count]
+
+
+def robot_keys(seed: "int | Sequence[int] | np.ndarray | None", robots: int) -> np.ndarray:
+    """Per-robot stream keys from a reset seed: one int (robot i gets stream i of it),
+    or one seed per robot (what the evolution loop passes, so episodes are independent
+    of batching). ``None`` draws fresh entropy."""
+    if seed is None:
+        seed = int(np.random.SeedSequence().generate_state(1, np.uint64)[0])
+    if np.ndim(seed) == 0:
+        base = np.random.SeedSequence(int(seed)).generate_state(1, np.uint64)[0]
+        with np.errstate(over="ignore"):
+            return splitmix64(np.uint64(base) + np.arange(robots, dtype=np.uint64) * _GOLDEN)
+    s = np.asarray(seed).astype(np.uint64).reshape(-1)
+    if s.shape[0] != robots:
+        raise ValueError(f"got {s.shape[0]} seeds for {robots} robots")
+    return splitmix64(s)
