@@ -59,8 +59,8 @@ def evaluate_job(job: Job, rig=None, progress=None):
     specs = [EpisodeSpec(*s) for s in job.specs]
     own = rig is None
     if own:
-        from sim import SimRig
-        rig = SimRig(len(specs), robot=robot, **job.backend_options)
+        from sim import SimParams, SimRig
+        rig = SimRig(len(specs), SimParams(robot=robot), **job.backend_options)
     try:
         res = run_batch(rig, scene, genotypes, specs, steps=job.steps, fitness=job.fitness, robot=robot,
                         network=network, generation=job.generation, record=job.record, link_cost=job.link_cost,
