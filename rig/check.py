@@ -125,7 +125,10 @@ def check_rig(rig: Rig, scene: Scene | None = None, steps: int = 20, seed: int =
         done.append("mixed optics")
 
     rig.close()
-    rig.close()
+    try:
+        rig.close()
+    except Exception as e:  # noqa: BLE001 - any failure of a second close breaks the contract
+        raise RigCheckError(f"check_rig: close idempotent: a second close raised {type(e).__name__}: {e}") from e
     done.append("close idempotent")
     try:
         rig.step(np.zeros((n, 2)))
