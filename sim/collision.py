@@ -1,26 +1,31 @@
 """Collisions of the cylindrical robot with the room's walls (paper §3.2.2), batched over robots.
 
 After the drive proposes a pose, a robot whose body (a circle of ``radius``) would
-cross a wall has collided with it. Its response depends on two numbers taken at the
-wall's outward normal n: the speed of its centre into the wall, v_n (the proposed
-displacement · n over the control period), and the incidence angle φ between its
-long axis (the end facing the wall) and n (0 = square on, π/2 = parallel):
+cross a wall has struck it. What happens depends on how the wheels were driving it,
+judged at the wall's outward normal n. Its *leading end* is the front when the wheels
+drive forward and the back when they drive backward; the *incidence* φ is the angle
+between the leading end's direction and n (0 = square on, π/2 = parallel), and the
+*speed into the wall* is |forward speed|·cos φ.
 
-- fast and near-normal (v_n ≥ ``fast_speed`` and φ ≤ ``reflect_angle``): a noisy
-  reflection. The overshoot into the wall is undone and ``restitution`` of it is
-  bounced back, and the heading is reflected about the normal (axis at n + δ turns to
-  n − δ, a rotation of −2δ set by the original direction of motion) plus
-  ``reflect_noise``·N(0, 1);
-- otherwise, φ ≤ ``normal_angle``: the overshoot is removed (the robot slides along
-  the wall by the tangential part of its motion) and it rotates toward the normal;
-- otherwise (φ > ``normal_angle``): the same slide, and it skids round toward
-  parallel to the wall.
+- Leading end driven into the wall (cos φ > 0), fast and near-normal (speed into the
+  wall ≥ ``fast_speed``, φ ≤ ``reflect_angle``): a noisy reflection. The overshoot
+  into the wall is undone and ``restitution`` of it bounced back, and the heading is
+  reflected about the normal (an axis at n + δ turns to n − δ: a rotation of −2δ set
+  by the original direction of motion) plus ``reflect_noise``·N(0, 1).
+- Leading end driven into the wall, otherwise, φ ≤ ``normal_angle``: the overshoot
+  is removed (the robot slides along the wall by the tangential part of its motion)
+  and it rotates toward the normal.
+- Leading end driven into the wall, φ > ``normal_angle``: the same slide, and it skids
+  round toward parallel to the wall.
+- Otherwise (the body swung into the wall while turning on the spot, or its tail
+  touched it while driving off): the wall only blocks, the overshoot is removed and
+  the heading the wheels gave is kept, so a robot against a wall can always turn away.
 
-Rotations of the last two cases are bounded by ``turn_rate × control_period`` per
-step (they are about the body's centre, which never moves the body into the wall).
-Finally every body is projected inside the room, so no robot ends a step in a wall.
-A rectangle's four walls are treated alike; in a corner the deeper wall sets the
-response and the projection clears the other.
+The rotations of the rotate and skid cases are bounded by ``turn_rate ×
+control_period`` per step and are about the body's centre (which never moves the body
+into the wall). Finally every body is projected inside the room, so no robot ends a
+step in a wall. A rectangle's four walls are treated alike; in a corner the deeper
+wall sets the response and the projection clears the other.
 """
 
 from __future__ import annotations
@@ -33,7 +38,7 @@ import numpy as np
 from rig.scene import Arena
 from sim.physics import SimParams, wrap
 
-NONE, REFLECT, TO_NORMAL, SKID = 0, 1, 2, 3
+NONE, REFLECT, TO_NORMAL, SKID, BLOCK = 0, 1, 2, 3, 4
 """Collision kinds reported per robot and step."""
 
 
@@ -79,7 +84,7 @@ def project_inside(arena: Arena, poses: np.ndarray, radius: float) -> None:
 class Impact:
     """What happened at the walls in one step, per robot (arrays of shape (n,))."""
 
-    kind: np.ndarray        # NONE, REFLECT, TO_NORMAL or SKID
+    kind: np.ndarray        # NONE, REFLECT, TO_NORMAL, SKID or BLOCK
     normal: np.ndarray      # angle of the wall's outward normal at the impact (rad)
     heading: np.ndarray     # the heading the robot had when it struck
     speed: np.ndarray       # its centre's speed into the wall (m/s)
@@ -91,19 +96,19 @@ class Impact:
 
 def collide(
     arena: Arena,
-    before: np.ndarray,
     after: np.ndarray,
+    forward: np.ndarray,
     params: SimParams,
     reflect_noise: np.ndarray | None = None,
 ) -> tuple[np.ndarray, Impact]:
-    """Resolve wall collisions of the proposed poses ``after`` (from ``before``).
+    """Resolve wall collisions of the proposed poses ``after`` (n, 3) of robots whose
+    wheels drove at ``forward`` (n,) m/s (``sim.physics.drive`` gives both).
 
     Returns the final poses (n, 3), every body inside the room, and the ``Impact``.
     ``reflect_noise`` (n,) standard normal draws scale ``params.reflect_noise``; None
     makes reflections exact.
     """
     r = params.robot.radius
-    dt = params.robot.control_period
     out = np.array(after, dtype=float, copy=True)
     x, y, th = out[:, 0], out[:, 1], out[:, 2]
     n = out.shape[0]
@@ -112,18 +117,22 @@ def collide(
     j = np.argmax(pen_all, axis=0)
     idx = np.arange(n)
     pen = pen_all[j, idx]
+    hit = pen > 0
+    if not hit.any():
+        zero = np.zeros(n)
+        return out, Impact(np.zeros(n, dtype=np.int8), zero, th.copy(), zero)
     nx = nx_all[j, idx]
     ny = ny_all[j, idx]
-    hit = pen > 0
-    speed = ((x - before[:, 0]) * nx + (y - before[:, 1]) * ny) / dt
     normal = np.arctan2(ny, nx)
-    delta = wrap(th - normal)                                   # axis off the normal, (-π, π]
-    delta = np.where(np.abs(delta) > math.pi / 2, wrap(delta - math.pi), delta)  # end facing the wall
+    lead = np.where(forward < 0, th + math.pi, th)              # the end the wheels drive ahead
+    delta = wrap(lead - normal)                                 # leading end off the normal
     phi = np.abs(delta)
-    reflect = hit & (speed >= params.fast_speed) & (phi <= params.reflect_angle)
-    to_normal = hit & ~reflect & (phi <= params.normal_angle)
-    skid = hit & ~reflect & ~to_normal
-    kind = np.where(reflect, REFLECT, np.where(to_normal, TO_NORMAL, np.where(skid, SKID, NONE))).astype(np.int8)
+    speed = np.abs(forward) * np.cos(phi)                       # into the wall, m/s
+    driven = hit & (forward != 0) & (phi < math.pi / 2)
+    reflect = driven & (speed >= params.fast_speed) & (phi <= params.reflect_angle)
+    to_normal = driven & ~reflect & (phi <= params.normal_angle)
+    skid = driven & ~reflect & ~to_normal
+    kind = np.select([reflect, to_normal, skid, hit], [REFLECT, TO_NORMAL, SKID, BLOCK], NONE).astype(np.int8)
 
     push = np.where(hit, pen * (1.0 + params.restitution * reflect), 0.0)
     x -= push * nx
@@ -138,4 +147,4 @@ def collide(
     impact_heading = th.copy()
     out[:, 2] = wrap(th + turn)
     project_inside(arena, out, r)
-    return out, Impact(kind, normal, impact_heading, speed)
+    return out, Impact(kind, normal, impact_heading, np.where(driven, speed, 0.0))

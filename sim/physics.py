@@ -27,11 +27,11 @@ from rig.interface import RobotParams, wheel_kinematics
 class SimParams:
     """Every constant of the simulated robot: its body (``robot``) and its collisions.
 
-    A collision is *fast* when the centre's speed into the wall (from the motion the
-    wheels asked for) is at least ``fast_speed``; 0.15 m/s lies between half speed
-    (0.10) and full speed (0.20), so a full-speed drive at a wall is fast and a
-    half-speed one slow. The incidence angle is the angle between the robot's long
-    axis (the end facing the wall) and the wall's normal.
+    A collision is *fast* when the speed into the wall, |forward speed|·cos(incidence),
+    is at least ``fast_speed``; 0.15 m/s lies between half speed (0.10) and full speed
+    (0.20), so a full-speed drive square at a wall is fast and a half-speed one slow.
+    The incidence is the angle between the leading end (front driving forward, back
+    driving backward) and the wall's outward normal. ``sim.collision`` has the model.
     """
 
     robot: RobotParams = field(default_factory=RobotParams)
@@ -72,8 +72,9 @@ def drive(
     params: RobotParams,
     wheel_noise: np.ndarray | None = None,
     heading_noise: np.ndarray | None = None,
-) -> np.ndarray:
-    """The poses after one control period at wheel ``rates`` (n, 2), ignoring walls.
+) -> tuple[np.ndarray, np.ndarray]:
+    """The poses after one control period at wheel ``rates`` (n, 2), ignoring walls, and
+    the forward speeds (n,) m/s the wheels drove at (their mean; negative = backward).
 
     ``wheel_noise`` (n, 2) and ``heading_noise`` (n,) are standard normal draws (or
     None for a noiseless drive); they are scaled here by ``params.wheel_noise`` and
@@ -86,4 +87,4 @@ def drive(
     if heading_noise is not None:
         moving = (rates[:, 0] != 0) | (rates[:, 1] != 0)
         out[:, 2] = wrap(out[:, 2] + params.heading_noise * heading_noise * moving)
-    return out
+    return out, 0.5 * (speeds[:, 0] + speeds[:, 1])

@@ -32,7 +32,7 @@ class SimRig(RigBase):
     receptors) and the receptors' quantisation, for tests. After a step, ``rates``
     (robots, 2) holds the wheel rates applied, ``contact`` (robots,) whether each body
     struck or touched a wall, and ``collision`` (robots,) the kind of strike
-    (``sim.collision.NONE``/``REFLECT``/``TO_NORMAL``/``SKID``).
+    (``sim.collision.NONE``/``REFLECT``/``TO_NORMAL``/``SKID``/``BLOCK``).
     """
 
     def __init__(self, robots: int, params: SimParams | None = None, *, noise: bool = True) -> None:
@@ -109,8 +109,8 @@ class SimRig(RigBase):
         else:
             wheel = heading = bounce = None
         before = self._poses
-        proposed = drive(before, rates, self.params.robot, wheel, heading)
-        poses, impact = collide(self._scene.arena, before, proposed, self.params, bounce)
+        proposed, forward = drive(before, rates, self.params.robot, wheel, heading)
+        poses, impact = collide(self._scene.arena, proposed, forward, self.params, bounce)
         touch = touch_sensors(self._scene.arena, poses, self.params, impact)
         self._poses = poses
         self._steps += 1

@@ -10,7 +10,7 @@ import pytest
 from rig.interface import Optics
 from rig.scene import Arena, Scene, cylinder
 from sim import SimParams, SimRig
-from sim.collision import NONE, REFLECT, SKID, TO_NORMAL, body_clearance, collide
+from sim.collision import BLOCK, NONE, REFLECT, SKID, TO_NORMAL, body_clearance, collide
 from sim.physics import wrap
 
 SP = SimParams()
@@ -78,9 +78,8 @@ def test_robots_driven_at_the_walls_from_every_direction_never_leave_the_room(sc
 
 
 def test_collide_projects_a_proposal_far_outside_back_onto_the_wall():
-    before = np.array([[0.85, 0.0, 0.0], [0.0, 0.0, 1.0]])
     after = np.array([[1.4, 0.3, 0.0], [0.0, 0.0, 1.0]])
-    out, impact = collide(ROOM.arena, before, after, SP)
+    out, impact = collide(ROOM.arena, after, np.array([0.2, 0.0]), SP)
     assert body_clearance(ROOM.arena, out, R).min() >= -1e-12
     assert impact.hit.tolist() == [True, False]
     np.testing.assert_array_equal(out[1], after[1])
@@ -146,6 +145,24 @@ def test_slow_collision_at_a_rectangle_wall_rotates_to_its_normal():
     track, kinds = drive_at(BOX, [start], [0.5, 0.5], 6)
     assert kinds[0][0] == TO_NORMAL
     assert abs(wrap(track[-1][0, 2])) < 0.02
+
+
+@pytest.mark.parametrize(
+    "facing,motors",
+    [(0.0, [1.0, -1.0]), (0.0, [-1.0, 1.0]), (math.pi / 2, [-1.0, 1.0]), (-math.pi / 2, [1.0, -1.0])],
+)
+def test_a_body_swinging_into_the_wall_while_turning_on_the_spot_turns_as_in_the_open(facing, motors):
+    # body touching the wall (normal at 0.4 rad); turning on the spot swings the centre
+    # (behind the axle) into the wall: the wall pushes it off but never holds back the
+    # rotation the wheels give, so a robot against a wall can always turn away
+    start = near_wall(0.4, 0.0, facing)
+    steps = 6
+    track, kinds = drive_at(ROOM, [start], motors, steps)
+    free, _ = drive_at(ROOM, [(0.0, 0.0, start[2])], motors, steps)
+    np.testing.assert_allclose(wrap(track[-1][0, 2] - free[-1][0, 2]), 0.0, atol=1e-9)
+    assert all(k[0] in (NONE, BLOCK) for k in kinds)
+    assert any(k[0] == BLOCK for k in kinds)
+    assert min(body_clearance(ROOM.arena, p, R)[0] for p in track) >= -1e-9
 
 
 def test_a_robot_clear_of_the_walls_has_no_collision():

@@ -75,7 +75,7 @@ def test_reversed_opposite_wheels_turn_clockwise():
 def test_one_wheel_stopped_pivots_round_the_stopped_wheel():
     # left wheel still, right at full: the robot turns CCW about its left wheel
     start = np.array([[0.0, 0.0, 0.0]])
-    out = drive(start, np.array([[0.0, 1.0]]), P)
+    out, _ = drive(start, np.array([[0.0, 1.0]]), P)
     left_wheel = np.array([P.axle_offset, P.wheel_base / 2])
     c, th = out[0, :2], out[0, 2]
     wheel_after = c + P.axle_offset * np.array([math.cos(th), math.sin(th)]) \
@@ -86,8 +86,9 @@ def test_one_wheel_stopped_pivots_round_the_stopped_wheel():
 def test_a_stopped_robot_does_not_move_even_with_noise():
     rng = np.random.default_rng(0)
     start = np.array([[0.2, 0.3, 1.0], [0.0, 0.0, -2.0]])
-    out = drive(start, np.zeros((2, 2)), P, rng.standard_normal((2, 2)), rng.standard_normal(2))
+    out, forward = drive(start, np.zeros((2, 2)), P, rng.standard_normal((2, 2)), rng.standard_normal(2))
     np.testing.assert_array_equal(out, start)
+    np.testing.assert_array_equal(forward, 0.0)
 
 
 def test_wheel_noise_scales_with_its_parameter():
@@ -98,7 +99,7 @@ def test_wheel_noise_scales_with_its_parameter():
     spread = []
     for noise in (0.02, 0.08):
         p = RobotParams(wheel_noise=noise, heading_noise=0.0)
-        out = drive(start, np.ones((n, 2)), p, wheel, heading)
+        out, _ = drive(start, np.ones((n, 2)), p, wheel, heading)
         spread.append(np.std(out[:, 0]))
     assert spread[1] == pytest.approx(4 * spread[0], rel=0.02)
 
