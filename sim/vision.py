@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from rig.interface import ray_offsets
+from rig.interface import RigError, ray_offsets
 from rig.scene import Arena, Scene
 
 TWO_PI = 2.0 * math.pi
@@ -35,6 +35,7 @@ def cast_rays(scene: Scene, x, y, eye_height: float, azimuth, elevation) -> np.n
     ``elevation``: radians up from horizontal, |elevation| < π/2. The eye must be
     inside the room and below its ceiling.
     """
+    _require_no_objects(scene)
     x, y, az, el = np.broadcast_arrays(
         np.asarray(x, dtype=float), np.asarray(y, dtype=float),
         np.asarray(azimuth, dtype=float), np.asarray(elevation, dtype=float),
@@ -42,6 +43,11 @@ def cast_rays(scene: Scene, x, y, eye_height: float, azimuth, elevation) -> np.n
     s, wall = wall_hits(scene, x, y, np.cos(az), np.sin(az))
     z = eye_height + s * np.tan(el)
     return _shade(scene, z, wall)
+
+
+def _require_no_objects(scene: Scene) -> None:
+    if scene.objects:
+        raise RigError(f"scene {scene.name} has objects; the sim supports objects from the curriculum issue on")
 
 
 def wall_hits(scene: Scene, x, y, ux, uy) -> tuple[np.ndarray, np.ndarray]:
@@ -125,6 +131,7 @@ def receptor_values(
     levels, ``round(v·(levels−1))/(levels−1)``. ``noise_std=0`` and ``levels`` None or 0
     switch noise and quantisation off (``rng`` may then be None).
     """
+    _require_no_objects(scene)
     poses = np.asarray(poses, dtype=float)
     n, k = np.shape(directions)
     if k == 0:
