@@ -1,4 +1,4 @@
-"""Cost of one SimRig step for 1 robot and for 1,000 robots (median of repeats).
+"""Cost of one SimRig step for 1 robot and for 1,000 robots, and 100 between (median of repeats).
 
     /work/venv/bin/python benchmarks/bench_sim_batch.py [--repeats 7] [--steps 200]
 
@@ -47,8 +47,10 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=200)
     args = ap.parse_args()
     one = step_cost(1, args.steps, args.repeats)
+    mid = step_cost(100, args.steps, args.repeats)
     many = step_cost(1000, max(args.steps // 10, 5), args.repeats)
     print(f"1 robot:      {one * 1e6:9.1f} us/step   {one * 1e6:8.2f} us/robot-step")
+    print(f"100 robots:   {mid * 1e6:9.1f} us/step   {mid * 1e4:8.2f} us/robot-step")
     print(f"1000 robots:  {many * 1e6:9.1f} us/step   {many * 1e3:8.2f} us/robot-step")
     print(f"1000 robots cost {many / one:.1f}x one robot (vs 1000x unbatched); "
           f"{one * 1000 / many:.0f}x cheaper per robot; {1000 / many:,.0f} robot-steps/s")

@@ -65,11 +65,14 @@ class SimRig(RigBase):
             raise RigError(f"scene {scene.name}: the eyes ({rp.eye_height} m) must be below the ceiling ({scene.wall_height} m)")
         if scene.arena.inscribed() <= rp.radius:
             raise RigError(f"scene {scene.name}: the arena is too small for a robot of radius {rp.radius} m")
+        per_robot = [optics] * self.robots if isinstance(optics, Optics) else list(optics)
+        if not all(isinstance(o, Optics) for o in per_robot):
+            raise RigError("SimRig.reset: optics must be an Optics or a sequence of one Optics per robot")
         try:
-            self._acc, self._dirs, self._mask = stack_optics(optics, self.robots)
+            self._acc, self._dirs, self._mask = stack_optics(per_robot, self.robots)
         except ValueError as e:
             raise RigError(f"SimRig.reset: {e}") from None
-        self._grid = optics.grid if isinstance(optics, Optics) else (optics[0].grid if len(optics) else 4)
+        self._grid = per_robot[0].grid
         p = np.array(poses, dtype=float, copy=True)
         if p.shape != (self.robots, 3):
             raise RigError(f"SimRig.reset: poses must have shape ({self.robots}, 3), got {p.shape}")
