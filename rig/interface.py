@@ -310,17 +310,35 @@ def splitmix64(x: np.ndarray) -> np.ndarray:
 def stream_uniforms(keys: np.ndarray, counter: int, count: int) -> np.ndarray:
     """Uniforms in [0, 1) from per-robot counter-based streams: (len(keys), count).
 
-    Robot i's numbers depend only on its key and the counter, never on which other
-    robots share the batch — so an episode's noise is the same whether it runs alone,
-    in a batch of 160, or on another machine. Draw j of call c is
-    splitmix64(key + (c·count + j)·φ), φ the 64-bit golden ratio; the numba kernels
-    of the controller use the same formula.
+    Robot i's numbers depend only on its key, the counter and the draw's index, never
+    on which other robots share the batch or how many draws the call makes — so an
+    episode's noise is the same whether it runs alone, in a batch of 160, or on another
+    machine. Draw j of call c is splitmix64(splitmix64(key + c·φ) + (j + 1)·φ), φ the
+    64-bit golden ratio; the numba kernels of the controller use the same formula.
     """
     keys = np.asarray(keys, dtype=np.uint64).reshape(-1, 1)
-    idx = np.uint64(counter) * np.uint64(count) + np.arange(count, dtype=np.uint64)
     with np.errstate(over="ignore"):
-        h = splitmix64(keys + idx * _GOLDEN)
+        call = splitmix64(keys + np.uint64(counter) * _GOLDEN)
+        h = splitmix64(call + np.arange(1, count + 1, dtype=np.uint64) * _GOLDEN)
     return (h >> np.uint64(11)).astype(np.float64) * (1.0 / 9007199254740992.0)
+
+
+class NoiseStreams:
+    """A batch's per-robot noise streams with the ``Generator.standard_normal`` call
+    shape the backends use: each call is one counter step of every robot's stream."""
+
+    def __init__(self, keys: np.ndarray):
+        self.keys = np.asarray(keys, dtype=np.uint64)
+        self.counter = 0
+
+    def standard_normal(self, shape) -> np.ndarray:
+        shape = (shape,) if np.ndim(shape) == 0 else tuple(shape)
+        if shape[0] != len(self.keys):
+            raise ValueError(f"noise for {shape[0]} robots asked of {len(self.keys)} streams")
+        count = int(np.prod(shape[1:], dtype=int))
+        z = stream_normals(self.keys, self.counter, count)
+        self.counter += 1
+        return z.reshape(shape)
 
 
 def stream_normals(keys: np.ndarray, counter: int, count: int) -> np.ndarray:

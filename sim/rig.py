@@ -2,8 +2,10 @@
 
 One step: motor signals → the five wheel rates → a noisy drive (``sim.physics``) →
 wall collisions (``sim.collision``) → touch (``sim.touch``) and eyes (``sim.vision``).
-All randomness comes from one numpy Generator seeded at ``reset``, drawn in a fixed
-order and shape every step, so the same seed and motors give bit-identical runs.
+All randomness comes from per-robot counter-based streams (``rig.interface.NoiseStreams``)
+keyed at ``reset`` by one seed or a seed per robot, drawn in a fixed order every step:
+the same seed and motors give bit-identical runs, and a robot's noise does not depend
+on which other robots share its batch.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import Sequence
 import numpy as np
 
 from rig.interface import (
-    Observation, Optics, RigBase, RigError, as_motor_array, quantise_motors, stack_optics,
+    NoiseStreams, Observation, Optics, RigBase, RigError, as_motor_array, quantise_motors, robot_keys, stack_optics,
 )
 from rig.scene import Scene
 from sim.collision import NONE, body_clearance, collide
@@ -46,14 +48,14 @@ class SimRig(RigBase):
         self.collision = np.zeros(self.robots, dtype=np.int8)
         self._scene: Scene | None = None
         self._poses = np.zeros((self.robots, 3))
-        self._rng: np.random.Generator | None = None
+        self._rng: NoiseStreams | None = None
         self._steps = 0
         self._closed = False
 
     # ------------------------------------------------------------------ the protocol
 
     def reset(
-        self, scene: Scene, optics: Optics | Sequence[Optics], poses: np.ndarray, *, seed: int | None = None
+        self, scene: Scene, optics: Optics | Sequence[Optics], poses: np.ndarray, *, seed=None
     ) -> Observation:
         self._check_open()
         if not isinstance(scene, Scene):
@@ -89,7 +91,10 @@ class SimRig(RigBase):
         p[:, 2] = wrap(p[:, 2])
         self._scene = scene
         self._poses = p
-        self._rng = np.random.default_rng(seed)
+        try:
+            self._rng = NoiseStreams(robot_keys(seed, self.robots))
+        except (TypeError, ValueError) as e:
+            raise RigError(f"SimRig.reset: bad seed: {e}") from None
         self._steps = 0
         self.rates = np.zeros((self.robots, 2))
         self.contact = np.zeros(self.robots, dtype=bool)
