@@ -1,0 +1,111 @@
+"""Genotypes: validation, optics decoding (§3.2.1), JSON round trip and malformed files."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from controller import Network
+from evolution.genotype import (GENOTYPE_FORMAT, Genotype, GenotypeError, decode_optics, genotype_from_json,
+                                genotype_to_json, load_genotype, random_genotype, save_genotype)
+from rig.interface import Optics, ToytownError
+
+NET = "010100001000" * 3
+
+
+def test_optics_fields_decode_to_the_papers_angles():
+    o = decode_optics("0111" + "0011")
+    assert o.acceptance == pytest.approx(8 * math.pi / 16)
+    assert o.directions == pytest.approx((3 * math.pi / 15, -3 * math.pi / 15))
+    assert decode_optics("0000" + "0000").acceptance == pytest.approx(math.pi / 16)
+    assert decode_optics("1111" + "1111").acceptance == pytest.approx(math.pi)
+    assert decode_optics("1111" + "1111").eccentricity == pytest.approx(math.pi)
+
+
+def test_blind_genotypes_decode_to_no_eyes_and_a_network_without_eye_units():
+    for optics in ("", "01010101"):
+        net, o = Genotype(NET, optics, blind=True).decode()
+        assert o == Optics.blind() and o.count == 0
+        assert net.n_inputs == 6
+
+
+def test_decode_gives_the_network_for_the_genotypes_eye_count():
+    net, o = Genotype(NET, "10000111").decode()
+    assert isinstance(net, Network) and net.n_eyes == o.count == 2
+    assert net.n_links == 1
+
+
+@pytest.mark.parametrize("kwargs, problem", [
+    (dict(network=""), "empty"),
+    (dict(network="0120"), "other than 0 and 1"),
+    (dict(network=NET, optics="0101"), "8 bits"),
+    (dict(network=NET, optics="0101010x"), "other than 0 and 1"),
+    (dict(network=NET, optics=""), "8 bits"),
+    (dict(network=NET, optics="01010101", blind="no"), "blind"),
+])
+def test_invalid_genotypes_are_refused(kwargs, problem):
+    with pytest.raises(GenotypeError, match=problem):
+        Genotype(**kwargs)
+
+
+def test_genotype_errors_are_user_errors():
+    assert issubclass(GenotypeError, ToytownError)
+
+
+def test_json_round_trip_keeps_the_genotype_and_carries_a_format_tag(tmp_path):
+    g = random_genotype(np.random.default_rng(1))
+    text = genotype_to_json(g, info={"fitness": 1.5})
+    d = json.loads(text)
+    assert d["format"] == GENOTYPE_FORMAT == "toytown-genotype/1"
+    assert d["info"] == {"fitness": 1.5}
+    assert genotype_from_json(text) == g
+    path = save_genotype(tmp_path / "best.json", g)
+    assert load_genotype(path) == g
+    assert [p.name for p in tmp_path.iterdir()] == ["best.json"]   # no temporary left behind
+
+
+def test_random_genotypes_are_seeded_and_blind_ones_carry_no_optics():
+    a = random_genotype(np.random.default_rng(2), genes=20)
+    assert a == random_genotype(np.random.default_rng(2), genes=20)
+    assert len(a.network) == 240 and len(a.optics) == 8 and not a.blind
+    b = random_genotype(np.random.default_rng(2), blind=True)
+    assert b.blind and b.optics == ""
+
+
+def test_breeding_can_replace_chromosomes_through_dataclasses_replace():
+    g = random_genotype(np.random.default_rng(3))
+    h = dataclasses.replace(g, network=g.network + "1" * 12)
+    assert h.optics == g.optics and len(h.network) == len(g.network) + 12
+
+
+@pytest.mark.parametrize("content, problem", [
+    ("{not json", "not valid JSON"),
+    ("[1, 2]", "JSON object"),
+    ('{"format": "toytown-genotype/9", "network": "01", "optics": "", "blind": true}', "format must be"),
+    ('{"network": "01", "optics": "", "blind": true}', "format must be"),
+    ('{"format": "toytown-genotype/1", "network": "01a1", "optics": "01010101", "blind": false}', "other than 0 and 1"),
+    ('{"format": "toytown-genotype/1", "network": "", "optics": "01010101", "blind": false}', "empty"),
+    ('{"format": "toytown-genotype/1", "network": "0101", "optics": "010", "blind": false}', "8 bits"),
+    ('{"format": "toytown-genotype/1", "network": "0101", "blind": false}', "missing key"),
+    ('{"format": "toytown-genotype/1", "network": "0101", "optics": "", "blind": true, "x": 1}', "unknown key"),
+    ('{"format": "toytown-genotype/1", "network": 101, "optics": "", "blind": true}', "string of 0/1"),
+])
+def test_malformed_files_raise_one_line_naming_the_file_and_problem(tmp_path, content, problem):
+    path = tmp_path / "g.json"
+    path.write_text(content)
+    with pytest.raises(GenotypeError, match=problem) as e:
+        load_genotype(path)
+    message = str(e.value)
+    assert str(path) in message and "\n" not in message
+
+
+def test_missing_and_binary_files_raise_genotype_errors(tmp_path):
+    with pytest.raises(GenotypeError, match="no such genotype file"):
+        load_genotype(tmp_path / "absent.json")
+    (tmp_path / "bin.json").write_bytes(b"\xff\xfe\x00")
+    with pytest.raises(GenotypeError, match="UTF-8"):
+        load_genotype(tmp_path / "bin.json")
