@@ -406,5 +406,5 @@ def salvage(path: Path, out: Path | None = None) -> int:
         w.finish()
     os.replace(tmp, out)
     if result.error:
-        log.warning("%s: cut or damaged (%s); salvaged %d episodes into %s", path, result.error, kept, out)
+        log.info("%s: cut or damaged (%s); salvaged %d episodes into %s", path, result.error, kept, out)
     return kept

@@ -75,3 +75,32 @@ class FakeRig(RigBase):
 
     def close(self) -> None:
         self.closed += 1
+
+
+def make_run(root, name: str = "run-e3", *, blind: bool = False, generations: int = 5, population: int = 4,
+             trials: int = 2, steps: int = 60, record=(0, 4)):
+    """A run directory as the evolution loop leaves it, from synthetic episodes."""
+    from rig.record.mcap_io import GenerationWriter
+
+    run = root / name
+    (run / "episodes").mkdir(parents=True)
+    (run / "config.toml").write_text(
+        f'[experiment]\nfitness = "e3"\nblind = {str(blind).lower()}\nseed = 7\npopulation = {population}\n'
+        f'generations = {generations}\ntrials = {trials}\nsteps = {steps}\ntask = "cylinder"\n')
+    rng = np.random.default_rng(3 if blind else 4)
+    fit = ["generation,best,median,worst,mean,best_individual,best_acceptance,best_eccentricity,best_hidden,best_links,wall_time"]
+    pop = ["generation,individual,fitness,acceptance,eccentricity,hidden,links"]
+    for g in range(generations):
+        f = np.sort(rng.random(population) * (1 + g))[::-1]
+        fit.append(f"{g},{f[0]},{np.median(f)},{f[-1]},{f.mean()},0,1.2,0.4,1,5,0.5")
+        for i in range(population):
+            a, b = (0.0, 0.0) if blind else (rng.integers(0, 16) * np.pi / 16 + np.pi / 16, rng.integers(0, 16) * np.pi / 15)
+            pop.append(f"{g},{i},{f[i]},{a},{b},1,5")
+    (run / "fitness.csv").write_text("\n".join(fit) + "\n")
+    (run / "population.csv").write_text("\n".join(pop) + "\n")
+    (run / "best.json").write_text("{}")
+    for g in record:
+        with GenerationWriter(run / "episodes" / f"gen-{g:04d}.mcap", g) as w:
+            for ep in make_generation(g, population, trials, steps, blind=blind):
+                w.write(ep)
+    return run
