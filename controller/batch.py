@@ -11,7 +11,7 @@ drawn per robot per step) and reads the motor signals off the outputs::
 Units that cannot reach an output (``Network.live_units``) are dropped when the batch
 is built: they cannot change what the robot does, and skipping them is free speed.
 Random numbers per step, in this order: the iteration counts (``draw_iterations``),
-then one 16-bit noise code per live unit per iteration (``draw_noise_codes``); both
+then one noise byte per kept unit per iteration (``draw_noise_codes``); both
 backends consume them identically, so with the same generator they agree bit for bit.
 """
 
@@ -23,7 +23,7 @@ from typing import Sequence
 import numpy as np
 
 from controller.encoding import N_OUTPUTS, N_TOUCH, Network
-from controller.units import (NetworkParams, draw_iterations, draw_noise_codes, iterate_edges, iterate_numpy,
+from controller.units import (CODE_DTYPE, NetworkParams, draw_iterations, draw_noise_codes, iterate_edges, iterate_numpy,
                               noise_table)
 
 log = logging.getLogger(__name__)
@@ -135,7 +135,7 @@ class NetworkBatch:
         if rng is None and (p.iteration_sd > 0 or self._noisy):
             raise ValueError("a noisy network batch needs a numpy Generator (pass rng to reset or step)")
         iters = draw_iterations(rng, self.robots, p)
-        codes = draw_noise_codes(rng, int(iters @ self.n_units)) if self._noisy else np.zeros(1, dtype=np.uint16)
+        codes = draw_noise_codes(rng, int(iters @ self.n_units)) if self._noisy else np.zeros(1, dtype=CODE_DTYPE)
         return iters, codes
 
     def step(self, touch: np.ndarray, eyes: np.ndarray | None = None,
@@ -155,7 +155,7 @@ class NetworkBatch:
         p = self.params
         sensors = np.ascontiguousarray(sensors, dtype=float)
         iters = np.ascontiguousarray(iters, dtype=np.int64)
-        codes = np.ascontiguousarray(codes, dtype=np.uint16)
+        codes = np.ascontiguousarray(codes, dtype=CODE_DTYPE)
         if sensors.ndim != 2 or sensors.shape[0] != self.robots or sensors.shape[1] < N_TOUCH + self.k_max:
             raise ValueError(f"sensors must have shape ({self.robots}, >= {N_TOUCH + self.k_max}), got {sensors.shape}")
         if iters.shape != (self.robots,):

@@ -20,11 +20,13 @@ Exactness: in(b) is summed in one fixed order — the sensor value, then ε (omi
 noise is off), then the sources in increasing unit index — in every path (the numba
 kernel, the numpy path, the scalar reference in the tests), so they agree bit for bit.
 
-Noise is drawn with numpy *outside* the kernels, as 16-bit codes (the raw output of
-the caller's ``numpy.random.Generator``), and both paths turn a code into ε with the
-same table of 65,536 quantiles of the truncated Gaussian (``noise_table``). That makes
-the numba and numpy paths bit-comparable with noise on, and costs ~2 bytes of raw
-random bits per unit-iteration instead of a Gaussian draw (16× cheaper).
+Noise is drawn with numpy *outside* the kernels, as one byte per unit per iteration
+(the raw 64-bit output of the caller's ``numpy.random.Generator``, sliced into bytes),
+and both paths turn a byte into ε with the same table of 256 quantiles of the
+truncated Gaussian (``noise_table``; steps of about 0.01 s.d. near 0). That makes the
+numba and numpy paths bit-comparable with noise on, and costs a fortieth of drawing
+Gaussians with numpy (0.25 ns against 10 ns per value), which would otherwise cost
+more than the whole network update.
 
 Defaults and Figure 9 (§5): the right motor of the evolved network is "jammed on" by
 an output unit linked only to itself: "once internal noise generates an input to the
@@ -47,8 +49,10 @@ from statistics import NormalDist
 import numpy as np
 from numba import njit, uint64
 
-NOISE_LEVELS = 65536
-"""Number of distinct noise values: one per 16-bit code."""
+NOISE_BITS = 8
+CODE_DTYPE = np.uint8
+NOISE_LEVELS = 1 << NOISE_BITS
+"""Number of distinct noise values: one per code."""
 
 
 @dataclass(frozen=True)
@@ -120,7 +124,7 @@ def _quantiles(clip: float) -> np.ndarray:
 
 
 def noise_table(params: NetworkParams) -> np.ndarray:
-    """ε for each 16-bit code: quantiles of N(0, noise²) truncated at ±noise_clip s.d."""
+    """ε for each code: the NOISE_LEVELS quantiles of N(0, noise²) truncated at ±noise_clip s.d."""
     table = _quantiles(float(params.noise_clip)) * params.noise
     table.setflags(write=False)
     return table
@@ -135,9 +139,10 @@ def draw_iterations(rng: np.random.Generator, robots: int, params: NetworkParams
 
 
 def draw_noise_codes(rng: np.random.Generator, count: int) -> np.ndarray:
-    """``count`` uniform 16-bit codes from the generator's raw bits (4 per 64-bit draw)."""
-    words = (count + 3) // 4
-    return rng.bit_generator.random_raw(max(words, 1)).view(np.uint16)[: max(count, 1)]
+    """``count`` uniform noise codes from the generator's raw 64-bit output (sliced into bytes)."""
+    per_word = 64 // NOISE_BITS
+    words = (max(count, 1) + per_word - 1) // per_word
+    return rng.bit_generator.random_raw(words).view(CODE_DTYPE)[: max(count, 1)]
 
 
 # ------------------------------------------------------------------ the numba kernel

@@ -134,7 +134,7 @@ def test_each_robot_runs_its_own_number_of_iterations(backend):
     batch = NetworkBatch([net] * 4, QUIET, backend)
     sensors = np.zeros((4, 6))
     sensors[:, 0] = 1.0
-    _, outputs = batch.advance(sensors, np.array([1, 2, 3, 0]), np.zeros(1, np.uint16))
+    _, outputs = batch.advance(sensors, np.array([1, 2, 3, 0]), np.zeros(1, np.uint8))
     assert outputs[:, 0].tolist() == [0.0, 0.0, 1.0, 0.0]
 
 
@@ -174,7 +174,7 @@ def test_bad_inputs_are_refused_with_clear_errors():
     with pytest.raises(ValueError, match="eyes"):
         batch.step(np.zeros((2, 6)), np.zeros((2, 1)), rng)
     with pytest.raises(ValueError, match="noise codes"):
-        batch.advance(np.zeros((2, 8)), np.array([100, 100]), np.zeros(10, np.uint16))
+        batch.advance(np.zeros((2, 8)), np.array([100, 100]), np.zeros(10, np.uint8))
 
 
 def test_non_finite_sensor_values_never_reach_the_outputs():

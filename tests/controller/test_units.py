@@ -47,10 +47,10 @@ def test_transfer_is_linear_between_the_thresholds_and_clipped_outside():
 
 def test_noise_table_is_a_symmetric_gaussian_truncated_at_three_sd():
     t = noise_table(P)
-    assert t.shape == (65536,)
+    assert t.shape == (256,)
     assert np.array_equal(t, -t[::-1])
     assert np.abs(t).max() <= 3 * P.noise
-    assert np.abs(t).max() > 2.99 * P.noise
+    assert np.abs(t).max() > 2.7 * P.noise
     assert t.std() == pytest.approx(0.986 * P.noise, rel=0.01)   # s.d. of N(0,1) truncated at ±3
     assert np.all(np.diff(t) > 0)
 
@@ -63,11 +63,12 @@ def test_iteration_counts_vary_around_100_within_their_range():
     assert np.all(draw_iterations(np.random.default_rng(1), 5, NetworkParams(iteration_sd=0.0)) == 100)
 
 
-def test_noise_codes_are_uniform_16_bit_and_seeded():
+def test_noise_codes_are_uniform_bytes_and_seeded():
     a = draw_noise_codes(np.random.default_rng(3), 100001)
-    assert a.dtype == np.uint16 and a.size == 100001
+    assert a.dtype == np.uint8 and a.size == 100001
     assert np.array_equal(a, draw_noise_codes(np.random.default_rng(3), 100001))
-    assert abs(a.mean() - 32767.5) < 400
+    assert abs(a.mean() - 127.5) < 1.5
+    assert np.bincount(a, minlength=256).min() > 250
 
 
 def test_a_veto_above_threshold_silences_the_targets_outputs_and_its_motor_signal():
