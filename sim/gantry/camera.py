@@ -99,7 +99,7 @@ class SimCamera:
         self.bench = bench
         self.geometry: MirrorGeometry = bench.config.mirror
         self._rays = self.geometry.pixel_rays()
-        self._rng = np.random.default_rng(seed)
+        self.seed = int(seed)
         self._seq = 0
         if cast_rays is None:
             from sim.vision import cast_rays
@@ -133,7 +133,9 @@ class SimCamera:
         if g.blur_sigma > 0:
             img = cv2.GaussianBlur(img, (0, 0), g.blur_sigma)
         if noise and g.noise_sd > 0:
-            img = img + self._rng.normal(0.0, g.noise_sd, img.shape).astype(np.float32)
+            # the noise is a function of where the carriage stands: the same pose gives the same frame
+            key = [self.seed] + [int(round(float(v) * 1000)) % 2**32 for v in machine_xy[:2]]
+            img = img + np.random.default_rng(key).normal(0.0, g.noise_sd, img.shape).astype(np.float32)
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
     def grab(self) -> tuple[np.ndarray, float, int]:
