@@ -9,7 +9,8 @@ topic               schema                  encoding    per episode
                     (jsonschema)                        network, scene, fitness, log_start_ns
 /episode/series     toytown.EpisodeSeries   protobuf    1: every step's time, pose, eyes, touch,
                                                         motors, outputs (packed float64)
-/episode/poses      foxglove.PosesInFrame   protobuf    1: the whole trajectory (frame "world")
+/episode/poses      foxglove.PosesInFrame   protobuf    1: the whole trajectory (frame "world");
+                                                        ``poses=False`` leaves it out
 /log                foxglove.Log            protobuf    1: a line naming the episode and fitness
 /robot/transform    foxglove.FrameTransform protobuf    opt-in: one per step, world → robot
 (caller's topic)    foxglove.RawImage /     protobuf    ``write_image``: gantry frames, panoramas
@@ -27,7 +28,9 @@ Cost: per-step messages would cost ~3 µs each in the Python MCAP writer (48,000
 generation), so the per-step arrays travel as one ``EpisodeSeries`` per episode and the
 trajectory as one ``PosesInFrame``; per-step ``FrameTransform`` messages are written only when
 asked (``transforms=True``, e.g. for a generation's best episode or ``--record-poses``).
-Chunks are LZ4-compressed (zstd costs ~6x more time for ~15 % less space) and each
+A default generation (160 episodes x 300 steps) takes ~37 ms to write and ~4.5 MB
+(~25 ms and 3.1 MB without the PosesInFrame); see ``benchmarks/bench_record.py``.
+Chunks are LZ4-compressed (zstd costs ~2x the write time for ~20 % less space) and each
 ``write`` ends by flushing its chunk, so a crash loses at most the episode under way;
 ``read_episodes`` and ``salvage`` read a cut file up to its last whole chunk.
 """
@@ -69,10 +72,13 @@ class GenerationWriter:
     """Writes one generation's episodes to ``path``; use as a context manager."""
 
     def __init__(self, path: Path, generation: int, *, run_info: dict | None = None,
-                 transforms: bool = False, compression: str = "lz4") -> None:
+                 transforms: bool = False, poses: bool = True, compression: str = "lz4") -> None:
+        """``transforms``: per-step FrameTransforms for every episode (else per ``write``);
+        ``poses``: one PosesInFrame per episode (what Foxglove and Rerun draw; ~30 % of the bytes)."""
         self.path = Path(path)
         self.generation = int(generation)
         self.transforms = transforms
+        self.poses = poses
         self.episodes_written = 0
         if compression not in _COMPRESSION:
             raise ValueError(f"compression must be one of {', '.join(_COMPRESSION)}, got {compression!r}")
@@ -134,7 +140,8 @@ class GenerationWriter:
         m = episode.meta
         self._add(self._channels[TOPIC_META], start, schemas.encode_meta(episode, start))
         self._add(self._channels[TOPIC_SERIES], start, schemas.encode_series(episode))
-        self._add(self._channels[TOPIC_POSES], start, schemas.encode_poses_in_frame(episode.poses, start))
+        if self.poses:
+            self._add(self._channels[TOPIC_POSES], start, schemas.encode_poses_in_frame(episode.poses, start))
         text = (f"generation {m.generation} individual {m.individual} trial {m.trial} ({m.episode_id}): "
                 f"{episode.steps} steps, fitness {m.fitness:.4g}, trial score {m.trial_score:.4g}")
         self._add(self._channels[TOPIC_LOG], start, self._log_bytes(text, start, "Info"))

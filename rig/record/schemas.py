@@ -209,18 +209,38 @@ def _unjnum(v) -> float:
     return float(v)  # float("inf") / float("-inf") read the strings
 
 
+class _LastJSON:
+    """JSON text of the last value seen: episodes in a row share a scene, and trials of one
+    individual share a network and genotype, so re-encoding them is mostly avoidable."""
+
+    def __init__(self) -> None:
+        self.value, self.text = object(), ""
+
+    def __call__(self, v) -> str:
+        if v != self.value:  # compared with a private copy, so a caller mutating v is seen
+            self.text = json.dumps(v, separators=(",", ":"), allow_nan=False)
+            self.value = json.loads(self.text)
+        return self.text
+
+
+_scene_json, _network_json = _LastJSON(), _LastJSON()
+_PLACEHOLDER_SCENE, _PLACEHOLDER_NETWORK = '"__scene__"', '"__network__"'
+
+
 def encode_meta(ep, log_start_ns: int) -> bytes:
     m = ep.meta
     d = {
         "format": FORMAT, "episode_id": m.episode_id, "generation": int(m.generation),
         "individual": int(m.individual), "trial": int(m.trial), "seed": int(m.seed),
         "genotype": m.genotype, "acceptance": _jnum(m.acceptance),
-        "directions": [float(x) for x in m.directions], "network": m.network, "scene": m.scene,
+        "directions": [float(x) for x in m.directions], "network": "__network__", "scene": "__scene__",
         "task": m.task, "robot_radius": float(m.robot_radius), "fitness": _jnum(m.fitness),
         "trial_score": _jnum(m.trial_score), "steps": int(ep.motors.shape[0]),
         "receptors": int(ep.eyes.shape[1]), "log_start_ns": int(log_start_ns),
     }
-    return json.dumps(d, separators=(",", ":"), allow_nan=False).encode()
+    text = json.dumps(d, separators=(",", ":"), allow_nan=False)
+    text = text.replace(_PLACEHOLDER_NETWORK, _network_json(m.network), 1)
+    return text.replace(_PLACEHOLDER_SCENE, _scene_json(m.scene), 1).encode()
 
 
 def decode_meta(data: bytes) -> dict[str, Any]:
@@ -235,14 +255,6 @@ def decode_meta(data: bytes) -> dict[str, Any]:
 # ---------------------------------------------------------------------------- Foxglove poses
 
 
-def _quat_z(theta: np.ndarray) -> np.ndarray:
-    """(n, 4) quaternions x, y, z, w of rotations by theta about +z."""
-    q = np.zeros((theta.size, 4))
-    q[:, 2] = np.sin(theta / 2)
-    q[:, 3] = np.cos(theta / 2)
-    return q
-
-
 # One Pose inside PosesInFrame.poses (field 3), every field written: 69 bytes.
 _POSE_DTYPE = np.dtype([
     ("tag", "u1"), ("len", "u1"),
@@ -253,15 +265,25 @@ _POSE_DTYPE = np.dtype([
 assert _POSE_DTYPE.itemsize == 69
 
 
+_TEMPLATES: dict[tuple[int, int], np.ndarray] = {}
+
+
 def _pose_records(poses: np.ndarray, tag: int) -> np.ndarray:
+    """One 69-byte Pose record per pose: a cached template with the tags, then the values."""
     n = poses.shape[0]
-    r = np.empty(n, dtype=_POSE_DTYPE)
-    r["tag"], r["len"] = tag, 67
-    r["ptag"], r["plen"], r["xt"], r["yt"], r["zt"] = 0x0A, 27, 0x09, 0x11, 0x19
-    r["otag"], r["olen"], r["qxt"], r["qyt"], r["qzt"], r["qwt"] = 0x12, 36, 0x09, 0x11, 0x19, 0x21
-    r["x"], r["y"], r["z"] = poses[:, 0], poses[:, 1], 0.0
-    q = _quat_z(poses[:, 2])
-    r["qx"], r["qy"], r["qz"], r["qw"] = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    t = _TEMPLATES.get((n, tag))
+    if t is None:
+        t = np.zeros(n, dtype=_POSE_DTYPE)
+        t["tag"], t["len"] = tag, 67
+        t["ptag"], t["plen"], t["xt"], t["yt"], t["zt"] = 0x0A, 27, 0x09, 0x11, 0x19
+        t["otag"], t["olen"], t["qxt"], t["qyt"], t["qzt"], t["qwt"] = 0x12, 36, 0x09, 0x11, 0x19, 0x21
+        if len(_TEMPLATES) > 16:
+            _TEMPLATES.clear()
+        _TEMPLATES[(n, tag)] = t
+    r = t.copy()
+    r["x"], r["y"] = poses[:, 0], poses[:, 1]
+    half = poses[:, 2] / 2
+    r["qz"], r["qw"] = np.sin(half), np.cos(half)
     return r
 
 

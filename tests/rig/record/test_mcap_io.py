@@ -188,3 +188,11 @@ def test_rerun_converts_the_mcap_file_as_it_is(tmp_path, generation):
     printed = subprocess.run([str(rerun), "rrd", "print", str(rrd)], check=True, capture_output=True, text=True).stdout
     for archetype in ("InstancePoses3D", "TextLog", "Transform3D", "toytown.EpisodeSeries"):
         assert archetype in printed
+
+
+def test_poses_in_frame_can_be_left_out_and_the_episodes_still_read_back(tmp_path, generation):
+    path = _write(tmp_path / "g.mcap", generation[:3], poses=False)
+    with open(path, "rb") as f:
+        topics = {ch.topic for _, ch, _ in make_reader(f).iter_messages()}
+    assert TOPIC_POSES not in topics
+    assert [e.poses.tobytes() for e in read_episodes(path)] == [e.poses.tobytes() for e in generation[:3]]

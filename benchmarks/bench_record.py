@@ -1,0 +1,186 @@
+"""Cost of recording a default generation: the RecordingRig wrapper and the MCAP file.
+
+    /work/venv/bin/python benchmarks/bench_record.py [--robots 160] [--steps 300] [--repeats 5]
+
+- wrapper: µs per batched step that ``RecordingRig`` adds (around a rig that costs nothing),
+  and the cost of ``episodes()`` stacking the buffers;
+- file: ms to write the generation's episodes to one MCAP (synthetic episodes of the default
+  size: 2 receptors, 300 steps), with and without per-step transforms for its best episode,
+  the file's size, and ms to read it back;
+- sim: the same generation on ``SimRig`` without and with the wrapper and the file, and the
+  overhead in per cent (the budget is 15 %).
+
+Medians over ``--repeats``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rig.interface import Observation, Optics, RigBase
+from rig.record.episode import EpisodeMeta, RecordingRig, synthetic_episode
+from rig.record.mcap_io import GenerationWriter, read_episodes
+from rig.scene import cylinder
+
+
+class NullRig(RigBase):
+    """A rig whose steps cost nothing: returns the same small arrays every time."""
+
+    def __init__(self, robots: int) -> None:
+        self.robots = robots
+        self._obs = Observation(np.zeros((robots, 2)), np.zeros((robots, 6)), 0.0)
+        self._poses = np.zeros((robots, 3))
+
+    def reset(self, scene, optics, poses, *, seed=None) -> Observation:
+        return self._obs
+
+    def step(self, motors) -> Observation:
+        return self._obs
+
+    def poses(self) -> np.ndarray:
+        return self._poses
+
+    def close(self) -> None:
+        pass
+
+
+def metas(robots: int, generation: int = 1) -> list[EpisodeMeta]:
+    scene = cylinder().to_dict()
+    net = {"units": [{"index": i, "role": "hidden", "name": f"H{i}"} for i in range(16)],
+           "links": [{"src": i, "dst": (3 * i) % 16, "type": "normal"} for i in range(30)]}
+    return [EpisodeMeta(f"g{generation:04d}-i{i // 4:03d}-t{i % 4}", generation, i // 4, i % 4, i,
+                        '{"format": "toytown.genotype/1", "network": "' + "01" * 200 + '", "optics": "01011010"}',
+                        1.2, (0.4, -0.4), net, scene, fitness=float(i)) for i in range(robots)]
+
+
+def drive(rig, robots: int, steps: int, record: bool) -> float:
+    motors = np.zeros((robots, 2))
+    outputs = np.zeros((robots, 4))
+    if record:
+        rig.begin(metas(robots))
+    t0 = time.perf_counter()
+    rig.reset(cylinder(), Optics.paired(math.pi / 2, math.pi / 5), poses(robots), seed=1)
+    for _ in range(steps):
+        if record:
+            rig.note_activity(outputs)
+        rig.step(motors)
+    return time.perf_counter() - t0
+
+
+def poses(robots: int) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    r = 0.6 * np.sqrt(rng.uniform(0, 1, robots))
+    a = rng.uniform(-math.pi, math.pi, robots)
+    return np.stack([r * np.cos(a), r * np.sin(a), rng.uniform(-math.pi, math.pi, robots)], axis=1)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--robots", type=int, default=160)
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--repeats", type=int, default=5)
+    a = ap.parse_args()
+    n, T, R = a.robots, a.steps, a.repeats
+
+    bare = statistics.median(drive(NullRig(n), n, T, False) for _ in range(R))
+    wrapped, stack = [], []
+    for _ in range(R):
+        rig = RecordingRig(NullRig(n))
+        wrapped.append(drive(rig, n, T, True))
+        t0 = time.perf_counter()
+        rig.episodes()
+        stack.append(time.perf_counter() - t0)
+    per_step = (statistics.median(wrapped) - bare) / T
+    print(f"wrapper: {per_step * 1e6:.1f} us per step of {n} robots (incl. note_activity), "
+          f"{per_step * T * 1e3:.2f} ms per generation; episodes() {statistics.median(stack) * 1e3:.2f} ms")
+
+    rng = np.random.default_rng(1)
+    eps = [synthetic_episode(m, T, rng) for m in metas(n)]
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "gen-0001.mcap"
+        for label, best_transforms, with_poses in (("", False, True),
+                                                   (" + best episode's per-step transforms", True, True),
+                                                   (" without PosesInFrame", False, False)):
+            times = []
+            for _ in range(R):
+                t0 = time.perf_counter()
+                with GenerationWriter(path, 1, poses=with_poses) as w:
+                    for i, ep in enumerate(eps):
+                        w.write(ep, transforms=best_transforms and i == 0)
+                times.append(time.perf_counter() - t0)
+            write = statistics.median(times)
+            print(f"file: write {len(eps)} episodes x {T} steps{label}: {write * 1e3:.1f} ms, "
+                  f"{path.stat().st_size / 1e6:.2f} MB")
+        t0 = time.perf_counter()
+        back = list(read_episodes(path))
+        print(f"file: read back {len(back)} episodes: {(time.perf_counter() - t0) * 1e3:.1f} ms")
+
+        try:
+            from sim import SimRig
+        except ImportError:
+            print("sim: not available")
+            return
+        sim_bare = statistics.median(drive(SimRig(n), n, T, False) for _ in range(R))
+        full = []
+        for _ in range(R):
+            rig = RecordingRig(SimRig(n))
+            t = drive(rig, n, T, True)
+            t0 = time.perf_counter()
+            got = rig.episodes()
+            with GenerationWriter(path, 1) as w:
+                for ep in got:
+                    w.write(ep)
+            full.append(t + time.perf_counter() - t0)
+        sim_full = statistics.median(full)
+        print(f"sim: generation of {n} robots x {T} steps {sim_bare * 1e3:.0f} ms bare, {sim_full * 1e3:.0f} ms "
+              f"recorded to MCAP: +{(sim_full / sim_bare - 1) * 100:.1f} %")
+        with_controller(n, T, R, path)
+
+
+def with_controller(n: int, T: int, R: int, path: Path) -> None:
+    """A whole generation as the evolution loop runs it: sim + networks (+ recording)."""
+    try:
+        from controller import NetworkBatch, NetworkParams
+        from controller.encoding import decode_network, random_network_bits
+        from sim import SimRig
+    except ImportError as e:
+        print(f"sim + controller: not available ({e})")
+        return
+    rng = np.random.default_rng(2)
+    nets = [decode_network(random_network_bits(rng, 12), 2) for _ in range(n)]
+
+    def generation(record: bool) -> float:
+        batch = NetworkBatch(nets, NetworkParams())
+        batch.reset(np.random.default_rng(3))
+        rig = RecordingRig(SimRig(n)) if record else SimRig(n)
+        if record:
+            rig.begin(metas(n))
+        t0 = time.perf_counter()
+        obs = rig.reset(cylinder(), Optics.paired(math.pi / 2, math.pi / 5), poses(n), seed=1)
+        for _ in range(T):
+            motors, outputs = batch.step(obs.touch, obs.eyes)
+            if record:
+                rig.note_activity(outputs)
+            obs = rig.step(motors)
+        if record:
+            with GenerationWriter(path, 1) as w:
+                for ep in rig.episodes():
+                    w.write(ep)
+        return time.perf_counter() - t0
+
+    generation(False)  # compile
+    bare = statistics.median(generation(False) for _ in range(R))
+    rec = statistics.median(generation(True) for _ in range(R))
+    print(f"sim + controller: generation {bare * 1e3:.0f} ms bare, {rec * 1e3:.0f} ms recorded to MCAP: "
+          f"+{(rec / bare - 1) * 100:.1f} %")
+
+
+if __name__ == "__main__":
+    main()
