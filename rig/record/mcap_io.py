@@ -30,7 +30,7 @@ trajectory as one ``PosesInFrame``; per-step ``FrameTransform`` messages are wri
 asked (``transforms=True``, e.g. for a generation's best episode or ``--record-poses``).
 A default generation (160 episodes x 300 steps) takes ~37 ms to write and ~4.5 MB
 (~25 ms and 3.1 MB without the PosesInFrame); see ``benchmarks/bench_record.py``.
-Chunks are LZ4-compressed (zstd costs ~2x the write time for ~20 % less space) and each
+Chunks are LZ4-compressed (zstd adds ~50 % to the write time for ~20 % less space) and each
 ``write`` ends by flushing its chunk, so a crash loses at most the episode under way;
 ``read_episodes`` and ``salvage`` read a cut file up to its last whole chunk.
 """
