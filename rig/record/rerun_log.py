@@ -297,7 +297,17 @@ class LiveStreamer:
         self._time += float(episode.duration) + 1.0
 
     def close(self) -> None:
-        self.rec.flush()
+        """Send what is buffered and close the sinks (an .rrd gets its footer); idempotent."""
+        if self.rec is not None:
+            self.rec.flush()
+            self.rec.disconnect()
+            self.rec = None
+
+    def __enter__(self) -> "LiveStreamer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def _live_blueprint() -> rrb.Blueprint:
