@@ -5,14 +5,16 @@ feeds the sensor values in, runs every network for its own iteration count (abou
 drawn per robot per step) and reads the motor signals off the outputs::
 
     batch = NetworkBatch(networks, params)            # backend="numba" (default) or "numpy"
-    batch.reset(rng)
+    batch.reset(seeds)                                # one seed per robot (or one int)
     motors, outputs = batch.step(obs.touch, obs.eyes)  # (n, 2) in [-1, 1], (n, 4) in [0, 1]
 
 Units that cannot reach an output (``Network.live_units``) are dropped when the batch
 is built: they cannot change what the robot does, and skipping them is free speed.
-Random numbers per step, in this order: the iteration counts (``draw_iterations``),
-then one noise byte per kept unit per iteration (``draw_noise_codes``); both
-backends consume them identically, so with the same generator they agree bit for bit.
+Random numbers come from per-robot counter-based streams keyed at ``reset``: at step
+s, call 2s of each robot's stream gives its iteration count (``draw_iterations``) and
+call 2s + 1 one noise byte per kept unit per iteration (``stream_codes``). A robot's
+numbers depend only on its own seed, never on the batch it is in, and both backends
+consume them identically, so they agree bit for bit.
 """
 
 from __future__ import annotations
@@ -23,8 +25,9 @@ from typing import Sequence
 import numpy as np
 
 from controller.encoding import N_OUTPUTS, N_TOUCH, Network
-from controller.units import (CODE_DTYPE, NetworkParams, draw_iterations, draw_noise_codes, iterate_edges, iterate_numpy,
-                              noise_table)
+from controller.units import (CODE_DTYPE, NetworkParams, draw_iterations, fill_stream_codes, iterate_edges,
+                              iterate_numpy, noise_table, stream_codes)
+from rig.interface import robot_keys
 
 log = logging.getLogger(__name__)
 
@@ -69,7 +72,8 @@ class NetworkBatch:
         self.k_max = int(self.n_eyes.max(initial=0))
         self._table = noise_table(self.params)
         self._noisy = self.params.noise > 0
-        self._rng: np.random.Generator | None = None
+        self._keys: np.ndarray | None = None
+        self._counter = 0
         self._build([_local(n, prune) for n in self.networks])
         self.reset()
 
@@ -106,10 +110,15 @@ class NetworkBatch:
                   n, self._g_total, len(e_src), len(v_src))
 
     # ------------------------------------------------------------------ state
-    def reset(self, rng: np.random.Generator | None = None) -> None:
-        """All unit outputs to 0; ``rng`` becomes the generator later steps draw from."""
-        if rng is not None:
-            self._rng = rng
+    def reset(self, seed=None) -> None:
+        """All unit outputs to 0, and the noise streams keyed afresh from ``seed``: one
+        int, one seed per robot, or a ``numpy.random.Generator`` to draw the keys from.
+        ``None`` keeps the streams already keyed (starting them over)."""
+        if isinstance(seed, np.random.Generator):
+            seed = seed.integers(0, 2**63 - 1, size=self.robots)
+        if seed is not None:
+            self._keys = robot_keys(seed, self.robots)
+        self._counter = 0
         self._state = np.zeros(self._g_total)
         self._scratch = np.zeros((3, self._g_total))  # the kernel's sent, acc, bias
 
@@ -128,25 +137,41 @@ class NetworkBatch:
         return np.nan_to_num(np.concatenate([touch, eyes], axis=1), nan=0.0, posinf=1.0, neginf=0.0)
 
     # ------------------------------------------------------------------ stepping
-    def draw(self, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """One step's random numbers: iteration counts (n,), then the noise codes."""
-        p = self.params
-        rng = rng if rng is not None else self._rng
-        if rng is None and (p.iteration_sd > 0 or self._noisy):
-            raise ValueError("a noisy network batch needs a numpy Generator (pass rng to reset or step)")
-        iters = draw_iterations(rng, self.robots, p)
-        codes = draw_noise_codes(rng, int(iters @ self.n_units)) if self._noisy else np.zeros(1, dtype=CODE_DTYPE)
-        return iters, codes
+    def _need_keys(self) -> np.ndarray:
+        if self._keys is None:
+            if self.params.iteration_sd > 0 or self._noisy:
+                raise ValueError("a noisy network batch needs seeds: call reset(seed) first")
+            self._keys = robot_keys(0, self.robots)
+        return self._keys
 
-    def step(self, touch: np.ndarray, eyes: np.ndarray | None = None,
-             rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def draw(self) -> tuple[np.ndarray, np.ndarray]:
+        """One step's random numbers — iteration counts (n,), then the noise codes —
+        and advance the streams to the next step."""
+        keys = self._need_keys()
+        c = self._counter
+        self._counter += 1
+        iters = draw_iterations(keys, 2 * c, self.params)
+        if not self._noisy:
+            return iters, np.zeros(1, dtype=CODE_DTYPE)
+        return iters, stream_codes(keys, 2 * c + 1, iters * self.n_units)
+
+    def step(self, touch: np.ndarray, eyes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One time step: sensors in, ~100 iterations → (motors (n, 2) in [-1, 1], outputs (n, 4) in [0, 1]).
 
         ``eyes`` may have more columns than a robot has receptors (``Observation.eyes``
         pads with zeros); each network reads its own first k.
         """
         sensors = self._sensors(touch, eyes)
-        iters, codes = self.draw(rng)
+        if self.backend == "numpy" or not self._noisy:
+            iters, codes = self.draw()
+            return self.advance(sensors, iters, codes)
+        keys = self._need_keys()
+        c = self._counter
+        self._counter += 1
+        iters = draw_iterations(keys, 2 * c, self.params)
+        counts = iters * self.n_units
+        codes = np.empty(max(int(counts.sum()), 1), dtype=CODE_DTYPE)
+        fill_stream_codes(keys, np.uint64(2 * c + 1), counts, codes)
         return self.advance(sensors, iters, codes)
 
     def advance(self, sensors: np.ndarray, iters: np.ndarray, codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

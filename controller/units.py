@@ -20,13 +20,16 @@ Exactness: in(b) is summed in one fixed order — the sensor value, then ε (omi
 noise is off), then the sources in increasing unit index — in every path (the numba
 kernel, the numpy path, the scalar reference in the tests), so they agree bit for bit.
 
-Noise is drawn with numpy *outside* the kernels, as one byte per unit per iteration
-(the raw 64-bit output of the caller's ``numpy.random.Generator``, sliced into bytes),
-and both paths turn a byte into ε with the same table of 256 quantiles of the
-truncated Gaussian (``noise_table``; steps of about 0.01 s.d. near 0). That makes the
-numba and numpy paths bit-comparable with noise on, and costs a fortieth of drawing
-Gaussians with numpy (0.25 ns against 10 ns per value), which would otherwise cost
-more than the whole network update.
+Noise is one byte per unit per iteration from each robot's own counter-based stream
+(``rig.interface.stream_uniforms``' hash: word j of call c is
+splitmix64(splitmix64(key + c·φ) + (j + 1)·φ), sliced into 8 little-endian bytes), so
+a robot's noise never depends on the other robots in its batch. Both paths turn a
+byte into ε with the same table of 256 quantiles of the truncated Gaussian
+(``noise_table``; steps of about 0.01 s.d. near 0). The numba path hashes the bytes
+in a kernel (``fill_stream_codes``), the numpy path with array operations
+(``stream_codes``); they give the same bytes, so the two paths agree bit for bit with
+noise on, at a fortieth of the cost of drawing Gaussians (0.25 ns against 10 ns per
+value), which would otherwise cost more than the whole network update.
 
 Defaults and Figure 9 (§5): the right motor of the evolved network is "jammed on" by
 an output unit linked only to itself: "once internal noise generates an input to the
@@ -48,6 +51,10 @@ from statistics import NormalDist
 
 import numpy as np
 from numba import njit, uint64
+
+from rig.interface import splitmix64, stream_normals
+
+GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 
 NOISE_BITS = 8
 CODE_DTYPE = np.uint8
@@ -130,19 +137,64 @@ def noise_table(params: NetworkParams) -> np.ndarray:
     return table
 
 
-def draw_iterations(rng: np.random.Generator, robots: int, params: NetworkParams) -> np.ndarray:
-    """Per-robot iteration counts for one step: iterations + round(N(0, sd)), clipped."""
+def draw_iterations(keys: np.ndarray, counter: int, params: NetworkParams) -> np.ndarray:
+    """Per-robot iteration counts for one step: iterations + round(N(0, sd)), clipped,
+    from each robot's stream (call ``counter``)."""
+    robots = len(keys)
     if params.iteration_sd == 0:
         return np.full(robots, params.iterations, dtype=np.int64)
-    n = params.iterations + np.rint(rng.standard_normal(robots) * params.iteration_sd)
+    z = stream_normals(keys, counter, 1)[:, 0]
+    n = params.iterations + np.rint(z * params.iteration_sd)
     return np.clip(n, params.min_iterations, params.max_iterations).astype(np.int64)
 
 
-def draw_noise_codes(rng: np.random.Generator, count: int) -> np.ndarray:
-    """``count`` uniform noise codes from the generator's raw 64-bit output (sliced into bytes)."""
-    per_word = 64 // NOISE_BITS
-    words = (max(count, 1) + per_word - 1) // per_word
-    return rng.bit_generator.random_raw(words).view(CODE_DTYPE)[: max(count, 1)]
+def stream_codes(keys: np.ndarray, counter: int, counts: np.ndarray) -> np.ndarray:
+    """Robot r's ``counts[r]`` noise codes from its stream (call ``counter``), all robots'
+    concatenated in robot order — the numpy twin of ``fill_stream_codes``."""
+    counts = np.asarray(counts, dtype=np.int64)
+    words = (counts + 7) // 8
+    robot = np.repeat(np.arange(len(keys)), words)
+    first = np.zeros(len(keys), dtype=np.int64)
+    np.cumsum(words[:-1], out=first[1:])
+    j = (np.arange(int(words.sum())) - first[robot] + 1).astype(np.uint64)
+    with np.errstate(over="ignore"):
+        call = splitmix64(np.asarray(keys, dtype=np.uint64) + np.uint64(counter) * GOLDEN)
+        h = splitmix64(call[robot] + j * GOLDEN)
+    raw = h.astype("<u8").view(CODE_DTYPE).reshape(-1, 8)
+    wstart = np.repeat(first, counts)
+    within = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    flat = (wstart + within // 8) * 8 + within % 8
+    out = raw.reshape(-1)[flat] if flat.size else np.zeros(0, dtype=CODE_DTYPE)
+    return out if out.size else np.zeros(1, dtype=CODE_DTYPE)
+
+
+@njit(cache=True, inline="always")
+def _splitmix(z):
+    z = z + uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)
+    return z ^ (z >> uint64(31))
+
+
+@njit(cache=True)
+def fill_stream_codes(keys, counter, counts, out):
+    """``stream_codes`` in a kernel: writes every robot's codes into ``out`` in robot order."""
+    phi = uint64(0x9E3779B97F4A7C15)
+    pos = 0
+    for r in range(keys.shape[0]):
+        call = _splitmix(keys[r] + uint64(counter) * phi)
+        n = counts[r]
+        j = uint64(1)
+        q = 0
+        while q < n:
+            h = _splitmix(call + j * phi)
+            j += uint64(1)
+            for b in range(8):
+                if q >= n:
+                    break
+                out[pos + q] = (h >> uint64(8 * b)) & uint64(0xFF)
+                q += 1
+        pos += n
 
 
 # ------------------------------------------------------------------ the numba kernel

@@ -114,6 +114,18 @@ def test_numba_and_numpy_agree_bit_for_bit_with_noise_on():
     assert 0 < of.mean() < 1
 
 
+def test_a_network_steps_the_same_alone_or_inside_a_batch():
+    nets = mixed_networks(np.random.default_rng(18))
+    touch, eyes = sensor_sequence(np.random.default_rng(19), len(nets), 3, 4)
+    seeds = np.arange(100, 100 + len(nets))
+    big = NetworkBatch(nets, NOISY)
+    big.reset(seeds)
+    one = NetworkBatch(nets[3:4], NOISY)
+    one.reset(seeds[3:4])
+    for t in range(4):
+        assert np.array_equal(big.step(touch[t], eyes[t])[1][3], one.step(touch[t, 3:4], eyes[t, 3:4])[1][0])
+
+
 def test_the_same_seed_gives_the_same_steps_and_another_seed_differs():
     nets = mixed_networks(np.random.default_rng(16))
     touch, eyes = sensor_sequence(np.random.default_rng(17), len(nets), 3, 3)
@@ -166,13 +178,13 @@ def test_bad_inputs_are_refused_with_clear_errors():
     with pytest.raises(ValueError, match="backend"):
         NetworkBatch(nets, backend="cuda")
     batch = NetworkBatch(nets, NOISY)
-    with pytest.raises(ValueError, match="Generator"):
+    with pytest.raises(ValueError, match="seeds"):
         batch.step(np.zeros((2, 6)), np.zeros((2, 2)))
-    rng = np.random.default_rng(0)
+    batch.reset(0)
     with pytest.raises(ValueError, match="touch"):
-        batch.step(np.zeros((3, 6)), np.zeros((2, 2)), rng)
+        batch.step(np.zeros((3, 6)), np.zeros((2, 2)))
     with pytest.raises(ValueError, match="eyes"):
-        batch.step(np.zeros((2, 6)), np.zeros((2, 1)), rng)
+        batch.step(np.zeros((2, 6)), np.zeros((2, 1)))
     with pytest.raises(ValueError, match="noise codes"):
         batch.advance(np.zeros((2, 8)), np.array([100, 100]), np.zeros(10, np.uint8))
 

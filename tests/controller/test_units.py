@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from controller import Network, NetworkBatch, NetworkParams, noise_table, transfer
-from controller.units import draw_iterations, draw_noise_codes
+from controller.units import draw_iterations, fill_stream_codes, stream_codes
+from rig.interface import robot_keys
 from rig.interface import quantise_motors
 
 P = NetworkParams()
@@ -56,19 +57,32 @@ def test_noise_table_is_a_symmetric_gaussian_truncated_at_three_sd():
 
 
 def test_iteration_counts_vary_around_100_within_their_range():
-    n = draw_iterations(np.random.default_rng(1), 10000, P)
+    n = draw_iterations(robot_keys(1, 10000), 0, P)
     assert n.min() >= 80 and n.max() <= 120
     assert abs(n.mean() - 100) < 0.5
     assert 9 < n.std() < 11
-    assert np.all(draw_iterations(np.random.default_rng(1), 5, NetworkParams(iteration_sd=0.0)) == 100)
+    assert np.all(draw_iterations(robot_keys(1, 5), 0, NetworkParams(iteration_sd=0.0)) == 100)
 
 
-def test_noise_codes_are_uniform_bytes_and_seeded():
-    a = draw_noise_codes(np.random.default_rng(3), 100001)
+def test_noise_codes_are_uniform_bytes_seeded_and_the_same_from_both_generators():
+    keys = robot_keys(3, 4)
+    counts = np.array([25000, 0, 50001, 25000])
+    a = stream_codes(keys, 7, counts)
     assert a.dtype == np.uint8 and a.size == 100001
-    assert np.array_equal(a, draw_noise_codes(np.random.default_rng(3), 100001))
+    assert np.array_equal(a, stream_codes(keys, 7, counts))
     assert abs(a.mean() - 127.5) < 1.5
     assert np.bincount(a, minlength=256).min() > 250
+    b = np.empty_like(a)
+    fill_stream_codes(keys, np.uint64(7), counts, b)
+    assert np.array_equal(a, b)
+
+
+def test_a_robots_noise_codes_do_not_depend_on_the_rest_of_its_batch():
+    keys = robot_keys([5, 6, 7], 3)
+    counts = np.array([300, 1400, 90])
+    together = stream_codes(keys, 2, counts)
+    alone = stream_codes(keys[1:2], 2, counts[1:2])
+    assert np.array_equal(together[300:1700], alone)
 
 
 def test_a_veto_above_threshold_silences_the_targets_outputs_and_its_motor_signal():
