@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import time
 from pathlib import Path
 
@@ -64,10 +65,16 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
     elif serve:
         click.echo(f"serving {what} from {mcap_file} on {server_url(port=port)} "
                    f"(open it with: rerun {server_url(port=port)}); Ctrl-C stops")
+        def stop(*_):
+            raise KeyboardInterrupt
+
+        signal.signal(signal.SIGTERM, stop)
         try:
             while True:
                 time.sleep(1.0)
         except KeyboardInterrupt:
             click.echo("stopped serving")
+        finally:
+            rec.disconnect()
     else:
         click.echo(f"replayed {what} from {mcap_file} in the Rerun viewer")
