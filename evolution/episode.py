@@ -19,7 +19,7 @@ import numpy as np
 
 from controller import NetworkBatch, NetworkParams
 from evolution.fitness import FITNESS
-from evolution.genotype import Genotype
+from evolution.genotype import Genotype, genotype_to_json
 from rig.interface import Optics, Rig, RobotParams, stack_optics
 from rig.record import EpisodeMeta, RecordingRig
 from rig.scene import Scene
@@ -117,7 +117,7 @@ def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, 
         EpisodeMeta(
             episode_id=f"g{generation:04d}-i{s.individual:03d}-t{s.trial}",
             generation=generation, individual=s.individual, trial=s.trial, seed=int(s.seed),
-            genotype=genotypes[s.individual].to_json(), acceptance=o.acceptance if o.count else 0.0,
+            genotype=genotype_to_json(genotypes[s.individual]), acceptance=o.acceptance if o.count else 0.0,
             directions=o.directions, network=nets[i].to_dict() if record else None, scene=scene.to_dict(),
             task=scene.name, robot_radius=robot.radius,
         )
@@ -140,7 +140,7 @@ def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, 
     fn = score_fn or FITNESS[fitness]
     scores = np.asarray(fn(all_poses, all_eyes, scene.arena.inscribed(), mask=mask), dtype=float)
     if link_cost:
-        scores = scores - link_cost * np.array([net.links for net in nets])
+        scores = scores - link_cost * np.array([net.n_links for net in nets])
     if record:
         for e, sc in zip(eps, scores):
             e.meta.trial_score = float(sc)
@@ -154,5 +154,5 @@ def genotype_summary(g: Genotype, network: NetworkParams) -> dict:
         "acceptance": optics.acceptance if optics.count else 0.0,
         "eccentricity": optics.eccentricity,
         "hidden": int(net.n_hidden),
-        "links": int(net.links),
+        "links": int(net.n_links),
     }

@@ -31,7 +31,7 @@ from evolution.config import ConfigError, Experiment, dump_toml, experiment_from
 from evolution.episode import genotype_summary
 from evolution.executors import Job
 from evolution.fitness import worst_of_trials
-from evolution.genotype import genotype_from_json, random_genotype
+from evolution.genotype import genotype_from_json, genotype_to_json, random_genotype
 from evolution.rundir import RunDir, RunError, atomic_write
 from rig.interface import RobotParams
 from rig.record import GenerationWriter
@@ -130,7 +130,7 @@ class Evolution:
         self.run.write_checkpoint({
             "generation": self.generation,
             "experiment": self.exp.to_dict(),
-            "population": [g.to_json() for g in self.population],
+            "population": [genotype_to_json(g) for g in self.population],
             "rng": _rng_state(self.rng),
             "best": self.best,
         })
@@ -144,7 +144,7 @@ class Evolution:
     def make_job(self, seeds: np.ndarray) -> Job:
         specs = tuple((i, t, int(seeds[i, t])) for i in range(self.exp.population) for t in range(self.exp.trials))
         return Job(
-            genotypes=tuple(g.to_json() for g in self.population), specs=specs, scene=self.scene.to_dict(),
+            genotypes=tuple(genotype_to_json(g) for g in self.population), specs=specs, scene=self.scene.to_dict(),
             steps=self.exp.steps, fitness=self.exp.fitness, generation=self.generation,
             record=self.exp.record != "none", link_cost=self.exp.link_cost,
             robot=dict(self.robot.__dict__), network=dict(self.network.__dict__),
@@ -185,8 +185,8 @@ class Evolution:
         )
         if self.best is None or report.best > self.best["fitness"]:
             self.best = {"fitness": report.best, "generation": g, "individual": best_i,
-                         "genotype": self.population[best_i].to_json()}
-            atomic_write(self.run.best, self.population[best_i].to_json() + "\n")
+                         "genotype": genotype_to_json(self.population[best_i])}
+            atomic_write(self.run.best, genotype_to_json(self.population[best_i]) + "\n")
         self.population = next_generation(
             self.population, fitness, self.rng, crossover=self.exp.crossover, mutation=self.exp.mutation,
             pressure=self.exp.selection_pressure, elitism=self.exp.elitism)

@@ -53,7 +53,7 @@ def command(genotype, backend, fitness, trials, steps, seed, scene, record_path,
         rig.close()
     net, optics = g.decode(network)
     click.echo(f"{genotype}: {'blind' if g.blind else f'alpha {optics.acceptance:.3f} beta {optics.eccentricity:.3f}'}, "
-               f"{net.n_hidden} hidden units, {net.links} links; {fitness.upper()} over {trials} trials of {steps} steps")
+               f"{net.n_hidden} hidden units, {net.n_links} links; {fitness.upper()} over {trials} trials of {steps} steps")
     for t, s in enumerate(res.scores):
         click.echo(f"  trial {t}: {s:.6g}")
     click.echo(f"  worst: {float(worst_of_trials(res.scores[None, :])[0]):.6g}")
