@@ -1,0 +1,108 @@
+"""The generation loop end to end on the sim: improvement, resume, executors agree."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from evolution.config import ConfigError, Experiment
+from evolution.executors import LocalExecutor, ProcessExecutor
+from evolution.loop import Evolution
+from evolution.rundir import RunDir, RunError
+from rig.record import read_episodes
+from rig.scene import cylinder
+
+SMALL = Experiment(fitness="e1", population=12, generations=3, trials=2, steps=60, seed=5, initial_genes=24)
+
+
+def rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def scores(path):
+    """fitness.csv without its wall-time column."""
+    return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows(path)]
+
+
+def evolve(root, exp=SMALL, executor=None, generations=None):
+    ev = Evolution(exp, RunDir(root), cylinder())
+    ev.start()
+    ex = executor or LocalExecutor()
+    while not ev.done and (generations is None or ev.generation < generations):
+        ev.step(ex)
+    return ev
+
+
+def test_a_short_e1_run_improves_mean_fitness_over_generation_0(tmp_path):
+    exp = Experiment(fitness="e1", population=30, generations=8, trials=2, steps=150, seed=3, initial_genes=24,
+                     record="none")
+    evolve(tmp_path / "run", exp)
+    f = rows(tmp_path / "run" / "fitness.csv")
+    assert len(f) == 8
+    assert float(f[-1]["mean"]) > float(f[0]["mean"]) * 1.5
+
+
+def test_the_run_directory_holds_config_rows_checkpoint_best_and_episodes(tmp_path):
+    ev = evolve(tmp_path / "run")
+    run = ev.run
+    assert run.config.read_text().startswith("#")
+    assert [int(r["generation"]) for r in rows(run.fitness_csv)] == [0, 1, 2]
+    assert len(rows(run.population_csv)) == 3 * SMALL.population
+    assert json.loads(run.best.read_text())["format"].startswith("toytown-genotype/")
+    assert json.loads(run.checkpoint.read_text())["generation"] == 3
+    episodes = list(read_episodes(run.episode_file(1)))
+    assert len(episodes) == SMALL.population * SMALL.trials
+    assert all(len(e.poses) == SMALL.steps + 1 for e in episodes)
+
+
+def test_a_resumed_run_equals_the_uninterrupted_one_bit_for_bit(tmp_path):
+    whole = evolve(tmp_path / "whole")
+    part = evolve(tmp_path / "part", generations=1)
+    # simulate a crash in generation 1: rows and a half-written episode file left behind
+    part.run.append_rows(part.run.fitness_csv, [[1, 9, 9, 9, 9, 0, 0, 0, 0, 0, 0]])
+    part.run.episode_file(1).write_bytes(b"\x89MCAP0\r\n garbage")
+    resumed = Evolution.resume(RunDir(tmp_path / "part"), cylinder(), SMALL)
+    assert resumed.generation == 1
+    ex = LocalExecutor()
+    while not resumed.done:
+        resumed.step(ex)
+    assert scores(whole.run.fitness_csv) == scores(resumed.run.fitness_csv)
+    assert (tmp_path / "whole" / "population.csv").read_text() == (tmp_path / "part" / "population.csv").read_text()
+    assert whole.run.checkpoint.read_text() == resumed.run.checkpoint.read_text()
+    ea = [e.poses for e in read_episodes(whole.run.episode_file(2))]
+    eb = [e.poses for e in read_episodes(resumed.run.episode_file(2))]
+    assert all(np.array_equal(x, y) for x, y in zip(ea, eb)) and len(ea) == len(eb)
+
+
+def test_resume_refuses_a_changed_config_unless_allowed(tmp_path):
+    evolve(tmp_path / "run", generations=1)
+    with pytest.raises(ConfigError, match="changed config.*steps"):
+        Evolution.resume(RunDir(tmp_path / "run"), cylinder(), SMALL.replace(steps=99))
+    ev = Evolution.resume(RunDir(tmp_path / "run"), cylinder(), SMALL.replace(generations=5))
+    assert ev.exp.generations == 5
+    ev = Evolution.resume(RunDir(tmp_path / "run"), cylinder(), SMALL.replace(steps=99), allow_changes=True)
+    assert ev.exp.steps == 99
+
+
+def test_a_new_run_refuses_a_non_empty_directory_and_resume_needs_a_checkpoint(tmp_path):
+    (tmp_path / "x").mkdir()
+    (tmp_path / "x" / "keep.txt").write_text("mine")
+    with pytest.raises(RunError, match="not empty"):
+        Evolution(SMALL, RunDir(tmp_path / "x"), cylinder()).start()
+    assert (tmp_path / "x" / "keep.txt").read_text() == "mine"
+    with pytest.raises(RunError, match="no checkpoint"):
+        Evolution.resume(RunDir(tmp_path / "x"), cylinder())
+
+
+def test_the_process_executor_gives_the_local_executors_fitness(tmp_path):
+    local = evolve(tmp_path / "local", SMALL.replace(record="none"))
+    pool = ProcessExecutor(2)
+    try:
+        proc = evolve(tmp_path / "proc", SMALL.replace(record="none"), executor=pool)
+    finally:
+        pool.close()
+    assert scores(local.run.fitness_csv) == scores(proc.run.fitness_csv)
+    assert local.run.population_csv.read_text() == proc.run.population_csv.read_text()
+    assert local.run.checkpoint.read_text() == proc.run.checkpoint.read_text()
