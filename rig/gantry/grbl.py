@@ -286,6 +286,8 @@ class GrblClient:
             self.banner = line
             self._expect_reset = False
             self._pending.clear()
+            # a board that also rebooted when the port opened prints a second banner
+            self._banner_grace = max(self._banner_grace, self.clock.now() + 0.5)
         else:
             raise GrblProtocolError(f"{self.port}: garbled reply {line!r}")
 
@@ -411,7 +413,6 @@ class GrblClient:
         finally:
             self._expect_reset = False
         self._pending.clear()
-        self._banner_grace = self.clock.now() + 0.5   # a board that also rebooted on open may print a second banner
         if not self.banner.startswith("Grbl 1.1"):
             log.warning("%s: %s is not GRBL 1.1; continuing", self.port, self.banner)
         return self.banner

@@ -202,7 +202,8 @@ class GantryRig(RigBase):
     def _halt(self) -> None:
         """Feed hold, and jog cancel when jogging; never raises (the port may be gone)."""
         try:
-            self.client.feed_hold()
+            for _ in range(3):          # idempotent; repeated in case the link loses a byte
+                self.client.feed_hold()
             if self._jogging or self.mode == "continuous":
                 self.client.jog_cancel()
             self._jogging = False

@@ -138,13 +138,12 @@ class SimCamera:
             img = img + np.random.default_rng(key).normal(0.0, g.noise_sd, img.shape).astype(np.float32)
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
-    def grab(self) -> tuple[np.ndarray, float, int]:
-        """(frame, timestamp on the bench clock, sequence number)."""
+    def grab(self) -> tuple[np.ndarray, None, int]:
+        """(frame, None: the caller stamps it on its own clock, sequence number)."""
         pos = self.bench.device.physical_position()
-        t = self.bench.clock.now()
         frame = self.render(pos[:2])
         self._seq += 1
-        return frame, t, self._seq
+        return frame, None, self._seq
 
     def close(self) -> None:
         pass

@@ -504,7 +504,7 @@ class GrblDevice:
                 self._hold = False
 
     def _check_hard_limits(self) -> None:
-        if not self.settings[21]:
+        if not self.settings[21] or self.settings[20]:   # with soft limits on no target leaves the travel
             return
         travel = np.array([self.settings[130 + i] for i in range(3)])
         phys = self._pos
