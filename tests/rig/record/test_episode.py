@@ -97,3 +97,13 @@ def test_eccentricity_is_the_largest_receptor_direction():
     assert make_meta(0, 0, 0).eccentricity == pytest.approx(0.4)
     assert make_meta(0, 0, 0, blind=True).eccentricity == 0.0
     assert math.isnan(make_meta(0, 0, 0).fitness)
+
+
+def test_importing_rig_record_does_not_load_rerun_matplotlib_or_foxglove():
+    import subprocess
+    import sys
+
+    code = ("import sys, rig.record; "
+            "print(sorted(m for m in ('rerun', 'matplotlib', 'foxglove') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
