@@ -124,6 +124,28 @@ class SceneObject:
     def moving(self) -> bool:
         return bool(self.path) and self.speed > 0
 
+    def position_at(self, t: float) -> tuple[float, float]:
+        """Where the object's (x, y) is at scene time ``t`` (s).
+
+        A moving object starts at its first waypoint and travels the closed polyline
+        of its path (last waypoint back to the first) at ``speed``, looping; a wall
+        keeps its shape, (x2, y2) moving with (x, y). A still object stays at (x, y).
+        """
+        if not self.moving:
+            return (self.x, self.y)
+        pts = self.path + (self.path[0],)
+        lengths = [math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:])]
+        loop = sum(lengths)
+        if loop <= 0:
+            return self.path[0]
+        s = (self.speed * t) % loop
+        for (ax, ay), (bx, by), seg in zip(pts, pts[1:], lengths):
+            if s <= seg and seg > 0:
+                u = s / seg
+                return (ax + u * (bx - ax), ay + u * (by - ay))
+            s -= seg
+        return self.path[0]
+
 
 @dataclass(frozen=True)
 class Scene:

@@ -6,9 +6,11 @@ it meets: the room's wall (plain, or striped in equal sectors), its floor or its
 ceiling. Because every wall is vertical, the horizontal distance ``s`` from the eye to
 a wall depends on the azimuth only; the ray meets that wall if its height there,
 ``eye + s·tan(elevation)``, lies between floor and ceiling, and otherwise it meets the
-floor or the ceiling first. Surfaces are gathered as vertical hits (distance, height
-range, brightness) and the nearest visible one wins, so objects can later be added as
-more vertical hits.
+floor or the ceiling first. A scene with objects (cylinders, boxes, walls standing on
+the floor; marks painted on it) is cast by ``sim.raycast`` through the uniform grid of
+``sim.world``, so the cost per ray barely grows with the number of objects; moving
+objects are placed at the scene ``time`` (s). A scene without objects keeps the plain
+vectorised path below.
 
 A receptor's value is the mean of a ``grid`` × ``grid`` square of rays spaced
 (i + ½)/g·α − α/2 in azimuth and elevation round its horizontal axis (DESIGN.md),
@@ -22,32 +24,52 @@ import math
 
 import numpy as np
 
-from rig.interface import RigError, ray_offsets
+from rig.interface import ray_offsets
 from rig.scene import Arena, Scene
+from sim.raycast import cast_columns
+from sim.world import World, world_for
 
 TWO_PI = 2.0 * math.pi
 
 
-def cast_rays(scene: Scene, x, y, eye_height: float, azimuth, elevation) -> np.ndarray:
+def cast_rays(scene: Scene, x, y, eye_height: float, azimuth, elevation, *, time: float = 0.0) -> np.ndarray:
     """Brightness of the surface each ray first meets; all array arguments broadcast.
 
     ``x``, ``y``: eye positions (m, world frame); ``azimuth``: radians CCW from +x;
     ``elevation``: radians up from horizontal, |elevation| < π/2. The eye must be
-    inside the room and below its ceiling.
+    inside the room, below its ceiling and outside every solid object; ``time`` places
+    the scene's moving objects.
     """
-    _require_no_objects(scene)
     x, y, az, el = np.broadcast_arrays(
         np.asarray(x, dtype=float), np.asarray(y, dtype=float),
         np.asarray(azimuth, dtype=float), np.asarray(elevation, dtype=float),
     )
+    if scene.objects:
+        ux, uy = np.cos(az), np.sin(az)
+        s, wall = wall_hits(scene, x, y, ux, uy)
+        out = cast_world(world_for(scene), time, eye_height, x, y, ux, uy, s, wall, np.tan(el).reshape(-1, 1))
+        return out.reshape(x.shape)
     s, wall = wall_hits(scene, x, y, np.cos(az), np.sin(az))
     z = eye_height + s * np.tan(el)
     return _shade(scene, z, wall)
 
 
-def _require_no_objects(scene: Scene) -> None:
-    if scene.objects:
-        raise RigError(f"scene {scene.name} has objects; the sim supports objects from the curriculum issue on")
+def cast_world(world: World, time: float, eye_height: float, x, y, ux, uy, s_wall, wall, tan_el) -> np.ndarray:
+    """Columns of rays through ``world`` at ``time``: one column per element of the
+    (broadcast) eye points ``x``, ``y``, unit directions ``ux``, ``uy``, wall distances
+    ``s_wall`` and wall brightness ``wall``; ``tan_el`` (columns, rows) the rows' tan
+    elevation. Returns the (columns, rows) brightness."""
+    scene = world.scene
+    x, y, ux, uy, s_wall, wall = (np.ascontiguousarray(np.broadcast_to(a, np.shape(x)), dtype=float).ravel()
+                                  for a in (x, y, ux, uy, s_wall, wall))
+    tan_el = np.ascontiguousarray(tan_el, dtype=float)
+    out = np.empty(tan_el.shape)
+    movers, mmarks = world.at(time)
+    g = world.grid
+    cast_columns(x, y, ux, uy, s_wall, wall, tan_el, float(eye_height), scene.wall_height,
+                 scene.floor_brightness, scene.ceiling_brightness, world.solids, g.params(), g.solid_start,
+                 g.solid_items, movers, world.marks, g.mark_start, g.mark_items, mmarks, out)
+    return out
 
 
 def wall_hits(scene: Scene, x, y, ux, uy) -> tuple[np.ndarray, np.ndarray]:
@@ -121,6 +143,8 @@ def receptor_values(
     noise_std: float,
     levels: int | None,
     rng: np.random.Generator | None,
+    *,
+    time: float = 0.0,
 ) -> np.ndarray:
     """Every robot's receptor readings: an (n, k) array in [0, 1].
 
@@ -129,9 +153,9 @@ def receptor_values(
     receptor (its column reads 0). Each value is the mean of the receptor's grid of
     rays, then ``+ N(0, noise_std)``, clipped to [0, 1], then quantised to ``levels``
     levels, ``round(v·(levels−1))/(levels−1)``. ``noise_std=0`` and ``levels`` None or 0
-    switch noise and quantisation off (``rng`` may then be None).
+    switch noise and quantisation off (``rng`` may then be None). ``time`` places the
+    scene's moving objects.
     """
-    _require_no_objects(scene)
     poses = np.asarray(poses, dtype=float)
     n, k = np.shape(directions)
     if k == 0:
@@ -140,16 +164,19 @@ def receptor_values(
     x = poses[:, 0, None, None]
     y = poses[:, 1, None, None]
     az = (poses[:, 2, None] + directions)[:, :, None] + off[:, None, :]  # (n, k, g) ray azimuths
-    s, wall = wall_hits(scene, x, y, np.cos(az), np.sin(az))            # per azimuth column
-    tan_el = np.tan(off)[:, None, None, :]                                # (n, 1, 1, g) elevations
-    z = eye_height + s[..., None] * tan_el                                # (n, k, g_az, g_el)
-    ceiling = z > scene.wall_height
-    floor = z < 0.0
-    n_ceil = ceiling.sum(axis=3)
-    n_floor = floor.sum(axis=3)
-    total = (n_ceil * scene.ceiling_brightness + n_floor * scene.floor_brightness
-             + (grid - n_ceil - n_floor) * wall).sum(axis=2)
-    v = total / (grid * grid)
+    if scene.objects:
+        v = _receptors_in_world(scene, x, y, az, off, mask, grid, eye_height, time)
+    else:
+        s, wall = wall_hits(scene, x, y, np.cos(az), np.sin(az))            # per azimuth column
+        tan_el = np.tan(off)[:, None, None, :]                                # (n, 1, 1, g) elevations
+        z = eye_height + s[..., None] * tan_el                                # (n, k, g_az, g_el)
+        ceiling = z > scene.wall_height
+        floor = z < 0.0
+        n_ceil = ceiling.sum(axis=3)
+        n_floor = floor.sum(axis=3)
+        total = (n_ceil * scene.ceiling_brightness + n_floor * scene.floor_brightness
+                 + (grid - n_ceil - n_floor) * wall).sum(axis=2)
+        v = total / (grid * grid)
     if noise_std > 0:
         v += noise_std * rng.standard_normal((n, k))
         np.clip(v, 0.0, 1.0, out=v)
@@ -159,4 +186,22 @@ def receptor_values(
         q = levels - 1
         v = np.round(v * q) / q
     v[~np.asarray(mask, dtype=bool)] = 0.0
+    return v
+
+
+def _receptors_in_world(scene: Scene, x, y, az, off, mask, grid: int, eye_height: float, time: float) -> np.ndarray:
+    """Unnoised receptor means through the objects: one column per azimuth of the grid,
+    its rows the grid's elevations; receptors masked out are not cast."""
+    n, k, _ = az.shape
+    live = np.asarray(mask, dtype=bool)
+    rob = np.broadcast_to(np.arange(n)[:, None], (n, k))[live]           # robot of each live receptor
+    a = az[live]                                                         # (m, g)
+    px = np.repeat(np.broadcast_to(x[:, :, 0], (n, k))[live], grid)
+    py = np.repeat(np.broadcast_to(y[:, :, 0], (n, k))[live], grid)
+    ux, uy = np.cos(a).ravel(), np.sin(a).ravel()
+    s, wall = wall_hits(scene, px, py, ux, uy)
+    tan_el = np.repeat(np.tan(off)[rob], grid, axis=0)                   # (m·g, g)
+    out = cast_world(world_for(scene), time, eye_height, px, py, ux, uy, s, wall, tan_el)
+    v = np.zeros((n, k))
+    v[live] = out.reshape(-1, grid * grid).sum(axis=1) / (grid * grid)
     return v

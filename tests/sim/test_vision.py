@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from rig.interface import Optics, RigError, stack_optics
-from rig.scene import Arena, Scene, SceneObject, cylinder
+from rig.interface import Optics, stack_optics
+from rig.scene import Arena, Scene, cylinder
 from sim.vision import cast_rays, receptor_values
 
 EYE = 0.15
@@ -238,8 +238,3 @@ def test_blind_robots_give_an_empty_eye_array():
     v = receptor_values(cylinder(), np.zeros((4, 3)), acc, dirs, mask, 4, EYE, 0.1, 32, np.random.default_rng(0))
     assert v.shape == (4, 0)
 
-
-def test_scenes_with_objects_are_refused_rather_than_drawn_without_them():
-    scene = Scene("things", objects=(SceneObject("cylinder", 0.3, 0.2, radius=0.1, height=0.3),))
-    with pytest.raises(RigError, match="has objects"):
-        cast_rays(scene, 0.0, 0.0, EYE, 0.0, 0.0)
