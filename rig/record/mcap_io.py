@@ -363,11 +363,18 @@ def read_run_info(path: Path) -> dict:
 
 
 def best_episode(path: Path, *, recover: bool | None = None) -> Episode:
-    """The episode with the highest fitness (NaN counts as worst)."""
+    """The episode with the highest fitness (NaN counts as worst); among the trials of that
+    individual, the one whose score set its fitness (the worst trial, as the paper scores)."""
     metas = read_metas(path, recover=recover)
     if not metas:
         raise RecordError(f"{path}: holds no complete episode")
-    best = max(metas, key=lambda m: -math.inf if math.isnan(m.fitness) else m.fitness)
+
+    def key(m: EpisodeMeta) -> tuple[float, float]:
+        f = -math.inf if math.isnan(m.fitness) else m.fitness
+        gap = abs(m.trial_score - m.fitness) if not math.isnan(m.trial_score - m.fitness) else math.inf
+        return f, -gap
+
+    best = max(metas, key=key)
     return next(read_episodes(path, recover=True, episode=best.episode_id))
 
 

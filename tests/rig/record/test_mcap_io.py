@@ -196,3 +196,11 @@ def test_poses_in_frame_can_be_left_out_and_the_episodes_still_read_back(tmp_pat
         topics = {ch.topic for _, ch, _ in make_reader(f).iter_messages()}
     assert TOPIC_POSES not in topics
     assert [e.poses.tobytes() for e in read_episodes(path)] == [e.poses.tobytes() for e in generation[:3]]
+
+
+def test_best_episode_is_the_trial_that_set_the_best_individuals_fitness(tmp_path, generation):
+    for ep in generation:  # individual 3 is best; its trial 1 scored worst and so set its fitness
+        ep.meta.fitness = 5.0 if ep.meta.individual == 3 else 1.0
+        ep.meta.trial_score = {0: 7.0, 1: 5.0}[ep.meta.trial] if ep.meta.individual == 3 else 1.0
+    path = _write(tmp_path / "g.mcap", generation)
+    assert best_episode(path).meta.episode_id == "g0003-i003-t1"
