@@ -79,6 +79,8 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
         run = RunDir(out or default_run_dir(exp.fitness, exp.blind))
 
     scene, task_opts = _scene_for(exp, load_scene)
+    if exp.backend == "gantry" and executor != "local":
+        raise click.UsageError(f"--executor {executor} runs only on the sim; the gantry drives one robot (use --executor local)")
     rig = None
     if exp.backend == "gantry":
         rig = _open_gantry(port, camera, calibration, touch_port, scene, exp.seed)

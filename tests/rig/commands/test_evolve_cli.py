@@ -1,0 +1,117 @@
+"""`rig evolve` and `rig run` as a user runs them: one line per failure, Ctrl-C and resume."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from evolution.genotype import Genotype, save_genotype
+
+RIG = [sys.executable, "-c", "from rig.cli import main; main()"]
+QUICK = ["--population", "6", "--trials", "2", "--steps", "40", "--seed", "3"]
+
+
+def rig(*args, cwd=None, timeout=120):
+    return subprocess.run(RIG + [str(a) for a in args], capture_output=True, text=True, cwd=cwd, timeout=timeout)
+
+
+def scores(path):
+    with open(path) as f:
+        return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
+
+
+def test_evolve_runs_reports_each_generation_and_says_where_the_results_are(tmp_path):
+    r = rig("evolve", *QUICK, "--generations", "2", "--out", tmp_path / "run", "--quiet")
+    assert r.returncode == 0, r.stderr
+    lines = [ln for ln in r.stdout.splitlines() if ln.startswith("gen ")]
+    assert len(lines) == 2
+    assert "best" in lines[0] and "median" in lines[0] and "worst" in lines[0] and "alpha" in lines[0]
+    assert str(tmp_path / "run") in r.stdout.splitlines()[-1]
+    assert (tmp_path / "run" / "episodes" / "gen-0001.mcap").exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--population", "1"], "population"),
+    (["--fitness", "e7"], "fitness"),
+    (["--blind", "--fitness", "e2"], "cannot evolve blind"),
+    (["--scene", "no-such-room"], "no such scene"),
+    (["--backend", "gantry"], "needs --port"),
+    (["--config", "missing.toml"], "no such config file"),
+    (["--resume", "nowhere"], "no checkpoint"),
+    (["--executor", "ray", "--backend", "gantry", "--port", "x", "--camera", "y"], None),
+])
+def test_evolve_bad_input_ends_in_one_clear_line_and_a_nonzero_exit(tmp_path, args, message):
+    r = rig("evolve", *args, "--generations", "1", cwd=tmp_path)
+    assert r.returncode != 0
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rig"), r.stderr
+    if message:
+        assert message in err[0]
+    assert "Traceback" not in r.stderr
+
+
+def test_ctrl_c_keeps_the_last_whole_generation_and_resume_finishes_the_same_run(tmp_path):
+    whole = rig("evolve", *QUICK, "--generations", "4", "--out", tmp_path / "whole", "--quiet")
+    assert whole.returncode == 0, whole.stderr
+    proc = subprocess.Popen(RIG + ["evolve", *QUICK, "--generations", "4", "--steps", "400", "--out",
+                                   str(tmp_path / "cut"), "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    # wait for the first whole generation, then interrupt the second
+    ckpt = tmp_path / "cut" / "checkpoint.json"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if ckpt.exists() and json.loads(ckpt.read_text())["generation"] >= 1:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "--resume" in err and "Traceback" not in err
+    kept = json.loads(ckpt.read_text())["generation"]
+    assert kept >= 1
+    # the cut run used 400 steps; resuming with another step count is refused ...
+    r = rig("evolve", "--resume", tmp_path / "cut", "--steps", "40")
+    assert r.returncode != 0 and "changed config" in r.stderr
+    # ... and resuming as it was finishes it like an uninterrupted run of the same config
+    r = rig("evolve", "--resume", tmp_path / "cut", "--quiet")
+    assert r.returncode == 0, r.stderr
+    ref = rig("evolve", *QUICK, "--generations", "4", "--steps", "400", "--out", tmp_path / "ref", "--quiet")
+    assert ref.returncode == 0
+    assert scores(tmp_path / "cut" / "fitness.csv") == scores(tmp_path / "ref" / "fitness.csv")
+
+
+def test_rig_run_prints_each_trials_score_and_the_worst_for_sighted_and_blind(tmp_path):
+    sighted = tmp_path / "sighted.json"
+    blind = tmp_path / "blind.json"
+    save_genotype(sighted, Genotype(network="01" + "0100000110" * 6 + "1000100010", optics="01110100"))
+    save_genotype(blind, Genotype(network="0100000110" * 8, optics="", blind=True))
+    for g in (sighted, blind):
+        r = rig("run", g, "--trials", "3", "--steps", "50", "--fitness", "e1")
+        assert r.returncode == 0, r.stderr
+        trial = [ln for ln in r.stdout.splitlines() if ln.strip().startswith("trial")]
+        worst = [ln for ln in r.stdout.splitlines() if ln.strip().startswith("worst")]
+        assert len(trial) == 3 and len(worst) == 1
+        values = [float(ln.split(":")[1]) for ln in trial]
+        assert float(worst[0].split(":")[1]) == pytest.approx(min(values), rel=1e-5)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("{not json", "not valid JSON"),
+    ('{"format": "other/1", "network": "0101", "optics": "00000000"}', "format"),
+    ('{"format": "toytown-genotype/1", "network": "01x1", "optics": "00000000", "blind": false}', "other than 0 and 1"),
+    ('{"format": "toytown-genotype/1", "network": "", "optics": "00000000", "blind": false}', "empty"),
+])
+def test_rig_run_refuses_malformed_genotype_files_in_one_line(tmp_path, text, message):
+    p = tmp_path / "g.json"
+    p.write_text(text)
+    r = rig("run", p, "--trials", "1", "--steps", "5")
+    assert r.returncode != 0
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and "g.json" in err[0] and "Traceback" not in r.stderr, r.stderr
+    assert message.lower() in err[0].lower()
