@@ -1,0 +1,31 @@
+"""`rig mock-gantry` serves the simulated device on a pty and prints its path."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import serial
+
+
+def test_rig_mock_gantry_prints_a_pty_a_grbl_client_can_use():
+    from rig.gantry.grbl import GrblClient
+
+    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "mock-gantry", "--name", "cmdtest"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        path = proc.stdout.readline().strip()
+        assert path.startswith("/dev/")
+        c = GrblClient(serial.Serial(path, 115200, timeout=0), port=path)
+        settings = c.connect(home=False)
+        assert c.banner.startswith("Grbl 1.1h") and settings[130] == 600.0
+        c.move_to(5, 5, 12000)
+        assert c.wait_idle(timeout=5).mpos[:2] == (5.0, 5.0)
+        c.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=5)
+    assert proc.returncode == 0
