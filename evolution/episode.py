@@ -84,8 +84,13 @@ def run_batch(
     link_cost: float = 0.0,
     score_fn: Callable | None = None,
     progress: Callable[[float], None] | None = None,
+    task=None,
 ) -> BatchResult:
-    """Run ``specs`` (episodes of ``genotypes[spec.individual]``) in chunks of ``rig.robots``."""
+    """Run ``specs`` (episodes of ``genotypes[spec.individual]``) in chunks of ``rig.robots``.
+
+    ``task`` (an ``evolution.tasks.Task``) replaces the paper's defaults: its start
+    poses, its motor polarity per episode, and its score instead of ``fitness``.
+    """
     decoded = {i: genotypes[i].decode(network) for i in sorted({s.individual for s in specs})}
     scores = np.empty(len(specs))
     episodes: list = []
@@ -96,7 +101,7 @@ def run_batch(
         tick = None if progress is None else (lambda f, d=done, s=share: progress(d + s * f))
         res = _run_chunk(rig, scene, genotypes, decoded, chunk, steps=steps, fitness=fitness, robot=robot,
                          network=network, generation=generation, record=record, link_cost=link_cost,
-                         score_fn=score_fn, progress=tick)
+                         score_fn=score_fn, progress=tick, task=task)
         scores[lo: lo + len(chunk)] = res.scores
         if record:
             episodes.extend(res.episodes)
@@ -104,13 +109,17 @@ def run_batch(
 
 
 def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, network, generation, record,
-               link_cost, score_fn, progress=None) -> BatchResult:
+               link_cost, score_fn, progress=None, task=None) -> BatchResult:
     n = len(chunk)
     if n < rig.robots:
         raise ValueError(f"a chunk of {n} episodes cannot fill a rig of {rig.robots} robots")
     nets = [decoded[s.individual][0] for s in chunk]
     optics: list[Optics] = [decoded[s.individual][1] for s in chunk]
-    poses = np.stack([start_pose(s.seed, scene, robot) for s in chunk])
+    starts = task.start_pose if task is not None else start_pose
+    poses = np.stack([starts(s.seed, scene, robot) for s in chunk])
+    polarity = None
+    if task is not None and task.reversal:
+        polarity = np.stack([task.polarity(s.seed) for s in chunk])
     rig_seeds, net_seeds = noise_seeds(chunk)
     rec = RecordingRig(rig)
     rec.begin([
@@ -130,15 +139,18 @@ def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, 
     for t in range(steps):
         motors, outputs = batch.step(obs.touch, obs.eyes)
         rec.note_activity(outputs)
-        obs = rec.step(motors)
+        obs = rec.step(motors if polarity is None else motors * polarity)
         if progress is not None and (t + 1) % every == 0:
             progress((t + 1) / steps)
     eps = rec.episodes()
     all_poses = np.stack([e.poses for e in eps])
     _, _, mask = stack_optics(optics, n)
     all_eyes = np.stack([e.eyes for e in eps]) if mask.shape[1] else np.zeros((n, steps + 1, 0))
-    fn = score_fn or FITNESS[fitness]
-    scores = np.asarray(fn(all_poses, all_eyes, scene.arena.inscribed(), mask=mask), dtype=float)
+    if task is not None:
+        scores = np.asarray(task.score(all_poses, all_eyes, scene, mask), dtype=float)
+    else:
+        fn = score_fn or FITNESS[fitness]
+        scores = np.asarray(fn(all_poses, all_eyes, scene.arena.inscribed(), mask=mask), dtype=float)
     if link_cost:
         scores = scores - link_cost * np.array([net.n_links for net in nets])
     if record:

@@ -43,6 +43,7 @@ class Job:
     robot: dict[str, Any] = field(default_factory=dict)
     network: dict[str, Any] = field(default_factory=dict)
     backend_options: dict[str, Any] = field(default_factory=dict)
+    task: str = ""                         # a named task (evolution.tasks); "" = the paper's room
 
 
 def evaluate_job(job: Job, rig=None, progress=None):
@@ -53,6 +54,10 @@ def evaluate_job(job: Job, rig=None, progress=None):
     from rig.scene import scene_from_dict
 
     scene = scene_from_dict(job.scene, "<job scene>")
+    task = None
+    if job.task:
+        from evolution.tasks import get_task
+        task = get_task(job.task)
     robot = RobotParams(**job.robot)
     network = NetworkParams(**job.network)
     genotypes = [genotype_from_json(g, f"<genotype {i}>") for i, g in enumerate(job.genotypes)]
@@ -64,7 +69,7 @@ def evaluate_job(job: Job, rig=None, progress=None):
     try:
         res = run_batch(rig, scene, genotypes, specs, steps=job.steps, fitness=job.fitness, robot=robot,
                         network=network, generation=job.generation, record=job.record, link_cost=job.link_cost,
-                        progress=progress)
+                        progress=progress, task=task)
     finally:
         if own:
             rig.close()
