@@ -12,7 +12,7 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from rig.gantry.calibration import Calibration, CalibrationError, load_calibration
+from rig.gantry.calibration import Calibration, CalibrationError, calibration_from_table, load_calibration
 from rig.gantry.camera import Camera, CameraError, open_camera, register_frame_source
 from rig.gantry.grbl import GrblAlarm, GrblClient, GrblError, GrblTimeouts
 from rig.gantry.rig import GantryRig, StepRecord
@@ -39,21 +39,31 @@ def open_serial(url: str, what: str, baudrate: int = 115200):
         raise RigError(f"{what} {url}: cannot open: {e}") from None
 
 
-def open_gantry_rig(port: str, camera: str, calibration: Path | str | Calibration, scene: Scene | None = None, *,
+def open_gantry_rig(port: str, camera: str, calibration: Path | str | Calibration | None, scene: Scene | None = None, *,
                     touch_port: str | None = None, mode: str = "stepped", motor_noise: float = 0.0,
                     polarity_reversal: bool = False, params: RobotParams | None = None, watchdog_timeout: float = 5.0,
                     timeouts: GrblTimeouts | None = None, panorama: tuple[int, int] = (360, 90),
-                    baudrate: int = 115200) -> GantryRig:
+                    seed: int | None = None, baudrate: int = 115200) -> GantryRig:
     """Connect to the gantry on ``port`` (reset, home or unlock, settings checked against the
     calibration), open ``camera`` (frame size checked) and the optional touch board, and
     return a ``GantryRig`` ready for ``reset``. Everything opened is closed again if a
     later part fails. ``scene``, if given, is checked to fit the machine now rather than
-    at the first reset.
+    at the first reset. ``calibration=None`` is allowed only on a simulated bench, whose
+    port offers its known-truth calibration (``calibration_table``); ``seed`` seeds the
+    motor noise of episodes reset without a seed.
     """
-    cal = calibration if isinstance(calibration, Calibration) else load_calibration(calibration)
+    cal = calibration if isinstance(calibration, Calibration) or calibration is None else load_calibration(calibration)
     opened: list = []
     try:
         transport = open_serial(port, "gantry port", baudrate)
+        if cal is None:
+            table = getattr(transport, "calibration_table", None)
+            if table is None:
+                transport.close()
+                raise CalibrationError(f"gantry {port}: no calibration file given; run `rig calibrate mirror` "
+                                       f"(then gantry, touch, brightness) and pass --calibration", "mirror")
+            cal = calibration_from_table(table() if callable(table) else table, f"the simulated bench behind {port}")
+            log.info("%s: using the simulated bench's known-truth calibration", port)
         client = GrblClient(transport, port=port, timeouts=timeouts)
         opened.append(client)
         settings = client.connect(home=cal.gantry.home_on_connect)
@@ -69,7 +79,8 @@ def open_gantry_rig(port: str, camera: str, calibration: Path | str | Calibratio
         elif cal.touch.channels:
             log.warning("calibration %s maps touch channels but no touch port was given: touch is virtual", cal.rig_id)
         rig = GantryRig(client, cam, cal, touch=board, params=params, mode=mode, motor_noise=motor_noise,
-                        polarity_reversal=polarity_reversal, watchdog_timeout=watchdog_timeout, panorama=panorama, name=port)
+                        polarity_reversal=polarity_reversal, watchdog_timeout=watchdog_timeout, panorama=panorama, name=port,
+                        seed=seed)
         if scene is not None:
             rig._scene = scene
             rig._check_arena(scene)

@@ -70,7 +70,7 @@ class GantryRig(RigBase):
     def __init__(self, client: GrblClient, camera: Camera, calibration: Calibration, *, touch: TouchBoard | None = None,
                  params: RobotParams | None = None, mode: str = "stepped", motor_noise: float = 0.0,
                  polarity_reversal: bool = False, watchdog_timeout: float = 5.0, panorama: tuple[int, int] = (360, 90),
-                 position_tolerance: float = 0.05, name: str | None = None) -> None:
+                 position_tolerance: float = 0.05, name: str | None = None, seed: int | None = None) -> None:
         if mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
         if motor_noise < 0:
@@ -93,7 +93,8 @@ class GantryRig(RigBase):
         self._steps = 0
         self._sent: np.ndarray | None = None
         self._retina: Retina | None = None
-        self._rng = np.random.default_rng()
+        self._seeds = np.random.SeedSequence(seed)
+        self._rng = np.random.default_rng(self._seeds.spawn(1)[0])
         self._camera_checked = False
         self.watchdog = Watchdog(watchdog_timeout, self._on_watchdog, self.name)
 
@@ -129,7 +130,7 @@ class GantryRig(RigBase):
         self._retina = Retina(self.unwarper, self.cal.brightness, float(acc[0]), dirs[0, mask[0]], grid)
         if np.ndim(seed) > 0:
             seed = int(np.asarray(seed).reshape(-1)[0])
-        self._rng = np.random.default_rng(seed)
+        self._rng = np.random.default_rng(seed if seed is not None else self._seeds.spawn(1)[0])
         self._steps = 0
         with self._guard("reset"):
             self.camera.stage(scene)

@@ -4,7 +4,8 @@ A *bench* is one simulated rig, named: its machine (``device.GrblDevice``), its 
 the scene built on it, and the true geometry of its mirror and arena. The serial URL
 ``mockgrbl://NAME`` and the camera URL ``sim://NAME`` reach the same bench, so the
 camera sees wherever the device's carriage really is. Importing this package registers
-``mockgrbl://`` with pyserial (``serial.protocol_handler_packages``).
+``mockgrbl://`` with pyserial (``serial.protocol_handler_packages``) and ``sim://`` with
+``rig.gantry.camera``'s frame sources.
 
 Run against the mock without a calibration file::
 
@@ -134,9 +135,20 @@ def bench_calibration_table(name: str, rig_id: str | None = None) -> dict:
     }
 
 
+def _register_camera() -> None:
+    """Register ``sim://`` with the gantry's frame sources (the one place sim reaches into rig.gantry,
+    by the lead's design: importing sim.gantry is all a command does to get the simulated rig)."""
+    from rig.gantry.camera import register_frame_source
+
+    register_frame_source("sim", open_sim_camera)
+
+
 def default_scale_note() -> str:
     """One line for logs: how the default bench maps the paper's room."""
     c = BenchConfig()
     return (f"default bench: 1 world metre = {c.arena_scale:g} mm; the cylinder room (radius 1 m) is "
             f"{c.arena_scale:g} mm in radius; eye height {c.mirror.eye_height_mm:g} mm; mirror rim {c.mirror.rim_radius_mm:g} mm "
             f"(half-angle {math.degrees(c.mirror.half_angle):.0f} deg)")
+
+
+_register_camera()

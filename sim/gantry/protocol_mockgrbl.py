@@ -3,7 +3,8 @@
 NAME picks a bench from ``sim.gantry`` (made on first use; ``time`` sets its clock then:
 simulated by default). Several opens of one NAME reach the same machine, as a
 re-plugged cable does. The port object carries ``clock``, the bench's clock, so a
-client can keep its deadlines in the device's time. A pulled cable (the disconnect
+client can keep its deadlines in the device's time, and ``calibration_table()``, the
+bench's known-truth calibration. A pulled cable (the disconnect
 fault) raises ``serial.SerialException`` on every call.
 """
 
@@ -62,6 +63,12 @@ class Serial(SerialBase):
         if mode not in ("sim", "real"):
             raise SerialException(f"{url}: time must be 'sim' or 'real', got {mode!r}")
         return p.netloc, mode
+
+    def calibration_table(self) -> dict:
+        """The bench's known-truth calibration file (a TOML table), for runs without a file."""
+        from sim.gantry import bench_calibration_table
+
+        return bench_calibration_table(self._bench.name)
 
     @property
     def clock(self):
