@@ -107,3 +107,14 @@ def test_a_camera_of_another_size_makes_the_mirror_calibration_stale():
     t["mirror"]["image_size"] = [320, 240]
     with pytest.raises(CalibrationError, match=r"gives 640x480 frames.*re-run `rig calibrate mirror`"):
         open_gantry_rig("mockgrbl://stale2", "sim://stale2", calibration_from_table(t))
+
+
+def test_without_a_file_a_simulated_bench_offers_its_known_truth_and_a_real_port_names_the_step():
+    import sim.gantry  # noqa: F401  (registers mockgrbl:// and sim://)
+
+    sg.new_bench("truth")
+    rig = open_gantry_rig("mockgrbl://truth", "sim://truth", None, seed=3)
+    assert rig.cal == calibration_from_table(sg.bench_calibration_table("truth"), "x")
+    rig.close()
+    with pytest.raises(CalibrationError, match=r"no calibration file given; run `rig calibrate mirror`"):
+        open_gantry_rig("loop://", "sim://truth", None)
