@@ -89,11 +89,18 @@ class Evolution:
             "network": dict(self.network.__dict__),
         }
 
-    def start(self) -> None:
+    def start(self, population: list | None = None) -> None:
+        """Create the run directory and generation 0: random genotypes, or ``population``
+        (an earlier task's, when a curriculum seeds this one from it)."""
         self.run.create()
         atomic_write(self.run.config, dump_toml(self.config_tables(), "toytown run: the resolved experiment"))
-        self.population = [random_genotype(self.rng, blind=self.exp.blind, genes=self.exp.initial_genes)
-                           for _ in range(self.exp.population)]
+        if population is not None:
+            if len(population) != self.exp.population:
+                raise RunError(f"a seed population of {len(population)} for a population of {self.exp.population}")
+            self.population = list(population)
+        else:
+            self.population = [random_genotype(self.rng, blind=self.exp.blind, genes=self.exp.initial_genes)
+                               for _ in range(self.exp.population)]
         self._checkpoint()
 
     @classmethod

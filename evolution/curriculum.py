@@ -1,0 +1,121 @@
+"""Incremental evolution over a succession of tasks (paper §6.1, SAGA's principle).
+
+``rig curriculum --tasks a,b,c`` evolves task after task in one directory::
+
+    CUR/curriculum.json        the plan and, per task, where it stopped and why
+    CUR/01-a/ CUR/02-b/ ...    an ordinary run directory per task
+
+Each task's generation 0 is the previous task's last population, unchanged; a task
+moves on when its best fitness reaches the task's level (``Task.level`` or one given)
+or its generation budget is spent, whichever comes first; the record says which
+generation moved on and why. A stopped curriculum resumes at the task under way.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from evolution.config import Experiment
+from evolution.loop import Evolution, GenerationReport
+from evolution.rundir import RunDir, RunError, atomic_write
+from evolution.tasks import get_task
+
+PLAN_FORMAT = "toytown-curriculum/1"
+
+
+@dataclass
+class Stage:
+    task: str
+    level: float
+    budget: int
+    generations: int = 0          # run so far
+    reached_at: int | None = None  # generation whose best reached the level
+    best: float = float("-inf")
+    done: bool = False
+
+    def stop_reasons(self) -> list[str]:
+        """Why this stage stops (empty while it goes on)."""
+        r = []
+        if self.reached_at is not None:
+            r.append(f"reached level {self.level:g} at generation {self.reached_at}")
+        if self.generations >= self.budget:
+            r.append(f"generation budget {self.budget} spent")
+        return r
+
+
+class Curriculum:
+    def __init__(self, root: Path, stages: list[Stage], base: Experiment):
+        self.root = Path(root)
+        self.stages = stages
+        self.base = base
+
+    @classmethod
+    def plan(cls, root: Path, tasks: list[str], base: Experiment, *, budget: int, levels: list[float] | None = None):
+        for t in tasks:
+            get_task(t)  # an unknown name fails before anything is written
+        if levels is not None and len(levels) != len(tasks):
+            raise RunError(f"{len(levels)} levels for {len(tasks)} tasks")
+        stages = [Stage(t, levels[i] if levels else get_task(t).level, budget) for i, t in enumerate(tasks)]
+        root = Path(root)
+        if root.exists() and any(root.iterdir()):
+            raise RunError(f"{root}: curriculum directory exists and is not empty (use --resume {root})")
+        root.mkdir(parents=True, exist_ok=True)
+        c = cls(root, stages, base)
+        c.save()
+        return c
+
+    @classmethod
+    def load(cls, root: Path) -> "Curriculum":
+        path = Path(root) / "curriculum.json"
+        try:
+            d = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise RunError(f"{root}: no curriculum.json (not a curriculum directory)") from None
+        except json.JSONDecodeError as e:
+            raise RunError(f"{path}: unreadable: {e}") from None
+        if d.get("format") != PLAN_FORMAT:
+            raise RunError(f"{path}: not a toytown curriculum ({PLAN_FORMAT!r} expected)")
+        from evolution.config import experiment_from_dict
+        return cls(root, [Stage(**s) for s in d["stages"]], experiment_from_dict(d["experiment"], str(path)))
+
+    def save(self) -> None:
+        atomic_write(self.root / "curriculum.json", json.dumps(
+            {"format": PLAN_FORMAT, "experiment": self.base.to_dict(), "stages": [s.__dict__ for s in self.stages]},
+            indent=1))
+
+    def run_dir(self, i: int) -> RunDir:
+        return RunDir(self.root / f"{i + 1:02d}-{self.stages[i].task}")
+
+    def run(self, executor, on_generation: Callable[[int, GenerationReport], None] | None = None,
+            on_stage: Callable[[int, Stage], None] | None = None) -> list[Stage]:
+        previous = None
+        for i, st in enumerate(self.stages):
+            run = self.run_dir(i)
+            task = get_task(st.task)
+            exp = self.base.replace(task=st.task, generations=st.budget)
+            if st.done:
+                previous = Evolution.resume(run, task.scene, exp).population
+                continue
+            if run.checkpoint.exists():
+                ev = Evolution.resume(run, task.scene, exp)
+            else:
+                ev = Evolution(exp, run, task.scene)
+                ev.start(population=previous)
+            while not st.stop_reasons():
+                rep = ev.step(executor)
+                st.generations = ev.generation
+                st.best = max(st.best, rep.best)
+                if st.reached_at is None and rep.best >= st.level:
+                    st.reached_at = rep.generation
+                self.save()
+                if on_generation:
+                    on_generation(i, rep)
+            st.done = True
+            self.save()
+            if on_stage:
+                on_stage(i, st)
+            previous = ev.population
+        return self.stages

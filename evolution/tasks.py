@@ -1,0 +1,236 @@
+"""The task curriculum of paper §6.1: a scene, a distribution of start poses, and an
+automatic fitness from the experimenter's view (poses and the scene), per task.
+
+Every score is higher-is-fitter and computed from the trial's poses (n, T+1, 3), never
+from anything the robot senses. ``Task.level`` is the default stopping level of
+``rig curriculum`` (a score a competent controller reaches, stated per task). Any task
+runs "subject to arbitrary polarity reversal of the motor outputs" as ``NAME+reversal``:
+each trial then flips the sign of each motor with probability ½, drawn from the trial's
+seed, so the controller has to work out which way its wheels turn.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Callable
+
+import numpy as np
+
+from evolution.arena import positions, random_free_pose, solid_clearance
+from evolution.fitness import e3_distance_centre, step_distances
+from rig.interface import RobotParams, ToytownError
+from rig.scene import Scene, load_scene
+
+CONTROL_PERIOD = RobotParams().control_period
+CONTACT = 0.005
+"""m: a body closer than this to a wall or object is touching it."""
+
+
+class TaskError(ToytownError, ValueError):
+    """An unknown task name or a task that cannot run in its scene."""
+
+
+@dataclass(frozen=True)
+class Task:
+    name: str
+    summary: str
+    scene_name: str
+    score_fn: Callable[..., np.ndarray]
+    level: float
+    start_region: tuple[float, float, float, float] | None = None
+    reversal: bool = False
+    params: dict = field(default_factory=dict)
+    backend_options: dict = field(default_factory=dict)
+
+    @property
+    def scene(self) -> Scene:
+        return load_scene(self.scene_name)
+
+    def start_pose(self, seed: int, scene: Scene, robot: RobotParams) -> np.ndarray:
+        """A random start clear of every wall and object, from the trial's seed."""
+        rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
+        return random_free_pose(rng, scene, robot.radius, self.start_region)
+
+    def polarity(self, seed: int) -> np.ndarray:
+        """The trial's motor polarity (±1 per motor); all +1 unless the task reverses."""
+        if not self.reversal:
+            return np.ones(2)
+        rng = np.random.default_rng(np.random.SeedSequence([seed, 3]))
+        return np.where(rng.random(2) < 0.5, -1.0, 1.0)
+
+    def score(self, poses: np.ndarray, eyes: np.ndarray, scene: Scene, mask=None) -> np.ndarray:
+        return self.score_fn(poses, scene, **self.params)
+
+
+def _times(poses: np.ndarray) -> np.ndarray:
+    return np.arange(poses.shape[-2]) * CONTROL_PERIOD
+
+
+def _solids(scene: Scene):
+    return [o for o in scene.objects if o.kind != "mark"]
+
+
+def _target(scene: Scene, kind: str | None = None, moving: bool | None = None, index: int = 0):
+    objs = [o for o in scene.objects if (kind is None or o.kind == kind) and (moving is None or o.moving == moving)]
+    if len(objs) <= index:
+        raise TaskError(f"scene {scene.name} lacks the object this task scores against ({kind or 'any'} #{index})")
+    return objs[index]
+
+
+def _body_clear(poses: np.ndarray, scene: Scene, radius: float) -> np.ndarray:
+    """(n, T) whether each body is clear of walls and objects after each step."""
+    t = _times(poses)[1:]
+    c = solid_clearance(scene, poses[:, 1:, 0], poses[:, 1:, 1], t)
+    return c - radius >= CONTACT
+
+
+# ------------------------------------------------------------------- the scores
+
+def score_approach(poses, scene, *, reach: float = 0.25, radius: float = 0.1) -> np.ndarray:
+    """Σ_t exp(−d²/reach²): d from the robot's centre to the dark mark's centre."""
+    m = _target(scene, "mark")
+    d2 = (poses[:, 1:, 0] - m.x) ** 2 + (poses[:, 1:, 1] - m.y) ** 2
+    return np.exp(-d2 / reach**2).sum(axis=-1)
+
+
+def score_face(poses, scene, *, radius: float = 0.1) -> np.ndarray:
+    """Σ_t (1 + cos e)/2: e the angle between the heading and the bearing of the mover."""
+    o = _target(scene, moving=True)
+    p = positions(o, _times(poses)[1:])
+    bearing = np.arctan2(p[:, 1] - poses[:, 1:, 1], p[:, 0] - poses[:, 1:, 0])
+    return ((1.0 + np.cos(bearing - poses[:, 1:, 2])) / 2).sum(axis=-1)
+
+
+def score_avoid(poses, scene, *, radius: float = 0.1) -> np.ndarray:
+    """Σ_t D(t) over the steps that end clear of every wall and object (moving ones too)."""
+    return (step_distances(poses) * _body_clear(poses, scene, radius)).sum(axis=-1)
+
+
+def _shuttle(poses: np.ndarray, a: np.ndarray, b: np.ndarray, reach: float) -> np.ndarray:
+    """Arrivals alternating between points a and b, plus progress towards the next one."""
+    n, steps = poses.shape[0], poses.shape[1] - 1
+    xy = poses[:, 1:, :2]
+    da = np.hypot(*(xy - a).transpose(2, 0, 1))
+    db = np.hypot(*(xy - b).transpose(2, 0, 1))
+    start = poses[:, 0, :2]
+    going_to_a = np.hypot(*(start - a).T) > np.hypot(*(start - b).T)  # head for the farther one first
+    count = np.zeros(n)
+    best = np.full(n, np.inf)
+    gap = float(np.hypot(*(a - b)))
+    for t in range(steps):
+        d = np.where(going_to_a, da[:, t], db[:, t])
+        best = np.minimum(best, d)
+        arrived = d < reach
+        count += arrived
+        going_to_a = np.where(arrived, ~going_to_a, going_to_a)
+        best = np.where(arrived, np.inf, best)
+    progress = np.where(np.isfinite(best), np.clip(1.0 - best / gap, 0.0, 1.0), 0.0)
+    return count + progress
+
+
+def score_between(poses, scene, *, reach: float = 0.3, radius: float = 0.1) -> np.ndarray:
+    """Shuttling between the first two solid objects: alternate arrivals within ``reach``
+    of each one's surface, plus progress towards the next (a fraction of one)."""
+    sol = _solids(scene)
+    if len(sol) < 2:
+        raise TaskError(f"scene {scene.name} needs two objects to move between")
+    a, b = (np.array([o.x, o.y]) for o in sol[:2])
+    return _shuttle(poses, a, b, reach + max(sol[0].radius, sol[1].radius))
+
+
+def score_corridor(poses, scene, *, radius: float = 0.1) -> np.ndarray:
+    """Σ_t |Δx(t)| · exp(−y²/c): travel along the corridor's length (x) while central,
+    c such that the weight is 0.01 at the walls' inner faces less the body."""
+    if scene.arena.shape != "rectangle":
+        raise TaskError(f"scene {scene.name}: the corridor task needs a rectangular arena")
+    half = scene.arena.depth / 2 - radius
+    c = half**2 / math.log(100.0)
+    dx = np.abs(np.diff(poses[..., 0], axis=-1))
+    return (dx * np.exp(-poses[:, 1:, 1] ** 2 / c)).sum(axis=-1)
+
+
+def score_doorway(poses, scene, *, door: tuple[float, float] = (0.0, 0.0), axis: str = "x", radius: float = 0.1) -> np.ndarray:
+    """Passes through the doorway (crossings of the dividing line, which only the door
+    allows), plus how near the robot came to the door (a fraction of one)."""
+    k = 0 if axis == "x" else 1
+    side = np.sign(poses[..., k] - door[k])
+    crossings = (np.abs(np.diff(side, axis=-1)) > 1).sum(axis=-1)
+    d = np.hypot(poses[:, 1:, 0] - door[0], poses[:, 1:, 1] - door[1])
+    return crossings + np.clip(1.0 - d.min(axis=-1) / scene.arena.half_extent, 0.0, 1.0)
+
+
+def score_explore(poses, scene, *, cell: float = 0.2, radius: float = 0.1) -> np.ndarray:
+    """Exploration: the number of distinct floor cells (``cell`` m square) visited."""
+    ix = np.floor(poses[..., 0] / cell).astype(np.int64)
+    iy = np.floor(poses[..., 1] / cell).astype(np.int64)
+    codes = (ix + 1000) * 4096 + (iy + 1000)
+    return np.array([len(np.unique(c)) for c in codes], dtype=float)
+
+
+def score_return(poses, scene, *, reach: float = 0.3, radius: float = 0.1) -> np.ndarray:
+    """Leave the start place and come back: the farthest excursion (m) times
+    exp(−d_end²/reach²), d_end the distance from the start at the end of the trial."""
+    start = poses[:, :1, :2]
+    d = np.hypot(*(poses[..., :2] - start).transpose(2, 0, 1))
+    return d.max(axis=-1) * np.exp(-(d[:, -1] ** 2) / reach**2)
+
+
+def score_navigate(poses, scene, *, a=(-0.6, 0.0), b=(0.6, 0.0), reach: float = 0.2, radius: float = 0.1) -> np.ndarray:
+    """Navigation between two specified points (nothing marks them): alternate arrivals
+    within ``reach`` of each, plus progress towards the next; the route is the robot's."""
+    return _shuttle(poses, np.array(a, float), np.array(b, float), reach)
+
+
+def score_dynamic(poses, scene, *, radius: float = 0.1) -> np.ndarray:
+    """E3's Σ D · Σ G, counting only the steps that end clear of walls and movers."""
+    clear = _body_clear(poses, scene, radius)
+    d = (step_distances(poses) * clear).sum(axis=-1)
+    from evolution.fitness import e3_centre_gaussian
+    g = (e3_centre_gaussian(poses, scene.arena.inscribed()) * clear).sum(axis=-1)
+    return d * g
+
+
+def score_e3(poses, scene, *, radius: float = 0.1) -> np.ndarray:
+    """The paper's E3 in the scene (Σ D · Σ G about the arena's centre)."""
+    return e3_distance_centre(poses, None, scene.arena.inscribed())
+
+
+TASKS: dict[str, Task] = {t.name: t for t in [
+    Task("wander", "the paper's E3 in the empty cylinder: keep moving, keep to the centre (§5)", "cylinder",
+         score_e3, level=150.0),
+    Task("approach-mark", "move towards an object: a dark mark on the floor", "dark-mark", score_approach,
+         level=60.0),
+    Task("face-moving", "rotate to face an object moving round the room", "moving-object", score_face,
+         level=220.0),
+    Task("avoid-obstacles", "keep moving among obstacles without touching them", "obstacles", score_avoid,
+         level=3.0),
+    Task("between-objects", "shuttle between two dark posts", "two-objects", score_between, level=3.0),
+    Task("corridor", "move along the centre of a striped corridor", "striped-corridor", score_corridor,
+         level=3.0),
+    Task("doorway", "find the doorway in a dividing wall and pass through it", "doorway", score_doorway,
+         level=2.0),
+    Task("maze", "explore a simple maze: visit as much of its floor as possible", "maze", score_explore,
+         level=40.0),
+    Task("return-to-place", "leave the start place and come back to it", "obstacles", score_return,
+         level=0.5),
+    Task("navigate-points", "travel between two specified points by a route of its own", "obstacles",
+         score_navigate, level=3.0),
+    Task("dynamic-world", "keep moving near the centre, clear of a moving obstacle", "moving-object",
+         score_dynamic, level=100.0),
+]}
+
+
+def task_names() -> list[str]:
+    return list(TASKS) + [f"{n}+reversal" for n in TASKS]
+
+
+def get_task(name: str) -> Task:
+    """A task by name; ``NAME+reversal`` is NAME with random motor polarity per trial."""
+    base, plus, mod = name.partition("+")
+    if base not in TASKS or (plus and mod != "reversal"):
+        raise TaskError(f"unknown task {name!r} (see `rig tasks`: {', '.join(TASKS)}, each also as NAME+reversal)")
+    t = TASKS[base]
+    if plus:
+        t = replace(t, name=name, summary=t.summary + ", under random motor polarity reversal", reversal=True)
+    return t

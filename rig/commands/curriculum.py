@@ -1,0 +1,81 @@
+"""``rig curriculum``: incremental evolution over a succession of tasks."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+
+@click.command("curriculum")
+@click.option("--tasks", "task_list", default=None, help="Comma-separated task names (see `rig tasks`).")
+@click.option("--levels", default=None, help="Comma-separated fitness levels, one per task [each task's own].")
+@click.option("--budget", type=click.IntRange(min=1), default=30, show_default=True,
+              help="Generation budget per task.")
+@click.option("--backend", type=click.Choice(["sim", "gantry"]), default="sim", show_default=True)
+@click.option("--blind/--sighted", default=False)
+@click.option("--population", type=click.IntRange(min=2), default=40, show_default=True)
+@click.option("--trials", type=click.IntRange(min=1), default=4, show_default=True)
+@click.option("--steps", type=click.IntRange(min=1), default=300, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True)
+@click.option("--record", type=click.Choice(["all", "best", "none"]), default="best", show_default=True)
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None)
+@click.option("--resume", type=click.Path(file_okay=False, path_type=Path), default=None)
+@click.option("--executor", type=click.Choice(["local", "process", "ray"]), default="local", show_default=True)
+@click.option("--workers", type=click.IntRange(min=1), default=None)
+@click.option("--ray-address", default=None)
+@click.option("--port", default=None, help="Gantry: GRBL port or mockgrbl://NAME.")
+@click.option("--camera", default=None, help="Gantry: camera source or sim://NAME.")
+@click.option("--calibration", type=click.Path(dir_okay=False, path_type=Path), default=None)
+@click.option("--touch-port", default=None)
+def command(task_list, levels, budget, backend, blind, population, trials, steps, seed, record, out, resume, executor,
+            workers, ray_address, port, camera, calibration, touch_port):
+    """Evolve task after task, each task's population seeded from the last one's."""
+    from evolution.config import Experiment
+    from evolution.curriculum import Curriculum
+    from evolution.executors import make_executor
+
+    from rig.commands.evolve import _open_gantry, default_run_dir
+
+    if resume is not None:
+        cur = Curriculum.load(resume)
+    else:
+        if not task_list:
+            raise click.UsageError("give --tasks a,b,c (see `rig tasks`) or --resume DIR")
+        tasks = [t.strip() for t in task_list.split(",") if t.strip()]
+        try:
+            lv = [float(x) for x in levels.split(",")] if levels else None
+        except ValueError:
+            raise click.BadParameter(f"--levels must be numbers, got {levels!r}") from None
+        base = Experiment(backend=backend, blind=blind, population=population, trials=trials, steps=steps,
+                          seed=seed, record=record)
+        root = out or default_run_dir("curriculum", blind)
+        cur = Curriculum.plan(root, tasks, base, budget=budget, levels=lv)
+    if cur.base.backend == "gantry" and executor != "local":
+        raise click.UsageError("the gantry drives one robot: use --executor local")
+    rig = None
+    if cur.base.backend == "gantry":
+        from evolution.tasks import get_task
+        rig = _open_gantry(port, camera, calibration, touch_port, get_task(cur.stages[0].task).scene, cur.base.seed)
+    ex = make_executor(executor, workers=workers, address=ray_address, rig=rig)
+    click.echo(f"curriculum {cur.root}: " + " -> ".join(f"{s.task} (level {s.level:g}, <= {s.budget} gens)"
+                                                       for s in cur.stages))
+
+    def gen(i, rep):
+        click.echo(f"[{cur.stages[i].task}] gen {rep.generation:4d}  best {rep.best:9.4g}  median {rep.median:9.4g}  "
+                   f"worst {rep.worst:9.4g}  ({rep.wall_time:.2f} s)")
+
+    def stage(i, st):
+        click.echo(f"[{st.task}] moved on after generation {st.generations - 1}: {'; '.join(st.stop_reasons())}")
+
+    try:
+        cur.run(ex, gen, stage)
+    except KeyboardInterrupt:
+        click.echo(f"\ninterrupted; continue with: rig curriculum --resume {cur.root}", err=True)
+        sys.exit(130)
+    finally:
+        ex.close()
+        if rig is not None:
+            rig.close()
+    click.echo(f"done: {cur.root}/curriculum.json records where each task moved on")
