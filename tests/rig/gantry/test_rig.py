@@ -71,7 +71,7 @@ def test_fuzzed_controller_never_sends_a_target_outside_the_soft_limits(make_ben
     cal = calibration_from_table(table)
     rig = open_rig(b, cal, mode=mode, motor_noise=0.3)
     rng = np.random.default_rng(7)
-    steps = 1500 if mode == "stepped" else 600
+    steps = 2400 if mode == "stepped" else 600
     adversarial = [np.array([[1.0, 1.0]]), np.array([[np.nan, np.inf]]), np.array([[1e9, -1e9]]),
                    np.array([[-np.inf, 1.0]]), np.array([[0.9, 0.3]])]
     for episode in range(6):
