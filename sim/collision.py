@@ -25,7 +25,8 @@ The rotations of the rotate and skid cases are bounded by ``turn_rate ×
 control_period`` per step and are about the body's centre (which never moves the body
 into the wall). Finally every body is projected inside the room, so no robot ends a
 step in a wall. A rectangle's four walls are treated alike; in a corner the deeper
-wall sets the response and the projection clears the other.
+wall sets the response and the projection clears the other. ``respond`` holds the rules
+for any surface, so obstacles (``sim.obstacles``) use them with their contact normal.
 """
 
 from __future__ import annotations
@@ -110,19 +111,36 @@ def collide(
     """
     r = params.robot.radius
     out = np.array(after, dtype=float, copy=True)
-    x, y, th = out[:, 0], out[:, 1], out[:, 2]
     n = out.shape[0]
-    clear, nx_all, ny_all = walls(arena, x, y)
+    clear, nx_all, ny_all = walls(arena, out[:, 0], out[:, 1])
     pen_all = r - clear
     j = np.argmax(pen_all, axis=0)
     idx = np.arange(n)
     pen = pen_all[j, idx]
-    hit = pen > 0
-    if not hit.any():
+    if not (pen > 0).any():
         zero = np.zeros(n)
-        return out, Impact(np.zeros(n, dtype=np.int8), zero, th.copy(), zero)
-    nx = nx_all[j, idx]
-    ny = ny_all[j, idx]
+        return out, Impact(np.zeros(n, dtype=np.int8), zero, out[:, 2].copy(), zero)
+    impact = respond(out, pen, nx_all[j, idx], ny_all[j, idx], forward, params, reflect_noise)
+    project_inside(arena, out, r)
+    return out, impact
+
+
+def respond(
+    out: np.ndarray,
+    pen: np.ndarray,
+    nx: np.ndarray,
+    ny: np.ndarray,
+    forward: np.ndarray,
+    params: SimParams,
+    reflect_noise: np.ndarray | None = None,
+) -> Impact:
+    """The collision rules, in place on poses ``out`` (n, 3), for bodies that overlap a
+    surface by ``pen`` (n,) m (> 0 = struck) along the unit normal (``nx``, ``ny``)
+    pointing from the body into the surface: a room wall's outward normal, or the
+    contact normal of an obstacle (``sim.obstacles``). Returns the ``Impact``; the
+    overshoot along the normal is removed (a reflection bounces back part of it)."""
+    x, y, th = out[:, 0], out[:, 1], out[:, 2]
+    hit = pen > 0
     normal = np.arctan2(ny, nx)
     lead = np.where(forward < 0, th + math.pi, th)              # the end the wheels drive ahead
     delta = wrap(lead - normal)                                 # leading end off the normal
@@ -146,5 +164,4 @@ def collide(
     turn = np.where(reflect, bounce, turn)
     impact_heading = th.copy()
     out[:, 2] = wrap(th + turn)
-    project_inside(arena, out, r)
-    return out, Impact(kind, normal, impact_heading, np.where(driven, speed, 0.0))
+    return Impact(kind, normal, impact_heading, np.where(driven, speed, 0.0))

@@ -1,7 +1,9 @@
 """SimRig: the paper's simulated robot, n of them stepped at once in one room (DESIGN.md).
 
 One step: motor signals → the five wheel rates → a noisy drive (``sim.physics``) →
-wall collisions (``sim.collision``) → touch (``sim.touch``) and eyes (``sim.vision``).
+wall collisions (``sim.collision``) → collisions with the scene's objects, moved to the
+step's end time first (``sim.obstacles``, only when the scene has solid objects) →
+touch (``sim.touch``) and eyes (``sim.vision``).
 All randomness comes from per-robot counter-based streams (``rig.interface.NoiseStreams``)
 keyed at ``reset`` by one seed or a seed per robot, drawn in a fixed order every step:
 the same seed and motors give bit-identical runs, and a robot's noise does not depend
@@ -21,8 +23,10 @@ from rig.interface import (
 from rig.scene import Scene
 from sim.collision import NONE, body_clearance, collide
 from sim.physics import SimParams, drive, wrap
+from sim.obstacles import Obstacles
 from sim.touch import touch_sensors
 from sim.vision import receptor_values
+from sim.world import world_for
 
 log = logging.getLogger(__name__)
 
@@ -34,7 +38,8 @@ class SimRig(RigBase):
     receptors) and the receptors' quantisation, for tests. After a step, ``rates``
     (robots, 2) holds the wheel rates applied, ``contact`` (robots,) whether each body
     struck or touched a wall, and ``collision`` (robots,) the kind of strike
-    (``sim.collision.NONE``/``REFLECT``/``TO_NORMAL``/``SKID``/``BLOCK``).
+    (``sim.collision.NONE``/``REFLECT``/``TO_NORMAL``/``SKID``/``BLOCK``), on a wall or an
+    object. ``time`` is the scene time (s) since reset, where moving objects are.
     """
 
     def __init__(self, robots: int, params: SimParams | None = None, *, noise: bool = True) -> None:
@@ -49,6 +54,7 @@ class SimRig(RigBase):
         self._scene: Scene | None = None
         self._poses = np.zeros((self.robots, 3))
         self._rng: NoiseStreams | None = None
+        self._obstacles: Obstacles | None = None
         self._steps = 0
         self._closed = False
 
@@ -61,8 +67,6 @@ class SimRig(RigBase):
         if not isinstance(scene, Scene):
             raise RigError(f"SimRig.reset needs a rig.scene.Scene, got {type(scene).__name__}")
         rp = self.params.robot
-        if scene.objects:
-            raise RigError(f"scene {scene.name} has objects; the sim supports objects from the curriculum issue on")
         if rp.eye_height >= scene.wall_height:
             raise RigError(f"scene {scene.name}: the eyes ({rp.eye_height} m) must be below the ceiling ({scene.wall_height} m)")
         if scene.arena.inscribed() <= rp.radius:
@@ -88,8 +92,19 @@ class SimRig(RigBase):
                 f"SimRig.reset: start pose of robot {i} ({p[i, 0]:.3f}, {p[i, 1]:.3f}) puts its body "
                 f"{-gap[i]:.3f} m into a wall of scene {scene.name} ({bad.size} robot(s) outside)"
             )
+        world = world_for(scene) if scene.objects else None
+        obstacles = Obstacles(world, self.params) if world is not None and world.has_solids else None
+        if obstacles is not None:
+            bad = obstacles.overlaps(p)
+            if bad:
+                i, depth, what = bad[0]
+                raise RigError(
+                    f"SimRig.reset: start pose of robot {i} ({p[i, 0]:.3f}, {p[i, 1]:.3f}) puts its body "
+                    f"{depth:.3f} m into the {what} of scene {scene.name} ({len(bad)} robot(s) inside objects)"
+                )
         p[:, 2] = wrap(p[:, 2])
         self._scene = scene
+        self._obstacles = obstacles
         self._poses = p
         try:
             self._rng = NoiseStreams(robot_keys(seed, self.robots))
@@ -100,6 +115,8 @@ class SimRig(RigBase):
         self.contact = np.zeros(self.robots, dtype=bool)
         self.collision = np.zeros(self.robots, dtype=np.int8)
         touch = touch_sensors(scene.arena, p, self.params)
+        if obstacles is not None:
+            touch = np.maximum(touch, obstacles.touch(p))
         self.contact = (touch[:, 0] > 0) | (touch[:, 1] > 0)
         return Observation(self._eyes(), touch, 0.0)
 
@@ -119,7 +136,13 @@ class SimRig(RigBase):
         before = self._poses
         proposed, forward = drive(before, rates, self.params.robot, wheel, heading)
         poses, impact = collide(self._scene.arena, proposed, forward, self.params, bounce)
+        obstacles = self._obstacles
+        if obstacles is not None:
+            obstacles.place((self._steps + 1) * self.params.robot.control_period)
+            poses, impact = obstacles.collide(before, poses, forward, impact, bounce)
         touch = touch_sensors(self._scene.arena, poses, self.params, impact)
+        if obstacles is not None:
+            touch = np.maximum(touch, obstacles.touch(poses))
         self._poses = poses
         self._steps += 1
         self.rates = rates
@@ -129,6 +152,11 @@ class SimRig(RigBase):
 
     def poses(self) -> np.ndarray:
         return self._poses.copy()
+
+    @property
+    def time(self) -> float:
+        """Scene time (s) since reset: steps × control period; moving objects are placed at it."""
+        return self._steps * self.params.robot.control_period
 
     def close(self) -> None:
         if not self._closed:
@@ -148,4 +176,5 @@ class SimRig(RigBase):
             rp.receptor_noise if self.noise else 0.0,
             rp.brightness_levels if self.noise else None,
             self._rng,
+            time=self.time,
         )

@@ -9,7 +9,7 @@ import pytest
 
 from rig.check import check_rig
 from rig.interface import Optics, Rig, RigError, quantise_motors, stack_optics
-from rig.scene import Arena, Scene, SceneObject, cylinder
+from rig.scene import Arena, Scene, cylinder
 from sim import SimParams, SimRig
 from sim.vision import receptor_values
 
@@ -103,12 +103,6 @@ def test_reset_refuses_a_start_pose_inside_a_wall():
     rig = SimRig(2)
     with pytest.raises(RigError, match="robot 1"):
         rig.reset(ROOM, PAIR, np.array([[0.0, 0.0, 0.0], [0.95, 0.0, 0.0]]))
-
-
-def test_reset_refuses_scenes_with_objects_for_now():
-    scene = Scene("things", objects=(SceneObject("cylinder", 0.3, 0.2, radius=0.1, height=0.3),))
-    with pytest.raises(RigError, match="scene things has objects"):
-        SimRig(1).reset(scene, PAIR, np.zeros((1, 3)))
 
 
 def test_reset_refuses_eyes_above_the_ceiling_and_bad_pose_arrays():
