@@ -363,3 +363,12 @@ def test_the_empty_room_reads_as_it_did_before_objects():
     marked = Scene("far mark", objects=(SceneObject("mark", 0.9, 0.9, radius=0.01),))   # outside the room, unseen
     optics = Optics.paired(1.2, 0.5)
     np.testing.assert_allclose(read(marked, poses, optics), read(scene, poses, optics), atol=1e-12)
+
+
+def test_a_moving_object_loops_its_path_back_from_the_last_waypoint_to_the_first():
+    o = SceneObject("cylinder", 9.0, 9.0, radius=0.05, path=((0.0, 0.0), (0.4, 0.0), (0.4, 0.3)), speed=0.1)
+    # legs 0.4, 0.3 and 0.5 back to the start: a loop of 1.2 m, 12 s
+    for t, want in ((0.0, (0.0, 0.0)), (2.0, (0.2, 0.0)), (5.0, (0.4, 0.1)), (9.5, (0.2, 0.15)), (12.0, (0.0, 0.0)),
+                    (14.0, (0.2, 0.0))):
+        assert o.position_at(t) == pytest.approx(want, abs=1e-12)
+    assert SceneObject("cylinder", 0.3, 0.1, radius=0.05, path=((0.0, 0.0), (1.0, 0.0))).position_at(5.0) == (0.3, 0.1)
