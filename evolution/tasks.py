@@ -129,7 +129,7 @@ def _shuttle(poses: np.ndarray, a: np.ndarray, b: np.ndarray, reach: float) -> n
     return count + progress
 
 
-def score_between(poses, scene, *, reach: float = 0.3, radius: float = 0.1) -> np.ndarray:
+def score_between(poses, scene, *, reach: float = 0.15, radius: float = 0.1) -> np.ndarray:
     """Shuttling between the first two solid objects: alternate arrivals within ``reach``
     of each one's surface, plus progress towards the next (a fraction of one)."""
     sol = _solids(scene)
@@ -176,7 +176,7 @@ def score_return(poses, scene, *, reach: float = 0.3, radius: float = 0.1) -> np
     return d.max(axis=-1) * np.exp(-(d[:, -1] ** 2) / reach**2)
 
 
-def score_navigate(poses, scene, *, a=(-0.6, 0.0), b=(0.6, 0.0), reach: float = 0.2, radius: float = 0.1) -> np.ndarray:
+def score_navigate(poses, scene, *, a=(-0.7, 0.25), b=(0.8, -0.2), reach: float = 0.2, radius: float = 0.1) -> np.ndarray:
     """Navigation between two specified points (nothing marks them): alternate arrivals
     within ``reach`` of each, plus progress towards the next; the route is the robot's."""
     return _shuttle(poses, np.array(a, float), np.array(b, float), reach)

@@ -1,0 +1,168 @@
+"""`rig reproduce`: the paper's experiments (§5) over several seeds, and the evidence.
+
+Conditions: E1 sighted and blind, E2 sighted, E3 sighted and blind. Each (condition,
+seed) is an ordinary run directory under ``DIR/runs/``; runs go in parallel, one per
+worker process. ``analyse`` reads them back and measures, for each run, the final
+fitness and the behaviour (``evolution.behaviour``) of an early and the last winner;
+``evolution.report`` turns that into the Markdown report.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from evolution import behaviour as bh
+from evolution.config import Experiment
+
+CONDITIONS: dict[str, dict] = {
+    "e1-sighted": {"fitness": "e1", "blind": False},
+    "e1-blind": {"fitness": "e1", "blind": True},
+    "e2-sighted": {"fitness": "e2", "blind": False},
+    "e3-sighted": {"fitness": "e3", "blind": False},
+    "e3-blind": {"fitness": "e3", "blind": True},
+}
+
+
+@dataclass(frozen=True)
+class Plan:
+    seeds: int = 5
+    generations: int = 100
+    population: int = 40
+    trials: int = 4
+    steps: int = 300
+    workers: int = 0            # 0 = all cores
+
+    def experiment(self, condition: str, seed: int) -> Experiment:
+        return Experiment(population=self.population, generations=self.generations, trials=self.trials,
+                          steps=self.steps, seed=seed, record="best", **CONDITIONS[condition])
+
+
+QUICK = Plan(seeds=2, generations=3, population=8, trials=2, steps=60)
+
+
+def run_one(root: str, condition: str, seed: int, plan: Plan) -> str:
+    """One (condition, seed) run; resumes a run left unfinished by an earlier attempt."""
+    from evolution.executors import LocalExecutor
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from rig.scene import cylinder
+
+    run = RunDir(Path(root) / "runs" / f"{condition}-seed{seed}")
+    exp = plan.experiment(condition, seed)
+    if run.checkpoint.exists():
+        ev = Evolution.resume(run, cylinder(), exp)
+    else:
+        ev = Evolution(exp, run, cylinder())
+        ev.start()
+    ev.run_all(LocalExecutor())
+    return str(run.root)
+
+
+def run_all(root: Path, plan: Plan, progress: Callable[[str], None] | None = None) -> list[Path]:
+    """Every condition × seed, in parallel worker processes."""
+    jobs = [(c, s) for c in CONDITIONS for s in range(1, plan.seeds + 1)]
+    workers = plan.workers or os.cpu_count() or 1
+    out = []
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        futures = {pool.submit(run_one, str(root), c, s, plan): (c, s) for c, s in jobs}
+        for f in as_completed(futures):
+            out.append(Path(f.result()))
+            if progress:
+                progress(f"{futures[f][0]} seed {futures[f][1]} done ({len(out)}/{len(jobs)})")
+    return sorted(out)
+
+
+@dataclass
+class Winner:
+    """The behaviour of one generation's best individual, over its recorded trials."""
+
+    generation: int
+    fitness: float
+    acceptance: float
+    eccentricity: float
+    circling: float          # share of its trials in tight circles
+    looping: float           # share of its trials looping wider
+    on_off: float            # mean share of steps with one motor full on, one off
+    reversing: float         # share of its trials with at least one reversal
+    correlation: float       # mean |r| of vision and motors over its trials
+
+
+@dataclass
+class RunResult:
+    condition: str
+    seed: int
+    path: Path
+    best: list[float] = field(default_factory=list)     # per generation
+    median: list[float] = field(default_factory=list)
+    early: Winner | None = None
+    final: Winner | None = None
+
+
+def winner(path: Path) -> Winner:
+    """Measure the best individual recorded in one generation's MCAP."""
+    from rig.record import read_episodes
+
+    eps = list(read_episodes(path))
+    best = max(e.meta.fitness for e in eps)
+    mine = [e for e in eps if e.meta.fitness == best]
+    ind = mine[0].meta.individual
+    mine = [e for e in mine if e.meta.individual == ind]
+    m = mine[0].meta
+    return Winner(
+        generation=m.generation, fitness=float(best), acceptance=float(m.acceptance),
+        eccentricity=max((abs(d) for d in m.directions), default=0.0),
+        circling=float(np.mean([bh.circling(e.poses)[1] for e in mine])),
+        looping=float(np.mean([bh.looping(e.poses)[1] for e in mine])),
+        on_off=float(np.mean([bh.one_motor_on_one_off(e.motors) for e in mine])),
+        reversing=float(np.mean([bh.reversals(e.poses) > 0 for e in mine])),
+        correlation=float(np.mean([bh.vision_motor_correlation(e.eyes, e.motors) for e in mine])),
+    )
+
+
+def analyse(root: Path, plan: Plan) -> list[RunResult]:
+    results = []
+    for c in CONDITIONS:
+        for s in range(1, plan.seeds + 1):
+            p = Path(root) / "runs" / f"{c}-seed{s}"
+            r = RunResult(c, s, p)
+            with open(p / "fitness.csv") as f:
+                rows = list(csv.DictReader(f))
+            r.best = [float(x["best"]) for x in rows]
+            r.median = [float(x["median"]) for x in rows]
+            last = len(rows) - 1
+            early = max(1, round(0.1 * len(rows))) - 1
+            r.early = winner(p / "episodes" / f"gen-{early:04d}.mcap")
+            r.final = winner(p / "episodes" / f"gen-{last:04d}.mcap")
+            results.append(r)
+    return results
+
+
+def permutation_test(a: list[float], b: list[float], rounds: int = 20000, seed: int = 0) -> float:
+    """Two-sided p-value that the means of ``a`` and ``b`` differ (exact when small)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    pooled = np.concatenate([a, b])
+    obs = abs(a.mean() - b.mean())
+    n = len(a)
+    if math.comb(len(pooled), n) <= rounds:
+        from itertools import combinations
+        idx = np.arange(len(pooled))
+        diffs = []
+        for c in combinations(idx, n):
+            m = np.zeros(len(pooled), bool)
+            m[list(c)] = True
+            diffs.append(abs(pooled[m].mean() - pooled[~m].mean()))
+        diffs = np.array(diffs)
+    else:
+        rng = np.random.default_rng(seed)
+        diffs = np.array([abs(np.subtract(*[x.mean() for x in np.split(rng.permutation(pooled), [n])]))
+                          for _ in range(rounds)])
+    return float((diffs >= obs - 1e-12).mean())
