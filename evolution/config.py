@@ -50,6 +50,7 @@ class Experiment:
     initial_genes: int = 12         # network genes per chromosome in generation 0
     record: str = "all"             # all | best | none episodes to MCAP
     link_cost: float = 0.0          # fitness cost per link (off in the paper)
+    genetic_receptors: bool = False # receptor count and directions under genetic control (§3.2.1)
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:

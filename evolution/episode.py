@@ -145,7 +145,9 @@ def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, 
     eps = rec.episodes()
     all_poses = np.stack([e.poses for e in eps])
     _, _, mask = stack_optics(optics, n)
-    all_eyes = np.stack([e.eyes for e in eps]) if mask.shape[1] else np.zeros((n, steps + 1, 0))
+    all_eyes = np.zeros((n, steps + 1, mask.shape[1]))
+    for i, e in enumerate(eps):  # each episode keeps its own receptors; pad to the batch's widest
+        all_eyes[i, :, : e.eyes.shape[1]] = e.eyes
     if task is not None:
         scores = np.asarray(task.score(all_poses, all_eyes, scene, mask), dtype=float)
     else:
@@ -167,4 +169,5 @@ def genotype_summary(g: Genotype, network: NetworkParams) -> dict:
         "eccentricity": optics.eccentricity,
         "hidden": int(net.n_hidden),
         "links": int(net.n_links),
+        "receptors": optics.count,
     }

@@ -15,8 +15,19 @@ not expressed. On disk a genotype is JSON with a format tag::
     {"format": "toytown-genotype/1", "network": "0101...", "optics": "01101001", "blind": false}
 
 plus an optional free-form ``"info"`` object (fitness, generation ...) that loading
-ignores. A later format (``toytown-genotype/2``) can add optics fields — a receptor
-count and per-receptor directions — after these eight bits; format 1 files stay valid.
+ignores.
+
+Format 2 (``toytown-genotype/2``) puts the number of receptors under genetic control
+(paper §3.2.1: "the genome is currently being extended to allow the number of
+photoreceptors to be placed under genetic control"). Its optics chromosome has 31 bits::
+
+    bits 0..3    i_alpha  →  acceptance α = (1 + i_alpha)·π/16, shared by all receptors
+    bits 4..6    c        →  receptor count k = 1 + (c mod MAX_EYES)        (1 .. 6)
+    bits 7..30   six 4-bit fields i_j → direction of receptor j = (i_j − 7.5)·π/8
+                 (±π/16 .. ±15π/16 off the heading); only the first k are expressed
+
+so mutation can add or remove a receptor, and every bit string is a valid eye. Files
+of format 1 stay valid; a genotype is written as format 2 only when its optics are.
 """
 
 from __future__ import annotations
@@ -30,11 +41,15 @@ from pathlib import Path
 
 import numpy as np
 
-from controller.encoding import Network, decode_network, random_network_bits
+from controller.encoding import MAX_EYES, Network, decode_network, random_network_bits
 from rig.interface import Optics, ToytownError
 
 GENOTYPE_FORMAT = "toytown-genotype/1"
+GENOTYPE_FORMAT_2 = "toytown-genotype/2"
 OPTICS_BITS = 8
+GENETIC_COUNT_BITS = 3
+GENETIC_OPTICS_BITS = 4 + GENETIC_COUNT_BITS + 6 * 4
+"""Optics bits of format 2 (receptor count under genetic control)."""
 FIELD_BITS = 4
 DEFAULT_GENES = 30
 """Genes (12 bits each) in a generation-0 network chromosome: ~17 expressed links."""
@@ -71,10 +86,11 @@ class Genotype:
             raise GenotypeError("network chromosome is empty")
         if not isinstance(self.blind, bool):
             raise GenotypeError(f"blind must be true or false, got {self.blind!r}")
-        allowed = (0, OPTICS_BITS) if self.blind else (OPTICS_BITS,)
+        allowed = (0, OPTICS_BITS, GENETIC_OPTICS_BITS) if self.blind else (OPTICS_BITS, GENETIC_OPTICS_BITS)
         if len(self.optics) not in allowed:
-            raise GenotypeError(f"optics chromosome must have {OPTICS_BITS} bits"
-                                f"{' (or none, blind)' if self.blind else ''}, got {len(self.optics)}")
+            raise GenotypeError(f"optics chromosome must have {OPTICS_BITS} bits (paired eyes) or "
+                                f"{GENETIC_OPTICS_BITS} (genetic receptor count)"
+                                f"{', or none (blind)' if self.blind else ''}, got {len(self.optics)}")
 
     @property
     def optics_fields(self) -> tuple[int, int] | None:
@@ -93,22 +109,33 @@ class Genotype:
 
 
 def decode_optics(bits: str, blind: bool = False) -> Optics:
-    """Format-1 optics: α = (1 + i_alpha)π/16, β = i_beta·π/15, a pair at ±β; blind → no eyes."""
+    """Format 1: α = (1 + i_alpha)π/16, β = i_beta·π/15, a pair at ±β. Format 2: α, a
+    genetic count k and k directions (module docstring). Blind → no eyes."""
     if blind:
         return Optics.blind()
     bits = _check_bits(bits, "optics")
+    if len(bits) == GENETIC_OPTICS_BITS:
+        i_alpha = int(bits[:FIELD_BITS], 2)
+        k = 1 + int(bits[FIELD_BITS:FIELD_BITS + GENETIC_COUNT_BITS], 2) % MAX_EYES
+        base = FIELD_BITS + GENETIC_COUNT_BITS
+        dirs = [(int(bits[base + FIELD_BITS * j: base + FIELD_BITS * (j + 1)], 2) - 7.5) * math.pi / 8
+                for j in range(k)]
+        return Optics((1 + i_alpha) * math.pi / 16, tuple(dirs))
     if len(bits) != OPTICS_BITS:
-        raise GenotypeError(f"optics chromosome must have {OPTICS_BITS} bits, got {len(bits)}")
+        raise GenotypeError(f"optics chromosome must have {OPTICS_BITS} or {GENETIC_OPTICS_BITS} bits, got {len(bits)}")
     i_alpha, i_beta = int(bits[:FIELD_BITS], 2), int(bits[FIELD_BITS:], 2)
     return Optics.paired((1 + i_alpha) * math.pi / 16, i_beta * math.pi / 15)
 
 
-def random_genotype(rng: np.random.Generator, blind: bool = False, genes: int = DEFAULT_GENES) -> Genotype:
-    """A generation-0 genotype: uniform random bits (blind genotypes carry no optics bits)."""
+def random_genotype(rng: np.random.Generator, blind: bool = False, genes: int = DEFAULT_GENES,
+                    genetic_receptors: bool = False) -> Genotype:
+    """A generation-0 genotype: uniform random bits (blind genotypes carry no optics bits);
+    ``genetic_receptors`` gives format-2 optics with the receptor count under genetic control."""
     if genes < 1:
         raise ValueError(f"a genotype needs at least one gene, got {genes}")
     network = random_network_bits(rng, genes)
-    optics = "" if blind else "".join(map(str, rng.integers(0, 2, OPTICS_BITS)))
+    n = GENETIC_OPTICS_BITS if genetic_receptors else OPTICS_BITS
+    optics = "" if blind else "".join(map(str, rng.integers(0, 2, n)))
     return Genotype(network, optics, blind)
 
 
@@ -116,7 +143,8 @@ def random_genotype(rng: np.random.Generator, blind: bool = False, genes: int = 
 
 
 def genotype_to_dict(g: Genotype, info: dict | None = None) -> dict:
-    d = {"format": GENOTYPE_FORMAT, "network": g.network, "optics": g.optics, "blind": g.blind}
+    fmt = GENOTYPE_FORMAT_2 if len(g.optics) == GENETIC_OPTICS_BITS else GENOTYPE_FORMAT
+    d = {"format": fmt, "network": g.network, "optics": g.optics, "blind": g.blind}
     if info is not None:
         d["info"] = info
     return d
@@ -127,8 +155,8 @@ def genotype_from_dict(d: object, source: str = "<genotype>") -> Genotype:
     if not isinstance(d, dict):
         raise GenotypeError(f"{source}: a genotype must be a JSON object, got {type(d).__name__}")
     fmt = d.get("format")
-    if fmt != GENOTYPE_FORMAT:
-        raise GenotypeError(f"{source}: format must be {GENOTYPE_FORMAT!r}, got {fmt!r}")
+    if fmt not in (GENOTYPE_FORMAT, GENOTYPE_FORMAT_2):
+        raise GenotypeError(f"{source}: format must be {GENOTYPE_FORMAT!r} or {GENOTYPE_FORMAT_2!r}, got {fmt!r}")
     missing = sorted(_KEYS - d.keys())
     if missing:
         raise GenotypeError(f"{source}: missing key(s) {', '.join(missing)}")
@@ -136,9 +164,12 @@ def genotype_from_dict(d: object, source: str = "<genotype>") -> Genotype:
     if extra:
         raise GenotypeError(f"{source}: unknown key(s) {', '.join(extra)}")
     try:
-        return Genotype(d["network"], d["optics"], d["blind"])
+        g = Genotype(d["network"], d["optics"], d["blind"])
     except GenotypeError as e:
         raise GenotypeError(f"{source}: {e}") from None
+    if (fmt == GENOTYPE_FORMAT_2) != (len(g.optics) == GENETIC_OPTICS_BITS) and g.optics:
+        raise GenotypeError(f"{source}: format {fmt!r} does not match an optics chromosome of {len(g.optics)} bits")
+    return g
 
 
 def genotype_to_json(g: Genotype, info: dict | None = None) -> str:

@@ -99,7 +99,8 @@ class Evolution:
                 raise RunError(f"a seed population of {len(population)} for a population of {self.exp.population}")
             self.population = list(population)
         else:
-            self.population = [random_genotype(self.rng, blind=self.exp.blind, genes=self.exp.initial_genes)
+            self.population = [random_genotype(self.rng, blind=self.exp.blind, genes=self.exp.initial_genes,
+                                               genetic_receptors=self.exp.genetic_receptors)
                                for _ in range(self.exp.population)]
         self._checkpoint()
 
@@ -181,7 +182,8 @@ class Evolution:
                     w.write(e)
         summaries = [genotype_summary(x, self.network) for x in self.population]
         self.run.append_rows(self.run.population_csv, (
-            [g, i, f"{fitness[i]:.6g}", f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"]]
+            [g, i, f"{fitness[i]:.6g}", f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"],
+             s["receptors"]]
             for i, s in enumerate(summaries)))
         finite = np.where(np.isfinite(fitness), fitness, np.nan)
         report = GenerationReport(
@@ -202,7 +204,8 @@ class Evolution:
         s = report.summary
         self.run.append_rows(self.run.fitness_csv, [[
             g, f"{report.best:.6g}", f"{report.median:.6g}", f"{report.worst:.6g}", f"{report.mean:.6g}", best_i,
-            f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"], f"{report.wall_time:.3f}"]])
+            f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"], f"{report.wall_time:.3f}",
+            s["receptors"]]])
         self._checkpoint()
         return report
 

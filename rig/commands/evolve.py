@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 OPTION_FIELDS = ("backend", "fitness", "blind", "population", "generations", "trials", "steps", "seed", "record",
-                 "elitism", "scene", "task", "link_cost")
+                 "elitism", "scene", "task", "link_cost", "genetic_receptors")
 
 
 def default_run_dir(fitness: str, blind: bool) -> Path:
@@ -37,6 +37,8 @@ def default_run_dir(fitness: str, blind: bool) -> Path:
 @click.option("--scene", default=None, help="Scene name or TOML file [cylinder].")
 @click.option("--task", default=None, help="A task of `rig tasks` (sets scene, starts and fitness).")
 @click.option("--link-cost", type=click.FloatRange(min=0), default=None, help="Fitness cost per network link [0].")
+@click.option("--genetic-receptors", is_flag=True, default=None,
+              help="Put the receptor count and directions under genetic control (1-6 eyes).")
 @click.option("--record", type=click.Choice(["all", "best", "none"]), default=None, help="Episodes written to MCAP [all].")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None, help="New run directory.")
 @click.option("--resume", type=click.Path(file_okay=False, path_type=Path), default=None, help="Continue this run.")
@@ -103,6 +105,7 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
                 s = rep.summary
                 click.echo(f"gen {rep.generation:4d}  best {rep.best:9.4g}  median {rep.median:9.4g}  "
                            f"worst {rep.worst:9.4g}  | best: alpha {s['acceptance']:.3f} beta {s['eccentricity']:.3f} "
+                           f"{'' if s['receptors'] == 2 else str(s['receptors']) + ' eyes '}"
                            f"hidden {s['hidden']} links {s['links']}  ({rep.wall_time:.2f} s)")
                 if streamer is not None and rep.best_episode is not None:
                     streamer.log_best(rep.best_episode, rep.generation)

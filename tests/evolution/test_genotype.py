@@ -109,3 +109,46 @@ def test_missing_and_binary_files_raise_genotype_errors(tmp_path):
     (tmp_path / "bin.json").write_bytes(b"\xff\xfe\x00")
     with pytest.raises(GenotypeError, match="UTF-8"):
         load_genotype(tmp_path / "bin.json")
+
+
+# ------------------------------------------------------------------ genetic receptor count (format 2)
+
+def test_format_2_optics_decode_a_genetic_receptor_count_and_directions():
+    import math as _m
+
+    from evolution.genotype import GENETIC_OPTICS_BITS, decode_optics
+    # i_alpha 7 (α = π/2), count field 2 → k = 3, directions fields 8, 7, 15 (then unused)
+    bits = "0111" + "010" + "1000" + "0111" + "1111" + "0000" * 3
+    assert len(bits) == GENETIC_OPTICS_BITS
+    o = decode_optics(bits)
+    assert o.count == 3 and o.acceptance == _m.pi / 2
+    assert o.directions == (0.5 * _m.pi / 8, -0.5 * _m.pi / 8, 7.5 * _m.pi / 8)
+
+
+def test_every_format_2_optics_string_decodes_to_one_to_six_receptors():
+    from evolution.genotype import GENETIC_OPTICS_BITS, decode_optics
+    rng = np.random.default_rng(3)
+    counts = set()
+    for _ in range(300):
+        bits = "".join(rng.choice(["0", "1"], GENETIC_OPTICS_BITS))
+        o = decode_optics(bits)
+        assert 1 <= o.count <= 6 and all(abs(d) < np.pi for d in o.directions)
+        counts.add(o.count)
+    assert counts == {1, 2, 3, 4, 5, 6}
+
+
+def test_format_2_genotypes_round_trip_through_json_with_their_own_tag():
+    from evolution.genotype import genotype_from_json, genotype_to_json, random_genotype
+    g = random_genotype(np.random.default_rng(4), genetic_receptors=True)
+    text = genotype_to_json(g)
+    assert '"toytown-genotype/2"' in text
+    assert genotype_from_json(text) == g
+    net, optics = g.decode()
+    assert net.n_eyes == optics.count
+
+
+def test_a_format_tag_that_does_not_match_the_optics_is_refused():
+    from evolution.genotype import GenotypeError, genotype_from_json
+    text = '{"format": "toytown-genotype/2", "network": "010101010101", "optics": "01010101", "blind": false}'
+    with pytest.raises(GenotypeError, match="does not match"):
+        genotype_from_json(text, "g.json")

@@ -106,3 +106,11 @@ def test_the_process_executor_gives_the_local_executors_fitness(tmp_path):
     assert scores(local.run.fitness_csv) == scores(proc.run.fitness_csv)
     assert local.run.population_csv.read_text() == proc.run.population_csv.read_text()
     assert local.run.checkpoint.read_text() == proc.run.checkpoint.read_text()
+
+
+def test_a_run_with_the_genetic_receptor_count_evolves_counts_other_than_two(tmp_path):
+    exp = SMALL.replace(genetic_receptors=True, generations=2, record="none")
+    ev = evolve(tmp_path / "run", exp)
+    counts = {int(r["receptors"]) for r in rows(ev.run.population_csv)}
+    assert counts - {2}
+    assert all(1 <= c <= 6 for c in counts)
