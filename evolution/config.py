@@ -39,7 +39,7 @@ class Experiment:
     scene: str = "cylinder"
     task: str = ""                  # a named task of the curriculum; "" = the paper's room
     population: int = 40
-    generations: int = 30
+    generations: int = 50
     trials: int = 4
     steps: int = 300
     seed: int = 1

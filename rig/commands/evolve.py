@@ -29,7 +29,7 @@ def default_run_dir(fitness: str, blind: bool) -> Path:
 @click.option("--fitness", type=click.Choice(["e1", "e2", "e3"]), default=None, help="Evaluation function [e3].")
 @click.option("--blind/--sighted", default=None, help="Evolve robots without photoreceptors [sighted].")
 @click.option("--population", type=click.IntRange(min=2), default=None, help="Individuals per generation [40].")
-@click.option("--generations", type=click.IntRange(min=1), default=None, help="Generations to run [30].")
+@click.option("--generations", type=click.IntRange(min=1), default=None, help="Generations to run [50].")
 @click.option("--trials", type=click.IntRange(min=1), default=None, help="Trials per individual, scored by the worst [4].")
 @click.option("--steps", type=click.IntRange(min=1), default=None, help="Time steps per trial [300 = 30 s].")
 @click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed of the whole run [1].")
@@ -115,6 +115,8 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
             sys.exit(130)
         finally:
             ex.close()
+            if streamer is not None:
+                streamer.close()
     finally:
         if rig is not None:
             rig.close()
