@@ -25,13 +25,15 @@ from typing import Sequence
 import numpy as np
 
 from controller.encoding import N_OUTPUTS, N_TOUCH, Network
-from controller.units import (CODE_DTYPE, NetworkParams, draw_iterations, fill_stream_codes, iterate_edges,
-                              iterate_numpy, noise_table, stream_codes)
+from controller.units import (CODE_DTYPE, NetworkParams, draw_iterations, draw_iterations_calls, iterate_edges,
+                              iterate_numpy, noise_table, step_edges, stream_codes)
 from rig.interface import robot_keys
 
 log = logging.getLogger(__name__)
 
 BACKENDS = ("numba", "numpy")
+ITERATION_BLOCK = 64
+"""Steps of iteration counts the numba path draws at once (the same numbers, drawn ahead)."""
 
 
 def motor_signals(outputs: np.ndarray) -> np.ndarray:
@@ -74,6 +76,7 @@ class NetworkBatch:
         self._noisy = self.params.noise > 0
         self._keys: np.ndarray | None = None
         self._counter = 0
+        self._no_eyes = np.zeros((self.robots, 0))
         self._build([_local(n, prune) for n in self.networks])
         self.reset()
 
@@ -121,6 +124,8 @@ class NetworkBatch:
         self._counter = 0
         self._state = np.zeros(self._g_total)
         self._scratch = np.zeros((3, self._g_total))  # the kernel's sent, acc, bias
+        self._iter_block: np.ndarray | None = None    # iteration counts of steps _iter_first.. drawn ahead
+        self._iter_first = 0
 
     def state(self) -> list[np.ndarray]:
         """Each robot's unit outputs now, for the units kept (all live units), in unit order."""
@@ -155,24 +160,46 @@ class NetworkBatch:
             return iters, np.zeros(1, dtype=CODE_DTYPE)
         return iters, stream_codes(keys, 2 * c + 1, iters * self.n_units)
 
+    def _iterations_ahead(self, keys: np.ndarray, c: int) -> np.ndarray:
+        """Step ``c``'s iteration counts, from a block of ``ITERATION_BLOCK`` steps drawn at once."""
+        block = self._iter_block
+        if block is None or not self._iter_first <= c < self._iter_first + block.shape[0]:
+            counters = 2 * np.arange(c, c + ITERATION_BLOCK, dtype=np.uint64)
+            self._iter_block = block = draw_iterations_calls(keys, counters, self.params)
+            self._iter_first = c
+        return block[c - self._iter_first]
+
     def step(self, touch: np.ndarray, eyes: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """One time step: sensors in, ~100 iterations → (motors (n, 2) in [-1, 1], outputs (n, 4) in [0, 1]).
 
         ``eyes`` may have more columns than a robot has receptors (``Observation.eyes``
-        pads with zeros); each network reads its own first k.
+        pads with zeros); each network reads its own first k. The numba path runs the
+        fused kernel ``step_edges`` (noise hashed as it is used); the numpy path draws
+        the codes and calls ``advance``. Both consume the same numbers in the same order.
         """
-        sensors = self._sensors(touch, eyes)
         if self.backend == "numpy" or not self._noisy:
+            sensors = self._sensors(touch, eyes)
             iters, codes = self.draw()
             return self.advance(sensors, iters, codes)
+        touch = np.ascontiguousarray(touch, dtype=float)
+        if touch.shape != (self.robots, N_TOUCH):
+            raise ValueError(f"touch must have shape ({self.robots}, {N_TOUCH}), got {touch.shape}")
+        eyes = self._no_eyes if eyes is None else np.ascontiguousarray(eyes, dtype=float)
+        if eyes.ndim != 2 or eyes.shape[0] != self.robots or eyes.shape[1] < self.k_max:
+            raise ValueError(f"eyes must have shape ({self.robots}, >= {self.k_max}), got {eyes.shape}")
         keys = self._need_keys()
         c = self._counter
         self._counter += 1
-        iters = draw_iterations(keys, 2 * c, self.params)
-        counts = iters * self.n_units
-        codes = np.empty(max(int(counts.sum()), 1), dtype=CODE_DTYPE)
-        fill_stream_codes(keys, np.uint64(2 * c + 1), counts, codes)
-        return self.advance(sensors, iters, codes)
+        iters = self._iterations_ahead(keys, c)
+        p = self.params
+        a = self._arrays
+        sent, acc, bias = self._scratch
+        outputs = np.empty((self.robots, N_OUTPUTS))
+        motors = np.empty((self.robots, 2))
+        step_edges(a["ustart"], a["estart"], a["vstart"], a["sensor_col"], touch, eyes, a["e_src"], a["e_dst"],
+                   a["v_src"], a["v_dst"], a["out_idx"], iters, keys, np.uint64(2 * c + 1), self._table,
+                   p.lower, p.gain, p.veto, self._state, sent, acc, bias, outputs, motors)
+        return motors, outputs
 
     def advance(self, sensors: np.ndarray, iters: np.ndarray, codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The deterministic core of ``step``: sensors (n, 6 + k_max) as [touch | eyes],

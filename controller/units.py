@@ -52,7 +52,7 @@ from statistics import NormalDist
 import numpy as np
 from numba import njit, uint64
 
-from rig.interface import splitmix64, stream_normals
+from rig.interface import splitmix64, stream_normals, stream_normals_calls
 
 GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 
@@ -144,6 +144,16 @@ def draw_iterations(keys: np.ndarray, counter: int, params: NetworkParams) -> np
     if params.iteration_sd == 0:
         return np.full(robots, params.iterations, dtype=np.int64)
     z = stream_normals(keys, counter, 1)[:, 0]
+    n = params.iterations + np.rint(z * params.iteration_sd)
+    return np.clip(n, params.min_iterations, params.max_iterations).astype(np.int64)
+
+
+def draw_iterations_calls(keys: np.ndarray, counters: np.ndarray, params: NetworkParams) -> np.ndarray:
+    """``draw_iterations`` for several steps at once: (len(counters), robots), row c bit
+    for bit ``draw_iterations(keys, counters[c], params)``."""
+    if params.iteration_sd == 0:
+        return np.full((len(counters), len(keys)), params.iterations, dtype=np.int64)
+    z = stream_normals_calls(keys, counters, 1)[:, :, 0].T
     n = params.iterations + np.rint(z * params.iteration_sd)
     return np.clip(n, params.min_iterations, params.max_iterations).astype(np.int64)
 
@@ -259,6 +269,86 @@ def iterate_edges(ustart, estart, vstart, sensor_col, sensors, e_src, e_dst, v_s
                 for j in range(out_idx.shape[1]):
                     if out_idx[ru, j] == v_dst[k]:
                         outputs[r, j] = 0.0
+
+
+@njit(cache=True)
+def step_edges(ustart, estart, vstart, sensor_col, touch, eyes, e_src, e_dst, v_src, v_dst, out_idx,
+               iters, keys, counter, table, lower, gain, veto, state, sent, acc, bias, outputs, motors):
+    """One noisy step of every robot, fused: ``iterate_edges`` with its noise codes hashed
+    as they are used (the bytes ``fill_stream_codes(keys, counter, ...)`` would write)
+    and its sensors read from ``touch`` (n, 6) and ``eyes`` (n, >= k) with non-finite
+    values mapped as ``NetworkBatch`` maps them (NaN and -inf to 0, +inf to 1). Writes
+    ``outputs`` (n, 4) and ``motors`` (n, 2) as ``motor_signals`` computes them."""
+    one = uint64(1)
+    phi = uint64(0x9E3779B97F4A7C15)
+    n = ustart.shape[0] - 1
+    n_touch = touch.shape[1]
+    for r in range(n):
+        ru = uint64(r)
+        g0 = ustart[ru]
+        g1 = ustart[ru + one]
+        e0 = estart[ru]
+        e1 = estart[ru + one]
+        w0 = vstart[ru]
+        w1 = vstart[ru + one]
+        for g in range(g0, g1):
+            col = sensor_col[g]
+            if col < 0:
+                x = 0.0
+            elif col < n_touch:
+                x = touch[r, col]
+            else:
+                x = eyes[r, col - n_touch]
+            if x != x:
+                x = 0.0
+            elif x == np.inf:
+                x = 1.0
+            elif x == -np.inf:
+                x = 0.0
+            bias[g] = x
+        steps = iters[r]
+        call = _splitmix(keys[r] + uint64(counter) * phi)
+        j = uint64(0)          # words of the stream used so far
+        h = uint64(0)
+        b = 8                  # bytes of h used so far
+        if steps > 0:
+            for g in range(g0, g1):
+                sent[g] = state[g]
+                if b == 8:
+                    j += one
+                    h = _splitmix(call + j * phi)
+                    b = 0
+                acc[g] = bias[g] + table[(h >> uint64(8 * b)) & uint64(0xFF)]
+                b += 1
+        for it in range(steps):
+            for k in range(w0, w1):
+                d = v_dst[k]
+                sent[d] = 0.0 if state[v_src[k]] > veto else sent[d]
+            for k in range(e0, e1):
+                acc[e_dst[k]] += sent[e_src[k]]
+            if it + 1 < steps:
+                for g in range(g0, g1):
+                    x = min(max((acc[g] - lower) * gain, 0.0), 1.0)
+                    state[g] = x
+                    sent[g] = x
+                    if b == 8:
+                        j += one
+                        h = _splitmix(call + j * phi)
+                        b = 0
+                    acc[g] = bias[g] + table[(h >> uint64(8 * b)) & uint64(0xFF)]
+                    b += 1
+            else:
+                for g in range(g0, g1):
+                    state[g] = min(max((acc[g] - lower) * gain, 0.0), 1.0)
+        for q in range(out_idx.shape[1]):
+            outputs[r, q] = state[out_idx[ru, q]]
+        for k in range(w0, w1):
+            if state[v_src[k]] > veto:
+                for q in range(out_idx.shape[1]):
+                    if out_idx[ru, q] == v_dst[k]:
+                        outputs[r, q] = 0.0
+        motors[r, 0] = outputs[r, 0] - outputs[r, 1]
+        motors[r, 1] = outputs[r, 2] - outputs[r, 3]
 
 
 # ------------------------------------------------------------------ the numpy path

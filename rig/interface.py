@@ -353,6 +353,25 @@ def stream_normals(keys: np.ndarray, counter: int, count: int) -> np.ndarray:
     return z[:, :count]
 
 
+def stream_normals_calls(keys: np.ndarray, counters: np.ndarray, count: int) -> np.ndarray:
+    """``stream_normals`` for several calls at once, (len(keys), len(counters), count):
+    element [i, c] is bit for bit ``stream_normals(keys, counters[c], count)[i]``, so a
+    backend can draw many steps' noise in one go (the same operations, element by element)."""
+    keys = np.asarray(keys, dtype=np.uint64).reshape(-1, 1, 1)
+    ctr = np.asarray(counters, dtype=np.uint64).reshape(1, -1, 1)
+    pairs = (count + 1) // 2
+    with np.errstate(over="ignore"):
+        call = splitmix64(keys + ctr * _GOLDEN)
+        h = splitmix64(call + np.arange(1, 2 * pairs + 1, dtype=np.uint64) * _GOLDEN)
+    u = (h >> np.uint64(11)).astype(np.float64) * (1.0 / 9007199254740992.0)
+    r = np.sqrt(-2.0 * np.log1p(-u[..., 0::2]))
+    a = 2.0 * np.pi * u[..., 1::2]
+    z = np.empty(u.shape)
+    z[..., 0::2] = r * np.cos(a)
+    z[..., 1::2] = r * np.sin(a)
+    return z[..., :count]
+
+
 def robot_keys(seed: "int | Sequence[int] | np.ndarray | None", robots: int) -> np.ndarray:
     """Per-robot stream keys from a reset seed: one int (robot i gets stream i of it),
     or one seed per robot (what the evolution loop passes, so episodes are independent

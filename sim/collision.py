@@ -27,6 +27,10 @@ into the wall). Finally every body is projected inside the room, so no robot end
 step in a wall. A rectangle's four walls are treated alike; in a corner the deeper
 wall sets the response and the projection clears the other. ``respond`` holds the rules
 for any surface, so obstacles (``sim.obstacles``) use them with their contact normal.
+
+``wall_contact_compiled`` and ``respond_compiled`` are ``collide`` as numba kernels for
+SimRig's compiled step (the normal's angle, numpy's ``arctan2``, is computed between
+them, see ``sim.physics``); they agree with ``collide`` bit for bit.
 """
 
 from __future__ import annotations
@@ -35,9 +39,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from rig.scene import Arena
-from sim.physics import SimParams, wrap
+from sim.physics import SimParams, _wrap, wrap
 
 NONE, REFLECT, TO_NORMAL, SKID, BLOCK = 0, 1, 2, 3, 4
 """Collision kinds reported per robot and step."""
@@ -165,3 +170,145 @@ def respond(
     impact_heading = th.copy()
     out[:, 2] = wrap(th + turn)
     return Impact(kind, normal, impact_heading, np.where(driven, speed, 0.0))
+
+
+# ------------------------------------------------------------------ the compiled walls
+
+CIRCLE, RECTANGLE = 0, 1
+"""Arena shape codes of the compiled kernels."""
+
+
+def arena_constants(arena: Arena, params: SimParams) -> tuple[int, np.ndarray]:
+    """The arena's shape code and the constants the compiled wall kernels read, in their order."""
+    rp = params.robot
+    if arena.shape == "circle":
+        shape, a, b = CIRCLE, arena.radius, 0.0
+    else:
+        shape, a, b = RECTANGLE, arena.width / 2, arena.depth / 2
+    return shape, np.array([a, b, rp.radius, params.fast_speed, params.reflect_angle, params.normal_angle,
+                            params.restitution, params.max_turn, params.reflect_noise, rp.radius + params.contact_gap,
+                            rp.radius + rp.whisker_reach, rp.whisker_angle])
+
+
+@njit(cache=True, error_model="numpy")
+def _deepest_wall(shape, c, x, y):
+    """(penetration, nx, ny) of the wall the body at (x, y) crosses most: ``walls`` and
+    ``collide``'s argmax over them (the first wall of the deepest)."""
+    r = c[2]
+    if shape == CIRCLE:
+        rho = math.hypot(x, y)
+        if rho > 0.0:
+            return r - (c[0] - rho), x / rho, y / rho
+        return r - (c[0] - rho), 1.0, 0.0
+    hw = c[0]
+    hd = c[1]
+    best = r - (hw - x)
+    nx, ny = 1.0, 0.0
+    p = r - (hd - y)
+    if p > best:
+        best, nx, ny = p, 0.0, 1.0
+    p = r - (x + hw)
+    if p > best:
+        best, nx, ny = p, -1.0, 0.0
+    p = r - (y + hd)
+    if p > best:
+        best, nx, ny = p, 0.0, -1.0
+    return best, nx, ny
+
+
+@njit(cache=True, error_model="numpy")
+def wall_contact_compiled(shape, c, poses, pen, normal):
+    """How far each proposed body crosses its deepest wall (``pen`` (n,), > 0 = struck)
+    and that wall's outward normal (``normal`` (2, n)); True if any robot struck."""
+    hit = False
+    for r in range(poses.shape[0]):
+        p, nx, ny = _deepest_wall(shape, c, poses[r, 0], poses[r, 1])
+        pen[r] = p
+        normal[0, r] = nx
+        normal[1, r] = ny
+        if p > 0.0:
+            hit = True
+    return hit
+
+
+@njit(cache=True, error_model="numpy")
+def _sign(x):
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def respond_compiled(shape, c, poses, pen, normal, angle, forward, bounce, noisy, kind, heading, speed):
+    """``respond`` then ``project_inside``, in place on ``poses``, for the walls found by
+    ``wall_contact_compiled`` (``angle`` = arctan2 of their normals). Writes the Impact's
+    ``kind``, ``heading`` and ``speed``; ``bounce`` (n,) standard normals read when ``noisy``.
+    A circle's ``normal`` is then overwritten with the normal where each body ended."""
+    half_pi = math.pi / 2
+    fast_speed, reflect_angle, normal_angle = c[3], c[4], c[5]
+    restitution, mt, reflect_noise = c[6], c[7], c[8]
+    for r in range(poses.shape[0]):
+        th = poses[r, 2]
+        nx = normal[0, r]
+        ny = normal[1, r]
+        hit = pen[r] > 0.0
+        f = forward[r]
+        lead = th + math.pi if f < 0.0 else th
+        delta = _wrap(lead - angle[r])
+        phi = abs(delta)
+        sp = abs(f) * math.cos(phi)
+        driven = hit and f != 0.0 and phi < half_pi
+        reflect = driven and sp >= fast_speed and phi <= reflect_angle
+        to_normal = driven and not reflect and phi <= normal_angle
+        skid = driven and not reflect and not to_normal
+        if reflect:
+            kind[r] = 1
+        elif to_normal:
+            kind[r] = 2
+        elif skid:
+            kind[r] = 3
+        elif hit:
+            kind[r] = 4
+        else:
+            kind[r] = 0
+        push = pen[r] * (1.0 + restitution * (1.0 if reflect else 0.0)) if hit else 0.0
+        poses[r, 0] = poses[r, 0] - push * nx
+        poses[r, 1] = poses[r, 1] - push * ny
+        turn = -_sign(delta) * min(phi, mt) if to_normal else 0.0
+        if skid:
+            turn = _sign(delta) * min(half_pi - phi, mt)
+        if reflect:
+            turn = -2.0 * delta
+            if noisy:
+                turn = turn + reflect_noise * bounce[r]
+        heading[r] = th
+        poses[r, 2] = _wrap(th + turn)
+        speed[r] = sp if driven else 0.0
+    project_compiled(shape, c, poses)
+    if shape == CIRCLE:  # the wall's normal where the bodies ended, for touch
+        for r in range(poses.shape[0]):
+            _, normal[0, r], normal[1, r] = _deepest_wall(shape, c, poses[r, 0], poses[r, 1])
+
+
+@njit(cache=True, error_model="numpy")
+def project_compiled(shape, c, poses):
+    """``project_inside`` in place."""
+    r = c[2]
+    if shape == CIRCLE:
+        free = c[0] - r
+        for i in range(poses.shape[0]):
+            rho = math.hypot(poses[i, 0], poses[i, 1])
+            if rho > free:
+                scale = free / (rho if rho > 0.0 else 1.0)
+            else:
+                scale = 1.0
+            poses[i, 0] = poses[i, 0] * scale
+            poses[i, 1] = poses[i, 1] * scale
+    else:
+        hw = c[0] - r
+        hd = c[1] - r
+        for i in range(poses.shape[0]):
+            poses[i, 0] = min(max(poses[i, 0], -hw), hw)
+            poses[i, 1] = min(max(poses[i, 1], -hd), hd)

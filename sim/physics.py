@@ -11,6 +11,12 @@ stays stopped); the pose follows the exact differential-drive arc of
 ``wheel_kinematics`` (turning about the axle midpoint ahead of the centre, the castor
 trailing); a robot whose wheels turn then gets ``heading_noise·N(0, 1)`` added to its
 heading. Walls are handled afterwards by ``sim.collision``.
+
+``drive_compiled`` and ``turn_compiled`` are ``drive`` as numba kernels for SimRig's
+compiled step, split where numpy's ``arctan2`` must run between them: numba's libm
+``atan2`` can differ from numpy's in the last bit, while ``sin``, ``cos``, ``hypot``,
+``sqrt`` and the wrap's ``%`` agree exactly. Each operation is written in the order
+of its numpy twin, so the two give the same poses bit for bit (``tests/sim``).
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from rig.interface import RobotParams, wheel_kinematics
 
@@ -88,3 +95,79 @@ def drive(
         moving = (rates[:, 0] != 0) | (rates[:, 1] != 0)
         out[:, 2] = wrap(out[:, 2] + params.heading_noise * heading_noise * moving)
     return out, 0.5 * (speeds[:, 0] + speeds[:, 1])
+
+
+# ------------------------------------------------------------------ the compiled drive
+
+
+def drive_constants(params: RobotParams) -> np.ndarray:
+    """The constants ``drive_compiled`` reads, in its order."""
+    return np.array([params.full_speed, params.wheel_noise, params.wheel_base, params.axle_offset,
+                     params.control_period, params.heading_noise])
+
+
+@njit(cache=True, error_model="numpy")
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True, error_model="numpy")
+def drive_compiled(poses, motors, wheel, noisy, c, rates, out, sin_cos, forward):
+    """``quantise_motors(as_motor_array(motors))`` → ``rates`` (n, 2), then ``drive`` up to
+    its final heading: ``out[:, :2]`` the new centre, ``sin_cos`` (2, n) the sine and
+    cosine of the new heading (numpy's ``arctan2`` of them is ``out[:, 2]``) and
+    ``forward`` (n,). ``wheel`` (n, 2) standard normals, read when ``noisy``."""
+    full_speed, wheel_noise, wheel_base, a, dt = c[0], c[1], c[2], c[3], c[4]
+    for r in range(poses.shape[0]):
+        left = 0.0
+        right = 0.0
+        for w in range(2):
+            m = motors[r, w]
+            if m != m:
+                m = 0.0
+            m = min(max(m, -1.0), 1.0)
+            mag = 1.0 if abs(m) >= 0.75 else (0.5 if abs(m) >= 0.25 else 0.0)
+            rate = math.copysign(mag, m) * (1.0 if mag > 0.0 else 0.0)
+            rates[r, w] = rate
+            v = rate * full_speed
+            if noisy:
+                v = v * (1.0 + wheel_noise * wheel[r, w])
+            if w == 0:
+                left = v
+            else:
+                right = v
+        x = poses[r, 0]
+        y = poses[r, 1]
+        th = poses[r, 2]
+        v = 0.5 * (left + right)
+        om = (right - left) / wheel_base
+        ct = math.cos(th)
+        st = math.sin(th)
+        ax = x + a * ct
+        ay = y + a * st
+        dth = om * dt
+        if abs(dth) < 1e-9:
+            fwd = v * dt
+            side = 0.5 * v * dt * dth
+        else:
+            fwd = v * dt * math.sin(dth) / dth
+            side = v * dt * (1.0 - math.cos(dth)) / dth
+        ax2 = ax + fwd * ct - side * st
+        ay2 = ay + fwd * st + side * ct
+        th2 = th + dth
+        c2 = math.cos(th2)
+        s2 = math.sin(th2)
+        out[r, 0] = ax2 - a * c2
+        out[r, 1] = ay2 - a * s2
+        sin_cos[0, r] = s2
+        sin_cos[1, r] = c2
+        forward[r] = 0.5 * (left + right)
+
+
+@njit(cache=True, error_model="numpy")
+def turn_compiled(heading, rates, noise, heading_noise):
+    """``drive``'s heading noise in place: a robot whose wheels turn gets
+    ``heading_noise``·N(0, 1) (``noise`` (n,)), and every heading is wrapped."""
+    for r in range(heading.shape[0]):
+        moving = 1.0 if (rates[r, 0] != 0.0 or rates[r, 1] != 0.0) else 0.0
+        heading[r] = _wrap(heading[r] + heading_noise * noise[r] * moving)

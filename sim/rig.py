@@ -8,27 +8,42 @@ All randomness comes from per-robot counter-based streams (``rig.interface.Noise
 keyed at ``reset`` by one seed or a seed per robot, drawn in a fixed order every step:
 the same seed and motors give bit-identical runs, and a robot's noise does not depend
 on which other robots share its batch.
+
+Two backends give the same results bit for bit: ``backend="numba"`` (the default) steps
+scenes without objects or wall stripes, the paper's room among them, through a few
+compiled kernels (``CompiledStep``: the drive, walls, touch and eyes of every robot in
+a handful of calls, the step's noise drawn ``NOISE_BLOCK`` steps ahead); other scenes,
+and ``backend="numpy"``, take the array functions of ``sim.physics``, ``sim.collision``,
+``sim.touch`` and ``sim.vision``, which are the reference the kernels are tested against.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
 from rig.interface import (
-    NoiseStreams, Observation, Optics, RigBase, RigError, as_motor_array, quantise_motors, robot_keys, stack_optics,
+    NoiseStreams, Observation, Optics, RigBase, RigError, as_motor_array, quantise_motors, ray_offsets, robot_keys,
+    stack_optics, stream_normals_calls,
 )
 from rig.scene import Scene
-from sim.collision import NONE, body_clearance, collide
-from sim.physics import SimParams, drive, wrap
+from sim.collision import (CIRCLE, NONE, arena_constants, body_clearance, collide, respond_compiled,
+                           wall_contact_compiled)
+from sim.physics import SimParams, drive, drive_compiled, drive_constants, turn_compiled, wrap
 from sim.obstacles import Obstacles
-from sim.touch import touch_sensors
+from sim.touch import touch_compiled, touch_sensors
 from sim.vision import receptor_values
 from sim.world import world_for
 
 log = logging.getLogger(__name__)
+
+BACKENDS = ("numba", "numpy")
+NOISE_BLOCK = 32
+"""Steps whose noise the compiled step draws at once (the same numbers, drawn ahead)."""
 
 
 class SimRig(RigBase):
@@ -42,9 +57,14 @@ class SimRig(RigBase):
     object. ``time`` is the scene time (s) since reset, where moving objects are.
     """
 
-    def __init__(self, robots: int, params: SimParams | None = None, *, noise: bool = True) -> None:
+    def __init__(self, robots: int, params: SimParams | None = None, *, noise: bool = True,
+                 backend: str = "numba") -> None:
         if isinstance(robots, bool) or not isinstance(robots, (int, np.integer)) or robots < 1:
             raise ValueError(f"robots must be a positive whole number, got {robots!r}")
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown sim backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+        self.backend = backend
+        self._compiled: CompiledStep | None = None
         self.robots = int(robots)
         self.params = params if params is not None else SimParams()
         self.noise = bool(noise)
@@ -118,12 +138,17 @@ class SimRig(RigBase):
         if obstacles is not None:
             touch = np.maximum(touch, obstacles.touch(p))
         self.contact = (touch[:, 0] > 0) | (touch[:, 1] > 0)
-        return Observation(self._eyes(), touch, 0.0)
+        eyes = self._eyes()
+        self._compiled = (CompiledStep(self, scene) if self.backend == "numba" and CompiledStep.handles(scene, self._grid)
+                          else None)
+        return Observation(eyes, touch, 0.0)
 
     def step(self, motors: np.ndarray) -> Observation:
         self._check_open()
         if self._scene is None:
             raise RigError("SimRig.step before reset")
+        if self._compiled is not None:
+            return self._compiled.step(motors)
         n = self.robots
         rates = quantise_motors(as_motor_array(motors, n))
         rng = self._rng
@@ -178,3 +203,164 @@ class SimRig(RigBase):
             self._rng,
             time=self.time,
         )
+
+
+# ------------------------------------------------------------------ the compiled step
+
+
+class CompiledStep:
+    """SimRig.step for a scene without objects or wall stripes, in a few numba kernels.
+
+    Per step: ``drive_compiled`` → numpy ``arctan2`` (the heading) → ``turn_compiled`` →
+    ``wall_contact_compiled`` → (if any body struck a wall) numpy ``arctan2`` (the
+    normals) and ``respond_compiled`` → numpy ``arctan2`` (the normals at the final
+    poses, round room) → ``touch_compiled`` → ``plain_room_eyes``. numpy computes every
+    ``arctan2`` (numba's can differ in the last bit) and the step's normals, drawn with
+    ``stream_normals_calls`` for ``NOISE_BLOCK`` steps at once in the order SimRig's
+    numpy path draws them (wheels, heading, bounce, then the eyes when they have noise).
+    """
+
+    def __init__(self, rig: SimRig, scene: Scene) -> None:
+        self.rig = rig
+        p = rig.params
+        rp = p.robot
+        self.shape, self.walls = arena_constants(scene.arena, p)
+        self.drive = drive_constants(rp)
+        self.rect_angle = np.arctan2(np.array([0.0, 1.0, 0.0, -1.0]), np.array([1.0, 0.0, -1.0, 0.0]))
+        n, k = rig._dirs.shape
+        a = scene.arena
+        self.eye = np.array([a.radius if a.shape == "circle" else a.width / 2, 0.0 if a.shape == "circle" else a.depth / 2,
+                             rp.eye_height, scene.wall_height, scene.ceiling_brightness, scene.floor_brightness,
+                             scene.wall_brightness, a.radius * a.radius if a.shape == "circle" else 0.0])
+        self.off = np.ascontiguousarray(ray_offsets(np.asarray(rig._acc, dtype=float), rig._grid))
+        self.tan_el = np.tan(self.off)
+        self.noisy = rig.noise
+        self.noise_std = rp.receptor_noise if rig.noise else 0.0
+        self.levels = rp.brightness_levels if rig.noise else 0
+        self.k = k
+        self.eye_draw = k > 0 and self.noise_std > 0
+        self.calls = 3 + int(self.eye_draw)            # noise-stream calls per step
+        self.block_first = 0
+        self.block_steps = 0
+        self.zeros = np.zeros((n, max(k, 2)))
+        self.zeros1 = np.zeros(n)
+
+    @staticmethod
+    def handles(scene: Scene, grid: int) -> bool:
+        """Whether the kernels cover the scene: no objects, plain walls, fewer than 8 rays a side."""
+        return not scene.objects and scene.wall_stripes <= 0 and grid < 8
+
+    def _noise(self, s: int):
+        """Step ``s``'s normals (wheels (n, 2), heading (n,), bounce (n,), eyes (n, k))."""
+        if not self.noisy:
+            z = self.zeros
+            return z, self.zeros1, self.zeros1, z
+        if not self.block_first <= s < self.block_first + self.block_steps:
+            streams = self.rig._rng
+            counters = streams.counter + np.arange(NOISE_BLOCK * self.calls)
+            z = stream_normals_calls(streams.keys, counters, max(self.k, 2) if self.eye_draw else 2)
+            z = z.reshape(z.shape[0], NOISE_BLOCK, self.calls, z.shape[2]).transpose(1, 2, 0, 3)
+            self.wheel = np.ascontiguousarray(z[:, 0, :, :2])
+            self.heading = np.ascontiguousarray(z[:, 1, :, 0])
+            self.bounce = np.ascontiguousarray(z[:, 2, :, 0])
+            self.eyes = np.ascontiguousarray(z[:, 3, :, :self.k]) if self.eye_draw else None
+            self.block_first, self.block_steps = s, NOISE_BLOCK
+        i = s - self.block_first
+        self.rig._rng.counter += self.calls
+        return self.wheel[i], self.heading[i], self.bounce[i], (self.eyes[i] if self.eye_draw else self.zeros)
+
+    def step(self, motors) -> Observation:
+        rig = self.rig
+        n = rig.robots
+        m = np.asarray(motors, dtype=float)
+        if m.shape != (n, 2):
+            raise ValueError(f"motors must have shape ({n}, 2), got {m.shape}")
+        wheel, heading_z, bounce_z, eyes_z = self._noise(rig._steps)
+        rates = np.empty((n, 2))
+        poses = np.empty((n, 3))
+        sin_cos = np.empty((2, n))
+        forward = np.empty(n)
+        drive_compiled(rig._poses, m, wheel, self.noisy, self.drive, rates, poses, sin_cos, forward)
+        poses[:, 2] = np.arctan2(sin_cos[0], sin_cos[1])
+        if self.noisy:
+            heading = poses[:, 2].copy()
+            turn_compiled(heading, rates, heading_z, self.drive[5])
+            poses[:, 2] = heading
+        pen = np.empty(n)
+        normal = np.empty((2, n))
+        kind = np.zeros(n, dtype=np.int8)
+        if wall_contact_compiled(self.shape, self.walls, poses, pen, normal):
+            angle = np.arctan2(normal[1], normal[0])
+            struck_heading = np.empty(n)
+            speed = np.empty(n)
+            respond_compiled(self.shape, self.walls, poses, pen, normal, angle, forward, bounce_z, self.noisy, kind,
+                             struck_heading, speed)
+        else:
+            angle = struck_heading = forward      # not read: no robot struck
+        wall_angle = np.arctan2(normal[1], normal[0]) if self.shape == CIRCLE else self.rect_angle
+        touch = np.empty((n, 6))
+        touch_compiled(self.shape, self.walls, poses, wall_angle, self.rect_angle, kind, angle, struck_heading, touch)
+        eyes = np.empty((n, self.k))
+        if self.k:
+            plain_room_eyes(self.shape, self.eye, poses, rig._dirs, self.off, self.tan_el, rig._mask, eyes_z,
+                            self.noise_std, self.levels, eyes)
+        rig._poses = poses
+        rig._steps += 1
+        rig.rates = rates
+        rig.collision = kind
+        rig.contact = (kind != NONE) | (touch[:, 0] > 0) | (touch[:, 1] > 0)
+        return Observation(eyes, touch, rig._steps * rig.params.robot.control_period)
+
+
+@njit(cache=True, error_model="numpy")
+def plain_room_eyes(shape, c, poses, dirs, off, tan_el, mask, noise, noise_std, levels, out):
+    """``sim.vision.receptor_values`` in a room without objects or stripes, into ``out`` (n, k).
+
+    ``c`` = (radius or half width, half depth, eye height, wall height, ceiling, floor and
+    wall brightness, radius²); ``off`` (n, g) the ray offsets and ``tan_el`` their tangents
+    (numpy's ``tan``); ``noise`` (n, k) standard normals, used when ``noise_std`` > 0;
+    ``levels`` 0 for no quantisation. Each receptor sums its azimuth columns in order,
+    as numpy's sum does for fewer than 8.
+    """
+    eye, height, ceil_b, floor_b, wall_b, rr = c[2], c[3], c[4], c[5], c[6], c[7]
+    n, k = dirs.shape
+    g = off.shape[1]
+    q = levels - 1
+    for r in range(n):
+        x = poses[r, 0]
+        y = poses[r, 1]
+        th = poses[r, 2]
+        for e in range(k):
+            total = 0.0
+            for i in range(g):
+                az = (th + dirs[r, e]) + off[r, i]
+                ux = math.cos(az)
+                uy = math.sin(az)
+                if shape == CIRCLE:
+                    b = x * ux + y * uy
+                    d = b * b - (x * x + y * y - rr)
+                    s = math.sqrt(d if d > 0.0 else 0.0) - b
+                else:
+                    hw = c[0]
+                    hd = c[1]
+                    sx = (hw - x) / ux if ux > 0.0 else ((-hw - x) / ux if ux < 0.0 else np.inf)
+                    sy = (hd - y) / uy if uy > 0.0 else ((-hd - y) / uy if uy < 0.0 else np.inf)
+                    s = sx if sx <= sy else sy
+                nc = 0
+                nf = 0
+                for j in range(g):
+                    z = eye + s * tan_el[r, j]
+                    if z > height:
+                        nc += 1
+                    elif z < 0.0:
+                        nf += 1
+                col = nc * ceil_b + nf * floor_b + (g - nc - nf) * wall_b
+                total = col if i == 0 else total + col
+            v = total / (g * g)
+            if noise_std > 0.0:
+                v = v + noise_std * noise[r, e]
+                v = v if v > 0.0 else 0.0
+                v = v if v < 1.0 else 1.0
+            if levels:
+                v = np.rint(v * q) / q
+            out[r, e] = v if mask[r, e] else 0.0
