@@ -11,7 +11,8 @@ when ``flipped``). Inside ``inner_radius`` the camera sees its own reflection (d
 beyond ``outer_radius`` the mirror's housing. Each ray starts at its own reflection
 point (a cone has no single viewpoint) and its brightness comes from
 ``sim.vision.cast_rays`` in the scene scaled to the rig; then brightness b becomes the
-pixel level dark + b·(bright − dark), blurred (Gaussian) and noisy, uint8 gray.
+pixel level dark + b·(bright − dark), blurred (Gaussian), lit (``lighting``: uneven or
+dim light, see ``sim.gantry.lighting``) and noisy, uint8 gray.
 """
 
 from __future__ import annotations
@@ -95,15 +96,14 @@ class MirrorGeometry:
 class SimCamera:
     """Frames of a ``sim.gantry`` bench: renders where the device's carriage really is."""
 
-    def __init__(self, bench, *, seed: int = 0, cast_rays=None) -> None:
+    def __init__(self, bench, *, seed: int = 0, cast_rays=None, lighting=None) -> None:
         self.bench = bench
         self.geometry: MirrorGeometry = bench.config.mirror
         self._rays = self.geometry.pixel_rays()
         self.seed = int(seed)
         self._seq = 0
-        if cast_rays is None:
-            from sim.vision import cast_rays
-        self._cast = cast_rays
+        self._cast = cast_rays or cast_from_mirror
+        self.lighting = lighting          # a sim.gantry.lighting.Lighting, or None: even light
 
     @property
     def clock(self):
@@ -132,10 +132,14 @@ class SimCamera:
         img = img.reshape(g.height, g.width)
         if g.blur_sigma > 0:
             img = cv2.GaussianBlur(img, (0, 0), g.blur_sigma)
-        if noise and g.noise_sd > 0:
+        noise_sd = g.noise_sd
+        if self.lighting is not None:
+            img = self.lighting.apply(img)
+            noise_sd = math.hypot(noise_sd, self.lighting.noise_sd)
+        if noise and noise_sd > 0:
             # the noise is a function of where the carriage stands: the same pose gives the same frame
             key = [self.seed] + [int(round(float(v) * 1000)) % 2**32 for v in machine_xy[:2]]
-            img = img + np.random.default_rng(key).normal(0.0, g.noise_sd, img.shape).astype(np.float32)
+            img = img + np.random.default_rng(key).normal(0.0, noise_sd, img.shape).astype(np.float32)
         return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
     def grab(self) -> tuple[np.ndarray, None, int]:
@@ -147,6 +151,30 @@ class SimCamera:
 
     def close(self) -> None:
         pass
+
+
+def cast_from_mirror(scene: Scene, x, y, z, azimuth, elevation, *, z_step: float = 5e-5) -> np.ndarray:
+    """``sim.vision.cast_rays`` for rays that start at their own heights ``z`` (m) on the cone.
+
+    A scene with objects is cast one band of start heights at a time (``z_step`` wide,
+    0.05 mm: far below what a receptor can see), since the object caster takes one eye
+    height per call; a bare room is cast in one call.
+    """
+    from sim.vision import cast_rays
+
+    if not scene.objects or np.ndim(z) == 0:
+        return cast_rays(scene, x, y, z, azimuth, elevation)
+    x, y, z, az, el = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, y, z, azimuth, elevation)))
+    band = np.rint(z / z_step).astype(np.int64)
+    keys, inverse = np.unique(band.ravel(), return_inverse=True)
+    out = np.empty(band.size)
+    order = np.argsort(inverse, kind="stable")
+    bounds = np.searchsorted(inverse[order], np.arange(keys.size + 1))
+    xf, yf, af, ef = x.ravel(), y.ravel(), az.ravel(), el.ravel()
+    for k, key in enumerate(keys):
+        idx = order[bounds[k]: bounds[k + 1]]
+        out[idx] = cast_rays(scene, xf[idx], yf[idx], float(key) * z_step, af[idx], ef[idx])
+    return out.reshape(band.shape)
 
 
 def _inside(scene: Scene, x: np.ndarray, y: np.ndarray) -> np.ndarray:

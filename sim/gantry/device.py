@@ -20,7 +20,10 @@ What it models (enough for the real client to run unchanged):
   a G0/G1 target outside it with ``$20=1`` raises ALARM:2, a jog outside it is refused
   with error:15, and crossing the travel with soft limits off trips the hard limit
   switch (ALARM:1, position lost). Alarms 1 and 2 are critical: only ``?`` and reset
-  are answered until a reset;
+  are answered until a reset; optionally (``MachineConfig.limit_switches``) the far
+  switches sit at their own physical positions and trip whatever ``$20`` says, and
+  (``true_steps_per_mm``) the motors need other steps per mm than ``$100``-``$102``
+  claim, so the carriage travels ``$10x / true`` mm per commanded mm;
 - faults (``Fault``) triggered at a line count or a time: dropped or garbled bytes (either
   direction), a stall (the carriage stops advancing while the firmware still reports
   Run), a disconnect (the port raises; the machine finishes its queue), an error reply,
@@ -101,6 +104,8 @@ class MachineConfig:
     report_mask: int = 1                                              # $10: 1 MPos, 2 buffer
     start_position: tuple[float, float, float] = (0.0, 0.0, 0.0)      # physical, at power-up
     tick: float = 0.002                                               # s, motion integration step
+    true_steps_per_mm: tuple[float, float, float] | None = None       # the motors' real steps per mm (None: = $100-$102)
+    limit_switches: tuple[float, float, float] | None = None          # mm, physical far-end switches (None: travel + 1)
 
 
 @dataclass
@@ -256,10 +261,23 @@ class GrblDevice:
             self._fire()
 
     def physical_position(self) -> np.ndarray:
-        """Where the carriage really is (mm, machine axes), as the camera sees it."""
+        """Where the carriage really is (mm, machine axes), as the camera sees it.
+
+        With ``true_steps_per_mm`` set, the firmware's MPos counts steps at its $100-$102
+        while the motors move ``$10x / true`` mm per commanded mm (a mis-set steps/mm).
+        """
         with self._lock:
             self._update()
-            return self._pos + self._offset
+            return self._physical()
+
+    def _step_scale(self) -> np.ndarray:
+        true = self.config.true_steps_per_mm
+        if true is None:
+            return np.ones(3)
+        return np.array([self.settings[100 + i] / true[i] for i in range(3)])
+
+    def _physical(self) -> np.ndarray:
+        return self._pos * self._step_scale() + self._offset
 
     def machine_position(self) -> np.ndarray:
         with self._lock:
@@ -504,11 +522,18 @@ class GrblDevice:
                 self._hold = False
 
     def _check_hard_limits(self) -> None:
-        if not self.settings[21] or self.settings[20]:   # with soft limits on no target leaves the travel
+        if not self.settings[21]:
             return
-        travel = np.array([self.settings[130 + i] for i in range(3)])
-        phys = self._pos
-        over = (phys < -1.0) | (phys > travel + 1.0)
+        switches = self.config.limit_switches
+        if switches is None:
+            if self.settings[20]:   # with soft limits on no target leaves the travel
+                return
+            travel = np.array([self.settings[130 + i] for i in range(3)])
+            phys = self._pos
+            over = (phys < -1.0) | (phys > travel + 1.0)
+        else:                       # real switches: where the carriage physically is
+            phys = self._physical()
+            over = (phys < -1.0) | (phys > np.asarray(switches, float))
         if np.any(over):
             self._pins = "".join(a for a, o in zip("XYZ", over) if o)
             self._raise_alarm(1)
@@ -580,7 +605,7 @@ class GrblDevice:
                 return ["error:5"]
             if self._queue or self._v > 0:
                 return ["error:8"]
-            d = float(np.linalg.norm(self._pos + self._offset))
+            d = float(np.linalg.norm(self._physical()))
             self._homing_until = self._t + 0.5 + d / (self.settings[25] / 60.0)
             self._pins = ""
             return None      # ok when the cycle completes
@@ -603,6 +628,9 @@ class GrblDevice:
                 return ["error:2"]
             if int(key) not in self.settings:
                 return ["error:3"]
+            if self.config.true_steps_per_mm is not None and 100 <= int(key) <= 102 and v > 0:
+                i = int(key) - 100          # GRBL keeps the step count: MPos rescales, the carriage stays
+                self._pos[i] *= self.settings[int(key)] / v
             self.settings[int(key)] = v
             return ["ok"]
         return ["error:3"]
