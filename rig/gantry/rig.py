@@ -8,11 +8,27 @@ the machine target through the calibration → the soft-limit check (the target 
 recorded in ``log``) → the move → a frame → the panorama → the receptors, rotated by
 the virtual heading → touch (board, or virtual from the scene).
 
-Wall model: the virtual body (``RobotParams.radius``, in world metres) stops where it
-meets the arena's wall: it moves the largest fraction of its step's straight-line
-displacement that keeps it inside, and turns as asked; the soft limits act as walls
-too, so the carriage's axis never leaves them. A stopped body touches the wall, so a
-bumper reads 1, as in the sim.
+Wall model: the virtual body is a disc of ``RobotParams.radius`` world metres (on the
+table, radius × the calibration's arena scale mm). Solid things are the arena's walls,
+the footprints of the scene's cylinders, boxes and walls (``rig.gantry.obstacles``;
+marks are floor paint) and the soft limits, which act as walls so the carriage's axis
+never leaves them. Objects are placed where they stand at the step's end time (steps ×
+control period, as in the sim), so a moving object is met where it has got to. The body
+*stops*: its step's straight-line displacement is cut back to the last clear point along
+the path (the path is sampled every quarter radius, then the first blocked stretch is
+bisected to 1e-9 of the step), and it turns as asked (a disc's turn cannot collide).
+Nothing is tunnelled through, since every sample of the path is checked. A stopped body
+touches what stopped it, so the bumper on that side reads 1, as in the sim (which
+bounces or skids by the paper's rules instead: the gantry's body only stops). A moving
+object that comes onto the body pushes it out along the contact normal (a few passes,
+the room's walls included) before the step's own motion; a body squeezed so it cannot
+be cleared keeps its pose for the step (logged; the only case a body may overlap an
+object). The body never ends a step inside a still object. Targets then pass the
+soft-limit check as before, whatever the wall model did.
+
+Scene time for the camera: before each frame the rig calls ``set_scene_time(t)`` on the
+camera's frame source if it has one (the simulated camera ``sim://`` does: it renders
+moving objects at ``t``); a real camera has no such method and sees the real table.
 
 Modes: ``stepped`` (move with G1, wait for Idle, grab a frame: time slowed to suit the
 machine) and ``continuous`` (a ``$J=`` jog per step at the control rate, frames taken
@@ -38,8 +54,9 @@ from rig.gantry.calibration import Calibration
 from rig.gantry.camera import Camera
 from rig.gantry.grbl import GrblClient
 from rig.gantry.mirror import Retina, Unwarper, noisy_levels
+from rig.gantry.obstacles import Footprints, nearest_contact
 from rig.gantry.safety import SoftLimits, Watchdog
-from rig.gantry.touch import TouchBoard, body_clearance, virtual_touch, walls
+from rig.gantry.touch import TouchBoard, body_clearance, virtual_touch
 from rig.interface import (
     Observation, Optics, RigBase, RigError, RobotParams, as_motor_array, quantise_motors, stack_optics, wheel_kinematics,
 )
@@ -89,6 +106,7 @@ class GantryRig(RigBase):
         self._closed = False
         self._jogging = False
         self._scene: Scene | None = None
+        self._objects: Footprints | None = None
         self._pose = np.zeros(3)
         self._steps = 0
         self._sent: np.ndarray | None = None
@@ -105,8 +123,6 @@ class GantryRig(RigBase):
         self._check_usable()
         if not isinstance(scene, Scene):
             raise RigError(f"{self.name}: reset needs a rig.scene.Scene, got {type(scene).__name__}")
-        if scene.objects:
-            raise RigError(f"{self.name}: scene {scene.name} has objects; the gantry's wall model knows only the arena's walls")
         rp = self.params
         if scene.arena.inscribed() <= rp.radius:
             raise RigError(f"{self.name}: scene {scene.name}: the arena is too small for a robot of radius {rp.radius} m")
@@ -121,11 +137,12 @@ class GantryRig(RigBase):
         if not np.all(np.isfinite(p)):
             raise RigError(f"{self.name}: reset: poses must be finite")
         self._scene = scene
+        self._objects = Footprints.of(scene)
         self._check_arena(scene)
-        gap = float(self._free(p[0, :2]))
+        gap = float(self._free(p[0, :2], 0.0))
         if gap < -1e-9:
-            raise RigError(f"{self.name}: reset: start pose ({p[0, 0]:.3f}, {p[0, 1]:.3f}) puts the body {-gap:.3f} m into a wall "
-                           f"of scene {scene.name} (or its carriage outside the soft limits)")
+            raise RigError(f"{self.name}: reset: start pose ({p[0, 0]:.3f}, {p[0, 1]:.3f}) puts the body {-gap:.3f} m into "
+                           f"{self._what_at(p[0, :2], 0.0)} of scene {scene.name}")
         p[0, 2] = math.atan2(math.sin(p[0, 2]), math.cos(p[0, 2]))
         self._retina = Retina(self.unwarper, self.cal.brightness, float(acc[0]), dirs[0, mask[0]], grid)
         if np.ndim(seed) > 0:
@@ -154,7 +171,7 @@ class GantryRig(RigBase):
             if self.motor_noise > 0:
                 speed = speed * (1.0 + self.motor_noise * self._rng.standard_normal(2))
             proposed = wheel_kinematics(self._pose[None], speed[:1], speed[1:], self.params.control_period, self.params)[0]
-            pose, normal = self._stop_at_walls(self._pose, proposed)
+            pose, normal = self._stop_at_walls(self._pose, proposed, (self._steps + 1) * self.params.control_period)
             self._pose = pose
             self._steps += 1
             self._move(pose, rapid=False)
@@ -256,30 +273,92 @@ class GantryRig(RigBase):
         if not all(self.limits.contains(c) for c in corners):
             log.warning("%s: the soft limits cut scene %s's arena: the body stops at them as at a wall", self.name, scene.name)
 
-    def _free(self, xy: np.ndarray) -> np.ndarray:
-        """How far (world m) a body at ``xy`` is from stopping: arena walls and soft limits."""
-        arena = body_clearance(self._scene.arena, np.asarray(xy, float), self.params.radius)
+    def _free(self, xy: np.ndarray, t: float) -> np.ndarray:
+        """How far (world m) a body at ``xy`` (..., 2) is from stopping at scene time ``t``:
+        the arena's walls, the solid objects (placed at ``t``) and the soft limits."""
+        xy = np.asarray(xy, float)
+        arena = body_clearance(self._scene.arena, xy, self.params.radius)
         soft = self.limits.clearance(self.cal.arena.to_machine(xy)) / self.cal.arena.scale
-        return np.minimum(arena, soft)
+        free = np.minimum(arena, soft)
+        if self._objects is not None and len(self._objects):
+            free = np.minimum(free, self._objects.clearance(xy, t) - self.params.radius)
+        return free
 
-    def _stop_at_walls(self, before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, float | None]:
-        """The pose after a step under the wall model, and the normal's angle of a wall it stopped at."""
+    def _what_at(self, xy: np.ndarray, t: float) -> str:
+        """Names what a body at ``xy`` is nearest to, for messages."""
+        _, _, _, which = nearest_contact(self._scene.arena, self._objects, np.asarray(xy, float), t)
+        soft = self.limits.clearance(self.cal.arena.to_machine(xy)) / self.cal.arena.scale
+        gap = float(body_clearance(self._scene.arena, np.asarray(xy, float), self.params.radius))
+        if self._objects is not None and len(self._objects):
+            gap = min(gap, float(self._objects.clearance(np.asarray(xy, float), t)) - self.params.radius)
+        if float(soft) < gap:
+            return "the soft limits (its carriage outside them)"
+        return "a wall" if int(which) < 0 else f"the {self._objects.label(int(which))}"
+
+    def _contact_angle(self, xy: np.ndarray, t: float) -> float:
+        """Angle (world) of the direction from a body at ``xy`` to the nearest thing that
+        stops it: a room wall, an object's footprint or a side of the soft limits."""
+        d, tx, ty, _ = nearest_contact(self._scene.arena, self._objects, xy, t)
+        best, angle = float(d) - self.params.radius, math.atan2(float(ty), float(tx))
+        m = self.cal.arena.to_machine(xy)
+        lo, hi = self.limits.lo, self.limits.hi
+        sides = ((m[0] - lo[0], -1.0, 0.0), (hi[0] - m[0], 1.0, 0.0), (m[1] - lo[1], 0.0, -1.0), (hi[1] - m[1], 0.0, 1.0))
+        for gap_mm, ux, uy in sides:
+            if gap_mm / self.cal.arena.scale < best:
+                best = gap_mm / self.cal.arena.scale
+                angle = math.atan2(uy, ux) - self.cal.arena.rotation     # machine direction into the world frame
+        return angle
+
+    def _yield_to(self, start: np.ndarray, t: float) -> np.ndarray:
+        """The body at ``start`` pushed clear of what overlaps it at time ``t`` (a moving
+        object came onto it), along the contact normal; ``start`` itself if it cannot be
+        cleared in a few passes (squeezed between an object and a wall)."""
+        r = self.params.radius
+        out = start.copy()
+        for _ in range(8):
+            if self._free(out[:2], t) >= 0:
+                return out
+            d, tx, ty, _ = nearest_contact(self._scene.arena, self._objects, out[:2], t)
+            depth = r - float(d)
+            if depth <= 0:     # only the soft limits overlap: nothing pushes there
+                break
+            out[0] -= (depth + 1e-9) * float(tx)
+            out[1] -= (depth + 1e-9) * float(ty)
+        if self._free(out[:2], t) >= 0:
+            return out
+        log.debug("%s: the body is squeezed at (%.3f, %.3f), t = %.2f s: it keeps its pose", self.name, start[0], start[1], t)
+        return start.copy()
+
+    def _stop_at_walls(self, before: np.ndarray, after: np.ndarray, t: float) -> tuple[np.ndarray, float | None]:
+        """The pose after a step under the wall model (module docstring), with the solid
+        objects at scene time ``t``, and the angle of the direction to what it stopped at."""
+        start = before
+        if self._objects is not None and self._objects.moving and self._free(before[:2], t) < 0:
+            start = self._yield_to(before, t)
         if not np.all(np.isfinite(after)):
-            return before.copy(), None
-        if self._free(after[:2]) >= 0:
-            return after, None
-        lo, hi = 0.0, 1.0
-        for _ in range(30):
+            return start.copy(), None
+        out = after.copy()
+        out[:2] += start[:2] - before[:2]
+        delta = out[:2] - start[:2]
+        length = float(np.hypot(*delta))
+        n = max(1, math.ceil(length / (self.params.radius / 4)))
+        s = np.linspace(0.0, 1.0, n + 1)
+        free = self._free(start[:2] + s[:, None] * delta, t)
+        if np.all(free >= 0):
+            return out, None
+        if free[0] < 0:          # squeezed: no clear point on the path
+            out[:2] = start[:2]
+            return out, self._contact_angle(out[:2], t)
+        j = int(np.argmax(free < 0))
+        lo, hi = float(s[j - 1]), float(s[j])
+        while (hi - lo) * max(length, 1e-12) > 1e-9 and hi - lo > 1e-15:
             mid = 0.5 * (lo + hi)
-            if self._free(before[:2] + mid * (after[:2] - before[:2])) >= 0:
+            if self._free(start[:2] + mid * delta, t) >= 0:
                 lo = mid
             else:
                 hi = mid
-        out = after.copy()
-        out[:2] = before[:2] + lo * (after[:2] - before[:2])
-        clear, nx, ny = walls(self._scene.arena, out[:1], out[1:2])
-        i = int(np.argmin(clear[:, 0]))
-        return out, math.atan2(float(ny[i, 0]), float(nx[i, 0]))
+        out[:2] = start[:2] + lo * delta
+        return out, self._contact_angle(out[:2], t)
 
     # ------------------------------------------------------------------ motion and sensing
 
@@ -322,8 +401,12 @@ class GantryRig(RigBase):
 
     def _observe(self, struck_normal: float | None) -> Observation:
         heading_machine = float(self._pose[2]) + self.cal.arena.rotation
+        t = self._steps * self.params.control_period
         eyes = np.zeros(0)
         if self._retina is not None and self._retina.count:
+            set_time = getattr(getattr(self.camera, "source", None), "set_scene_time", None)
+            if set_time is not None:
+                set_time(t)
             frame = self.camera.capture(not_before=self.client.clock.now())
             if not self._camera_checked:
                 self.cal.check_camera(frame.image.shape, self.camera.name)
@@ -331,8 +414,8 @@ class GantryRig(RigBase):
             pano = self.unwarper.unwarp(frame.image)
             raw = self._retina.brightness(pano, heading_machine)
             eyes = noisy_levels(raw, self.params.receptor_noise, self.params.brightness_levels, self._rng)
-        touch = virtual_touch(self._scene.arena, self._pose, self.params, struck_normal)
+        touch = virtual_touch(self._scene.arena, self._pose, self.params, struck_normal, objects=self._objects, time=t)
         if self.touch_board is not None:
             board = self.touch_board.read(heading_machine, self.params)
             touch = np.where(np.isnan(board), touch, board)
-        return Observation(eyes[None].astype(float), touch[None].astype(float), self._steps * self.params.control_period)
+        return Observation(eyes[None].astype(float), touch[None].astype(float), t)

@@ -6,7 +6,11 @@ step, at a point whose bearing from the heading is within ±90° (front) or beyo
 (back); a whisker at ±``whisker_angle`` off the forward (backward) axis reads 1 when
 its tip, ``radius + whisker_reach`` from the centre, lies outside the room.
 
-``virtual_touch`` computes that from the scene's known geometry (the arena's walls).
+``virtual_touch`` computes that from the scene's known geometry: the arena's walls and,
+when given, the footprints of its solid objects (``rig.gantry.obstacles``, moving ones
+placed at the scene time), as ``sim.obstacles`` does: a bumper feels an object within
+``contact_gap`` of the body on its half (the bearing of the nearest point of the
+object), a whisker when its tip lies inside an object.
 
 The touch board line protocol (ASCII, ``\\n``-terminated, 115200 baud by default):
 
@@ -31,6 +35,7 @@ import math
 import numpy as np
 
 from rig.gantry.calibration import TouchCalibration
+from rig.gantry.obstacles import Footprints
 from rig.interface import RigError, RobotParams
 from rig.scene import Arena
 
@@ -67,9 +72,11 @@ def body_clearance(arena: Arena, xy: np.ndarray, radius: float) -> np.ndarray:
     return clear.min(axis=0) - radius
 
 
-def virtual_touch(arena: Arena, pose: np.ndarray, params: RobotParams, struck_normal: float | None = None) -> np.ndarray:
+def virtual_touch(arena: Arena, pose: np.ndarray, params: RobotParams, struck_normal: float | None = None, *,
+                  objects: Footprints | None = None, time: float = 0.0) -> np.ndarray:
     """The six touch readings of a body at ``pose`` (x, y, heading); ``struck_normal`` is the
-    outward normal's angle of a wall the body was stopped at this step, if any."""
+    angle of the direction from the body to what it was stopped at this step (a wall's
+    outward normal), if any; ``objects`` the scene's solid footprints, placed at ``time``."""
     x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
     out = np.zeros(6)
     clear, nx, ny = walls(arena, np.array([x]), np.array([y]))
@@ -77,13 +84,24 @@ def virtual_touch(arena: Arena, pose: np.ndarray, params: RobotParams, struck_no
     ahead = np.abs(_wrap(np.arctan2(ny[:, 0], nx[:, 0]) - th)) <= math.pi / 2
     out[0] = np.any(touching & ahead)
     out[1] = np.any(touching & ~ahead)
+    has_objects = objects is not None and len(objects) > 0
+    if has_objects:
+        d, onx, ony = objects.contact(np.array([x, y]), time)
+        near = d <= params.radius + CONTACT_GAP
+        o_ahead = np.abs(_wrap(np.arctan2(-ony, -onx) - th)) <= math.pi / 2    # towards the object
+        out[0] = max(out[0], float(np.any(near & o_ahead)))
+        out[1] = max(out[1], float(np.any(near & ~o_ahead)))
     if struck_normal is not None:
         front = abs(float(_wrap(struck_normal - th))) <= math.pi / 2
         out[0 if front else 1] = 1.0
     reach = params.radius + params.whisker_reach
     b = th + whisker_bearings(params)
-    tip, _, _ = walls(arena, x + reach * np.cos(b), y + reach * np.sin(b))
-    out[2:] = tip.min(axis=0) < 0
+    tips = np.stack([x + reach * np.cos(b), y + reach * np.sin(b)], axis=-1)     # (4, 2)
+    tip, _, _ = walls(arena, tips[:, 0], tips[:, 1])
+    felt = tip.min(axis=0) < 0
+    if has_objects:
+        felt |= objects.clearance(tips, time) < 0
+    out[2:] = felt
     return out
 
 
