@@ -7,41 +7,10 @@ import numpy as np
 import pytest
 
 from controller import Network, NetworkBatch, NetworkParams, decode_network, random_network_bits
+from controller.reference import reference_step
 
 QUIET = NetworkParams(noise=0.0)          # iteration counts still vary per robot and step
 NOISY = NetworkParams()
-
-
-def reference_step(net: Network, state: list[float], touch, eyes, iterations: int, p: NetworkParams):
-    """One network, one step, written plainly: loops over units and links.
-
-    Returns the new state (every unit) and the four reported outputs."""
-    units = net.n_units
-    sensor = [0.0] * units
-    for i in range(6):
-        sensor[i] = float(touch[i])
-    for e in range(net.n_eyes):
-        sensor[6 + e] = float(eyes[e])
-    normal = sorted(zip(net.normal_src.tolist(), net.normal_dst.tolist()))
-    veto = list(zip(net.veto_src.tolist(), net.veto_dst.tolist()))
-
-    def vetoed(out, b):
-        return any(t == b and out[a] > p.veto for a, t in veto)
-
-    out = list(state)
-    for _ in range(iterations):
-        sent = [0.0 if vetoed(out, b) else out[b] for b in range(units)]
-        new = []
-        for b in range(units):
-            total = sensor[b]
-            for a, t in normal:           # sources in increasing order
-                if t == b:
-                    total += sent[a]
-            x = (total - p.lower) * p.gain
-            new.append(0.0 if x < 0.0 else 1.0 if x > 1.0 else x)
-        out = new
-    outputs = [0.0 if vetoed(out, b) else out[b] for b in net.output_units]
-    return out, outputs
 
 
 def mixed_networks(rng) -> list[Network]:

@@ -10,76 +10,10 @@ import pytest
 
 from rig.interface import Optics, stack_optics
 from rig.scene import Arena, Scene, cylinder
+from sim.reference import ref_ray, ref_receptor
 from sim.vision import cast_rays, receptor_values
 
 EYE = 0.15
-
-
-# ------------------------------------------------------------------ the scalar reference
-# One ray at a time, in plain python math, with its own geometry: 3-D ray parameter t to
-# every surface (cylinder quadric / wall planes, floor, ceiling), nearest positive wins.
-
-
-def ref_ray(scene: Scene, x: float, y: float, eye: float, az: float, el: float) -> float:
-    dx, dy, dz = math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)
-    hits = []
-    if dz > 0:
-        hits.append(((scene.wall_height - eye) / dz, "ceiling"))
-    if dz < 0:
-        hits.append(((0.0 - eye) / dz, "floor"))
-    a = scene.arena
-    if a.shape == "circle":
-        qa = dx * dx + dy * dy
-        qb = 2 * (x * dx + y * dy)
-        qc = x * x + y * y - a.radius ** 2
-        t = (-qb + math.sqrt(qb * qb - 4 * qa * qc)) / (2 * qa)
-        hits.append((t, "wall"))
-    else:
-        for plane, d, p in ((a.width / 2, dx, x), (-a.width / 2, dx, x), (a.depth / 2, dy, y), (-a.depth / 2, dy, y)):
-            if d != 0:
-                t = (plane - p) / d
-                if t > 0:
-                    hits.append((t, "wall"))
-    t, what = min(hits)
-    if what == "ceiling":
-        return scene.ceiling_brightness
-    if what == "floor":
-        return scene.floor_brightness
-    if scene.wall_stripes == 0:
-        return scene.wall_brightness
-    hx, hy = x + t * dx, y + t * dy
-    if a.shape == "circle":
-        pos, period = math.atan2(hy, hx) % (2 * math.pi), 2 * math.pi
-    else:
-        pos, period = ref_perimeter(a, hx, hy), 2 * (a.width + a.depth)
-    sector = int(pos // (period / (2 * scene.wall_stripes)))
-    return scene.wall_stripe_brightness if sector % 2 else scene.wall_brightness
-
-
-def ref_perimeter(a: Arena, hx: float, hy: float) -> float:
-    """Walk the rectangle CCW from (w/2, 0): the arc length to the hit point."""
-    hw, hd = a.width / 2, a.depth / 2
-    corners = [(hw, 0.0), (hw, hd), (-hw, hd), (-hw, -hd), (hw, -hd), (hw, 0.0)]
-    run = 0.0
-    best = (math.inf, 0.0)
-    for (x0, y0), (x1, y1) in zip(corners, corners[1:]):
-        seg = math.hypot(x1 - x0, y1 - y0)
-        u = max(0.0, min(1.0, ((hx - x0) * (x1 - x0) + (hy - y0) * (y1 - y0)) / seg ** 2))
-        dist = math.hypot(x0 + u * (x1 - x0) - hx, y0 + u * (y1 - y0) - hy)
-        if dist < best[0]:
-            best = (dist, run + u * seg)
-        run += seg
-    return best[1]
-
-
-def ref_receptor(scene: Scene, pose, acceptance: float, direction: float, grid: int, eye: float) -> float:
-    total = 0.0
-    for i in range(grid):
-        for j in range(grid):
-            du = (j + 0.5) / grid * acceptance - acceptance / 2
-            dv = (i + 0.5) / grid * acceptance - acceptance / 2
-            total += ref_ray(scene, pose[0], pose[1], eye, pose[2] + direction + du, dv)
-    return total / grid ** 2
 
 
 # ------------------------------------------------------------------ helpers
