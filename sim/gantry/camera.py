@@ -104,14 +104,21 @@ class SimCamera:
         self._seq = 0
         self._cast = cast_rays or cast_from_mirror
         self.lighting = lighting          # a sim.gantry.lighting.Lighting, or None: even light
+        self.scene_time = 0.0             # s: where the scene's moving objects are drawn
 
     @property
     def clock(self):
         return self.bench.clock
 
     def stage(self, scene: Scene) -> None:
-        """Build ``scene`` on the bench (the experimenter's job on a real rig)."""
+        """Build ``scene`` on the bench (the experimenter's job on a real rig); its time starts at 0."""
         self.bench.stage(scene)
+        self.scene_time = 0.0
+
+    def set_scene_time(self, t: float) -> None:
+        """The frame-source hook ``GantryRig`` calls before each frame: the episode time (s),
+        so moving objects are drawn where the rig's wall model has them."""
+        self.scene_time = float(t)
 
     def render(self, machine_xy: np.ndarray, noise: bool = True) -> np.ndarray:
         """The frame seen with the mirror's axis at machine position ``machine_xy`` (mm)."""
@@ -122,7 +129,8 @@ class SimCamera:
         mx = (machine_xy[0] + r["dx"] - cfg.arena_origin[0]) / 1000.0
         my = (machine_xy[1] + r["dy"] - cfg.arena_origin[1]) / 1000.0
         x, y = c * mx + s * my, -s * mx + c * my
-        b = self._cast(scene, x, y, r["z"] / 1000.0, r["azimuth"] - cfg.arena_rotation, r["elevation"])
+        b = self._cast(scene, x, y, r["z"] / 1000.0, r["azimuth"] - cfg.arena_rotation, r["elevation"],
+                       time=self.scene_time)
         b = np.asarray(b, dtype=float)
         inside = _inside(scene, x, y)
         b = np.where(inside, np.clip(b, 0.0, 1.0), 0.5)
@@ -153,7 +161,7 @@ class SimCamera:
         pass
 
 
-def cast_from_mirror(scene: Scene, x, y, z, azimuth, elevation, *, z_step: float = 5e-5) -> np.ndarray:
+def cast_from_mirror(scene: Scene, x, y, z, azimuth, elevation, *, z_step: float = 5e-5, time: float = 0.0) -> np.ndarray:
     """``sim.vision.cast_rays`` for rays that start at their own heights ``z`` (m) on the cone.
 
     A scene with objects is cast one band of start heights at a time (``z_step`` wide,
@@ -163,7 +171,7 @@ def cast_from_mirror(scene: Scene, x, y, z, azimuth, elevation, *, z_step: float
     from sim.vision import cast_rays
 
     if not scene.objects or np.ndim(z) == 0:
-        return cast_rays(scene, x, y, z, azimuth, elevation)
+        return cast_rays(scene, x, y, z, azimuth, elevation, time=time)
     x, y, z, az, el = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, y, z, azimuth, elevation)))
     band = np.rint(z / z_step).astype(np.int64)
     keys, inverse = np.unique(band.ravel(), return_inverse=True)
@@ -173,7 +181,7 @@ def cast_from_mirror(scene: Scene, x, y, z, azimuth, elevation, *, z_step: float
     xf, yf, af, ef = x.ravel(), y.ravel(), az.ravel(), el.ravel()
     for k, key in enumerate(keys):
         idx = order[bounds[k]: bounds[k + 1]]
-        out[idx] = cast_rays(scene, xf[idx], yf[idx], float(key) * z_step, af[idx], ef[idx])
+        out[idx] = cast_rays(scene, xf[idx], yf[idx], float(key) * z_step, af[idx], ef[idx], time=time)
     return out.reshape(band.shape)
 
 
