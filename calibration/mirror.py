@@ -12,8 +12,8 @@ the result accurate to a fraction of a pixel under gradients, vignetting and noi
 The radial→elevation map comes either from the cone's geometry (``cone_focal``: the
 half-angle and the pinhole focal length, or the camera's height above the apex and the
 rim's radius, which fix the focal length with the detected rim) or from a marker of
-known height seen at several distances (``marker_radii``, ``marker_elevations``,
-``fit_elevation_table``: a smooth, monotonic table). ``fit_azimuth`` finds the image
+known height seen at several distances (``marker_radii`` finds it in a frame,
+``fit_elevation_map`` turns the sightings into a smooth, monotonic table). ``fit_azimuth`` finds the image
 angle of machine +x and the handedness from the bearings at which a marker was seen.
 ``draw_detection`` draws the result for the user to check.
 """
@@ -289,13 +289,14 @@ def cone_focal(outer_radius: float, half_angle: float, *, camera_height_mm: floa
 
 
 def marker_radii(frame: np.ndarray, centre: tuple[float, float], inner_radius: float, outer_radius: float,
-                 image_angle: float | None = None, *, spread: float = math.radians(1.0)):
+                 image_angle: float | None = None, *, spread: float = math.radians(1.0), clear: float = math.radians(20)):
     """Where a dark marker (a post) crosses the mirror: (image angle, top radius, foot radius).
 
     The marker is sought along ``image_angle`` (rad, CCW with y up) or, if None, as the
     darkest radial streak. Its top is the inner end of the dark run (None if the run
     reaches the apex: the top is out of view), its foot the outer end (None at the rim).
-    Ends are sub-pixel crossings of the level half-way between marker and background.
+    Ends are sub-pixel crossings of the level half-way between the marker and the
+    background, read ``clear`` to either side (the marker must look narrower than that).
     """
     img = mean_frame(frame)
     cx, cy = centre
@@ -314,11 +315,13 @@ def marker_radii(frame: np.ndarray, centre: tuple[float, float], inner_radius: f
         image_angle = float(angles[k] + (wgt * offs).sum() / wgt.sum())
     angles = image_angle + np.linspace(-spread, spread, 9)
     prof = np.median(_sample(img, cx, cy, angles, radii), axis=0).astype(float)
-    background = float(np.percentile(prof, 90))
+    side = image_angle + np.concatenate([np.linspace(-clear - spread, -clear + spread, 5), np.linspace(clear - spread, clear + spread, 5)])
+    background = np.median(_sample(img, cx, cy, side, radii), axis=0).astype(float)
     dark = float(np.percentile(prof, 2))
-    if background - dark < 10.0:
+    contrast = float(np.median(background)) - dark
+    if contrast < 10.0:
         raise CalibrationError(f"no marker along image angle {math.degrees(image_angle):.1f} deg "
-                               f"(contrast {background - dark:.1f} levels)", STEP)
+                               f"(contrast {contrast:.1f} levels)", STEP)
     mid = (background + dark) / 2
     below = prof < mid
     runs = np.flatnonzero(np.diff(np.concatenate([[0], below.astype(int), [0]])))
@@ -327,46 +330,66 @@ def marker_radii(frame: np.ndarray, centre: tuple[float, float], inner_radius: f
     a, b = starts[j], ends[j] - 1
 
     def cross(i0: int, i1: int) -> float:
-        v0, v1 = prof[i0], prof[i1]
-        return float(radii[i0] + (mid - v0) / (v1 - v0) * (radii[i1] - radii[i0])) if v1 != v0 else float(radii[i0])
+        v0, v1 = prof[i0] - mid[i0], prof[i1] - mid[i1]
+        return float(radii[i0] + v0 / (v0 - v1) * (radii[i1] - radii[i0])) if v1 != v0 else float(radii[i0])
 
     top = cross(a - 1, a) if a > 0 else None
     foot = cross(b, b + 1) if b < radii.size - 1 else None
     return float(image_angle % (2 * math.pi)), top, foot
 
 
-def marker_elevations(heights_mm, distances_mm, eye_height_mm: float) -> np.ndarray:
-    """Elevations (rad) of marker points ``heights_mm`` above the floor seen from ``distances_mm``
-    (horizontal, from the mirror's axis) by an eye ``eye_height_mm`` above the floor."""
-    h, d = np.broadcast_arrays(np.asarray(heights_mm, float), np.asarray(distances_mm, float))
+def fit_elevation_map(radii, heights_mm, distances_mm, inner_radius: float, outer_radius: float, *,
+                      eye_height_mm: float | None = None, points: int = 16) -> tuple[np.ndarray, np.ndarray, float]:
+    """A monotonic radial→elevation table over [inner, outer] from marker sightings.
+
+    Each sighting: a marker point ``heights_mm`` above the floor, ``distances_mm`` from the
+    mirror's axis (horizontally), seen at image radius ``radii``. The ray seen at radius ρ
+    is the line z = b(ρ) + tan ε(ρ)·d (a cone has no single viewpoint: b, the height at
+    which the ray crosses the axis, changes with ρ); tan ε is fitted as a cubic in ρ and b
+    as a line — or a constant with fewer than three distinct heights, or fixed at
+    ``eye_height_mm`` if given — by linear least squares. Returns (radii, elevations, rms
+    of the fit in mm of height).
+    """
+    r, h, d = (np.asarray(v, float).ravel() for v in np.broadcast_arrays(radii, heights_mm, distances_mm))
+    good = np.isfinite(r) & np.isfinite(h) & np.isfinite(d)
+    r, h, d = r[good], h[good], d[good]
     if np.any(d <= 0):
         raise CalibrationError("marker distances must be positive", STEP)
-    return np.arctan2(h - eye_height_mm, d)
-
-
-def fit_elevation_table(radii, elevations, inner_radius: float, outer_radius: float, *, points: int = 16,
-                        degree: int = 3) -> tuple[np.ndarray, np.ndarray, float]:
-    """A smooth monotonic table (radii, elevations) over [inner, outer] through marker
-    observations; returns the table and the fit's rms residual (rad)."""
-    r, e = np.asarray(radii, float), np.asarray(elevations, float)
-    good = np.isfinite(r) & np.isfinite(e)
-    r, e = r[good], e[good]
-    if r.size < 3:
-        raise CalibrationError(f"the marker was seen at only {r.size} radii; need at least 3 (more distances)", STEP)
-    deg = int(min(degree, r.size - 2, 3))
-    scale = outer_radius
-    coef = np.polyfit(r / scale, e, deg)
-    res = e - np.polyval(coef, r / scale)
-    rms = float(np.sqrt(np.mean(res ** 2)))
+    heights = np.unique(np.round(h, 3))
+    b_deg = -1 if eye_height_mm is not None else (1 if heights.size >= 3 else 0)
+    t_deg = int(min(3, r.size - b_deg - 3))
+    if t_deg < 1:
+        raise CalibrationError(f"the marker was seen only {r.size} times; use more distances (and a second marker height)", STEP)
+    x = r / outer_radius
+    cols = [x ** k for k in range(b_deg + 1)] + [d * x ** k for k in range(t_deg + 1)]
+    rhs = h - (eye_height_mm or 0.0)
+    coef, *_ = np.linalg.lstsq(np.column_stack(cols), rhs, rcond=None)
+    fitted = np.column_stack(cols) @ coef
+    rms = float(np.sqrt(np.mean((rhs - fitted) ** 2)))
     table_r = np.linspace(inner_radius, outer_radius, points)
-    table_e = np.polyval(coef, table_r / scale)
+    tx = table_r / outer_radius
+    tan_el = sum(c * tx ** k for k, c in enumerate(coef[b_deg + 1:]))
+    table_e = np.arctan(tan_el)
     de = np.diff(table_e)
     if not (np.all(de < 0) or np.all(de > 0)):
-        raise CalibrationError("the marker observations do not give a monotonic radial-to-elevation map "
-                               f"(rms {math.degrees(rms):.2f} deg); check the marker's height and distances", STEP)
-    if np.any(np.abs(table_e) >= math.pi / 2 - 1e-3):
-        raise CalibrationError("the fitted map reaches straight up or down; check the marker's height and distances", STEP)
+        raise CalibrationError("the marker sightings do not give a monotonic radial-to-elevation map "
+                               f"(fit rms {rms:.2f} mm); check the markers' heights and distances", STEP)
+    log.info("elevation map from %d marker sightings (%d heights): rms %.3f mm", r.size, heights.size, rms)
     return table_r, table_e, rms
+
+
+def post_sightings(top: float | None, foot: float | None, distance_mm: float, *, height_mm: float, radius_mm: float,
+                   eye_height_mm: float) -> list[tuple[float, float, float]]:
+    """(radius px, height mm, distance mm) sightings of a round post ``distance_mm`` from the
+    axis to its centre: its foot is the near side's (d − r); its top edge the near rim if
+    the top is above the eye (``eye_height_mm``, roughly the mirror's height), else the far
+    rim (d + r), the post's top face being in view."""
+    out = []
+    if top is not None:
+        out.append((top, height_mm, distance_mm + (radius_mm if height_mm < eye_height_mm else -radius_mm)))
+    if foot is not None:
+        out.append((foot, 0.0, distance_mm - radius_mm))
+    return out
 
 
 def fit_azimuth(bearings, image_angles) -> tuple[float, bool, float]:
