@@ -285,13 +285,11 @@ class GantryRig(RigBase):
         return free
 
     def _what_at(self, xy: np.ndarray, t: float) -> str:
-        """Names what a body at ``xy`` is nearest to, for messages."""
-        _, _, _, which = nearest_contact(self._scene.arena, self._objects, np.asarray(xy, float), t)
+        """Names what a body at ``xy`` overlaps most, for messages."""
+        xy = np.asarray(xy, float)
+        d, _, _, which = nearest_contact(self._scene.arena, self._objects, xy, t)
         soft = self.limits.clearance(self.cal.arena.to_machine(xy)) / self.cal.arena.scale
-        gap = float(body_clearance(self._scene.arena, np.asarray(xy, float), self.params.radius))
-        if self._objects is not None and len(self._objects):
-            gap = min(gap, float(self._objects.clearance(np.asarray(xy, float), t)) - self.params.radius)
-        if float(soft) < gap:
+        if float(soft) < float(d) - self.params.radius:
             return "the soft limits (its carriage outside them)"
         return "a wall" if int(which) < 0 else f"the {self._objects.label(int(which))}"
 
