@@ -414,13 +414,14 @@ def mirror_calibration(det: MirrorDetection, *, half_angle: float | None = None,
                        radii=(), elevations=(), azimuth_offset: float = 0.0, flipped: bool = False) -> MirrorCalibration:
     """The ``[mirror]`` section: a cone model (``half_angle``, ``focal_px``) or a table (``radii``, ``elevations``)."""
     model = "table" if len(radii) else "cone"
-    kw = dict(image_size=det.image_size, centre=det.centre, inner_radius=det.inner_radius, outer_radius=det.outer_radius,
-              model=model, azimuth_offset=float(azimuth_offset) % (2 * math.pi), flipped=bool(flipped),
-              radii=tuple(float(v) for v in radii), elevations=tuple(float(v) for v in elevations))
+    kw = dict(image_size=det.image_size, centre=tuple(round(v, 3) for v in det.centre), inner_radius=round(det.inner_radius, 3),
+              outer_radius=round(det.outer_radius, 3), model=model, azimuth_offset=round(float(azimuth_offset) % (2 * math.pi), 6),
+              flipped=bool(flipped), radii=tuple(round(float(v), 3) for v in radii),
+              elevations=tuple(round(float(v), 6) for v in elevations))
     if model == "cone":
         if half_angle is None or focal_px is None:
             raise CalibrationError("the cone model needs the half-angle and the focal length", STEP)
-        kw.update(half_angle=float(half_angle), focal_px=float(focal_px))
+        kw.update(half_angle=round(float(half_angle), 6), focal_px=round(float(focal_px), 3))
     try:
         return MirrorCalibration(**kw)
     except ValueError as e:

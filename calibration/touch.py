@@ -33,7 +33,7 @@ class Sensor:
             raise ValueError(f"sensor kind must be bumper or whisker, got {self.kind!r}")
 
     def describe(self) -> str:
-        return f"the {self.kind} at {math.degrees(self.angle) % 360:.0f} deg (machine +x = 0, +y = 90)"
+        return f"the {self.kind} at {math.degrees(self.angle) % 360:.0f} deg"
 
 
 DEFAULT_LAYOUT = "bumper@0,bumper@90,bumper@180,bumper@270,whisker@40,whisker@-40,whisker@140,whisker@-140"
