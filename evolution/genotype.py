@@ -35,13 +35,13 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from controller.encoding import MAX_EYES, Network, decode_network, random_network_bits
+from evolution.rundir import atomic_write
 from rig.interface import Optics, ToytownError
 
 GENOTYPE_FORMAT = "toytown-genotype/1"
@@ -200,15 +200,5 @@ def load_genotype(path: str | os.PathLike) -> Genotype:
 def save_genotype(path: str | os.PathLike, g: Genotype, info: dict | None = None) -> Path:
     """Write ``g`` as JSON atomically (a temporary file in the same directory, then rename)."""
     path = Path(path)
-    text = genotype_to_json(g, info)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, genotype_to_json(g, info))
     return path
