@@ -198,17 +198,20 @@ GROUPS: dict[str, Callable[[Figures, Settings], None]] = {
 """Figure groups in the order they run (``reference`` divides by ``sim``'s loop rate)."""
 
 TARGETS = (
-    ("sim.loop_1core", ">=", 75_000, "robot-steps/s on one core in the paper's setting"),
-    ("generation.record_off", "<", 1.0, "one default generation well under a second (s)"),
-    ("peer.speedup", ">=", 70, "x neat-python's network alone"),
-    ("reference.speedup", ">=", 60, "x the scalar reference"),
-    ("executor.speedup_2", ">=", 1.7, "process executor, 2 cores over 1"),
+    ("sim.loop_1core", ">=", 75_000, "robot-steps/s on one core in the paper's setting", False),
+    ("generation.record_off", "<", 1.0, "one default generation well under a second (s)", True),
+    ("peer.speedup", ">=", 70, "x neat-python's network alone", False),
+    ("reference.speedup", ">=", 60, "x the scalar reference", False),
+    ("executor.speedup_2", ">=", 1.7, "process executor, 2 cores over 1, on a default generation", True),
 )
+"""(figure, op, value, what, judged only on the default 300-step generation)."""
 
 
-def targets(figures: dict) -> list[dict]:
+def targets(figures: dict, settings: Settings) -> list[dict]:
     out = []
-    for name, op, want, what in TARGETS:
+    for name, op, want, what, default_only in TARGETS:
+        if default_only and settings.steps != Settings().steps:
+            continue
         if name in figures:
             v = figures[name]["value"]
             out.append({"figure": name, "target": f"{op} {want}", "what": what, "value": v,
@@ -299,7 +302,7 @@ def run(settings: Settings, only: list[str] | None = None,
         "seconds": round(wall, 1), "git": git_info(HERE.parent), "machine": machine_info(),
         "load": {"before": load_before, "after": load(), "others_busy_cores": others},
         "settings": asdict(settings), "groups": names,
-        "figures": f.figures, "skipped": f.skipped, "targets": targets(f.figures),
+        "figures": f.figures, "skipped": f.skipped, "targets": targets(f.figures, settings),
     }
 
 
