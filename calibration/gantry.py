@@ -187,7 +187,7 @@ class StepsCheck:
     axis: int                  # 0 = X, 1 = Y
     commanded: float           # mm asked for (the marks' spacing)
     moved: float               # mm the carriage really moved along the axis
-    across: float              # mm it moved across the axis (the target's misalignment)
+    across: float              # mm the second mark sits off the axis through the first (the target's misalignment)
     steps_per_mm: float        # what GRBL uses ($100/$101)
     response: float            # phase correlation peak (0..1): how clear the mark was
 
@@ -220,36 +220,53 @@ def find_mark(frame: np.ndarray, mirror: MirrorCalibration, margin: float = 6.0)
     return float(cents[i][0]), float(cents[i][1]), float(math.sqrt(stats[i][cv2.CC_STAT_AREA] / math.pi))
 
 
-def _patch(img: np.ndarray, cx: float, cy: float, half: int) -> np.ndarray:
-    x0, y0 = int(round(cx)) - half, int(round(cy)) - half
+def _patch(img: np.ndarray, cx: float, cy: float, half: int, mirror: MirrorCalibration | None):
+    """The square round (cx, cy), kept inside the image, and its corner; what lies off the
+    mirror's annulus (rim and apex do not move with the carriage) is filled with the median."""
     h, w = img.shape
-    if x0 < 0 or y0 < 0 or x0 + 2 * half > w or y0 + 2 * half > h:
-        raise CalibrationError("the mark is too near the image's edge to compare", STEP)
-    return img[y0: y0 + 2 * half, x0: x0 + 2 * half].astype(np.float64)
+    if 2 * half > min(h, w):
+        raise CalibrationError("the mark looks too big to compare", STEP)
+    x0 = min(max(int(round(cx)) - half, 0), w - 2 * half)
+    y0 = min(max(int(round(cy)) - half, 0), h - 2 * half)
+    p = img[y0: y0 + 2 * half, x0: x0 + 2 * half].astype(np.float64)
+    if mirror is not None:
+        v, u = np.mgrid[y0: y0 + 2 * half, x0: x0 + 2 * half]
+        rho = np.hypot(u - mirror.centre[0], v - mirror.centre[1])
+        off = (rho > mirror.outer_radius - 3.0) | (rho < mirror.inner_radius + 3.0)
+        if off.all():
+            raise CalibrationError("the mark lies off the mirror", STEP)
+        p[off] = np.median(p[~off])
+    return p, np.array([x0, y0], float)
 
 
-def image_shift(a: np.ndarray, b: np.ndarray, at: tuple[float, float], half: int = 32) -> tuple[np.ndarray, float]:
+def _dark_centre(p: np.ndarray) -> np.ndarray | None:
+    wgt = np.clip(np.median(p) - p, 0.0, None)
+    if wgt.sum() <= 0:
+        return None
+    ys, xs = np.mgrid[0: p.shape[0], 0: p.shape[1]]
+    return np.array([(wgt * xs).sum(), (wgt * ys).sum()]) / wgt.sum()
+
+
+def image_shift(a: np.ndarray, b: np.ndarray, at: tuple[float, float], half: int = 32,
+                mirror: MirrorCalibration | None = None) -> tuple[np.ndarray, float]:
     """How far (px, x right / y down) the pattern round ``at`` in ``a`` has moved in ``b``:
     a coarse step from the dark mass, then ``cv2.phaseCorrelate`` of windowed patches."""
-    coarse = np.zeros(2)
-    for _ in range(2):
-        pa = _patch(a, at[0], at[1], half)
-        pb = _patch(b, at[0] + coarse[0], at[1] + coarse[1], half)
-        wa, wb = pa.max() - pa, pb.max() - pb
-        ys, xs = np.mgrid[0: 2 * half, 0: 2 * half]
-        if wa.sum() <= 0 or wb.sum() <= 0:
+    pa, oa = _patch(a, at[0], at[1], half, mirror)
+    ca = _dark_centre(pa)
+    guess = np.zeros(2)
+    for _ in range(3):
+        pb, ob = _patch(b, at[0] + guess[0], at[1] + guess[1], half, mirror)
+        cb = _dark_centre(pb)
+        if ca is None or cb is None:
             break
-        ca = np.array([(wa * xs).sum(), (wa * ys).sum()]) / wa.sum()
-        cb = np.array([(wb * xs).sum(), (wb * ys).sum()]) / wb.sum()
-        step = np.round(cb - ca)
+        step = np.round(ob + cb - (oa + ca) - guess)
         if not step.any():
             break
-        coarse += step
-    pa = _patch(a, at[0], at[1], half)
-    pb = _patch(b, at[0] + coarse[0], at[1] + coarse[1], half)
+        guess += step
+    pb, ob = _patch(b, at[0] + guess[0], at[1] + guess[1], half, mirror)
     win = cv2.createHanningWindow((2 * half, 2 * half), cv2.CV_64F)
     (dx, dy), response = cv2.phaseCorrelate(pa - pa.mean(), pb - pb.mean(), win)
-    return coarse + np.array([dx, dy]), float(response)
+    return ob - oa + np.array([dx, dy]), float(response)
 
 
 def check_steps(client: GrblClient, grab: Callable[[], np.ndarray], mirror: MirrorCalibration, mark_a, mark_b, *,
@@ -278,18 +295,31 @@ def check_steps(client: GrblClient, grab: Callable[[], np.ndarray], mirror: Mirr
     half = int(max(half, 3 * size))
     fx = stop(p1 + np.array([probe, 0.0]))
     fy = stop(p1 + np.array([0.0, probe]))
-    f2 = stop(p1 + spacing)
-    sx, rx = image_shift(f0, fx, (mx, my), half)
-    sy, ry = image_shift(f0, fy, (mx, my), half)
-    w, rw = image_shift(f0, f2, (mx, my), half)
+    sx, rx = image_shift(f0, fx, (mx, my), half, mirror)
+    sy, ry = image_shift(f0, fy, (mx, my), half, mirror)
     jac = np.column_stack([sx, sy]) / probe             # px per mm of carriage move
     if abs(np.linalg.det(jac)) < 1e-3:
         raise CalibrationError("the mark's image did not move with the carriage: is the camera on the carriage?", STEP)
-    delta = np.linalg.solve(jac, w)                     # mm the carriage overshot the spacing by
+    asked = spacing.copy()
+    last = math.inf
+    for _ in range(3):
+        # the second mark, seen from ``asked`` further on, looks like the first seen from a
+        # carriage displaced by delta (= the real move of ``asked`` − the marks' spacing)
+        w, rw = image_shift(f0, stop(p1 + asked), (mx, my), half, mirror)
+        delta = np.linalg.solve(jac, w)
+        if abs(delta[axis]) >= last / 2 or abs(delta[axis]) > 0.2 * abs(length):
+            raise CalibrationError(f"lost the second mark (a residual of {delta[axis]:.1f} mm); is the target's spacing "
+                                   "right, and the view distance such that the marks are well inside the mirror?", STEP)
+        if abs(delta[axis]) < 0.5:
+            break
+        last = abs(delta[axis])
+        asked = asked - delta                           # a null measurement: look again from where it should match
+    ratio = (length + float(delta[axis])) / float(asked[axis])
     response = min(rx, ry, rw)
     if response < 0.05:
         raise CalibrationError(f"the mark is not clear enough to compare (phase correlation peak {response:.2f})", STEP)
-    moved = length + float(delta[axis])
+    moved = length * ratio
     log.info("%s: commanded %.2f mm on %s, moved %.3f mm (%+.3f %%)", client.port, length, "XY"[axis], moved,
              100 * (moved / length - 1))
-    return StepsCheck(axis, length, moved, float(delta[1 - axis]), float(steps_per_mm), response)
+    across = ratio * float(asked[1 - axis]) - float(delta[1 - axis])
+    return StepsCheck(axis, length, moved, across, float(steps_per_mm), response)
