@@ -14,7 +14,10 @@ Random numbers come from per-robot counter-based streams keyed at ``reset``: at 
 s, call 2s of each robot's stream gives its iteration count (``draw_iterations``) and
 call 2s + 1 one noise byte per kept unit per iteration (``stream_codes``). A robot's
 numbers depend only on its own seed, never on the batch it is in, and both backends
-consume them identically, so they agree bit for bit.
+consume them identically, so they agree bit for bit. The numba path draws the iteration
+counts ``ITERATION_BLOCK`` steps ahead and hashes the noise inside its one kernel call
+per step (``step_edges``): about 3 µs per robot-step for a network of the typical
+evolved size, noise on (``benchmarks/bench_network.py``).
 """
 
 from __future__ import annotations

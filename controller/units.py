@@ -18,7 +18,7 @@ Outputs start at 0 (``NetworkBatch.reset``) and carry over from step to step.
 
 Exactness: in(b) is summed in one fixed order — the sensor value, then ε (omitted when
 noise is off), then the sources in increasing unit index — in every path (the numba
-kernel, the numpy path, the scalar reference in the tests), so they agree bit for bit.
+kernels, the numpy path, the scalar reference ``controller.reference``), so they agree bit for bit.
 
 Noise is one byte per unit per iteration from each robot's own counter-based stream
 (``rig.interface.stream_uniforms``' hash: word j of call c is
@@ -26,10 +26,11 @@ splitmix64(splitmix64(key + c·φ) + (j + 1)·φ), sliced into 8 little-endian b
 a robot's noise never depends on the other robots in its batch. Both paths turn a
 byte into ε with the same table of 256 quantiles of the truncated Gaussian
 (``noise_table``; steps of about 0.01 s.d. near 0). The numba path hashes the bytes
-in a kernel (``fill_stream_codes``), the numpy path with array operations
-(``stream_codes``); they give the same bytes, so the two paths agree bit for bit with
-noise on, at a fortieth of the cost of drawing Gaussians (0.25 ns against 10 ns per
-value), which would otherwise cost more than the whole network update.
+as it uses them, inside the step (``step_edges``; ``fill_stream_codes`` writes the same
+bytes to an array), the numpy path with array operations (``stream_codes``); they give
+the same bytes, so the two paths agree bit for bit with noise on, at a fortieth of the
+cost of drawing Gaussians (0.25 ns against 10 ns per value), which would otherwise
+cost more than the whole network update.
 
 Defaults and Figure 9 (§5): the right motor of the evolved network is "jammed on" by
 an output unit linked only to itself: "once internal noise generates an input to the
