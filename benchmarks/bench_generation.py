@@ -34,7 +34,6 @@ from evolution.executors import LocalExecutor, ProcessExecutor
 from evolution.genotype import Genotype
 from evolution.loop import Evolution
 from evolution.rundir import RunDir
-from rig.interface import Optics
 from rig.scene import cylinder
 from sim import SimRig
 
