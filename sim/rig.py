@@ -55,6 +55,8 @@ class SimRig(RigBase):
     struck or touched a wall, and ``collision`` (robots,) the kind of strike
     (``sim.collision.NONE``/``REFLECT``/``TO_NORMAL``/``SKID``/``BLOCK``), on a wall or an
     object. ``time`` is the scene time (s) since reset, where moving objects are.
+    ``backend`` "numba" (default) or "numpy" picks the implementation of a step; both
+    give the same results bit for bit (module docstring).
     """
 
     def __init__(self, robots: int, params: SimParams | None = None, *, noise: bool = True,
