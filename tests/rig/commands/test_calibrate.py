@@ -1,0 +1,141 @@
+"""`rig calibrate` as a user runs it against the simulated gantry: every step end to end, answers
+piped in, and bad input ending in one clear line and a non-zero exit."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import sim.gantry as sg
+from rig.cli import main
+from rig.commands.mock_gantry import enable_simulated_gantry
+from rig.gantry import open_gantry_rig
+from calibration.file import read_sections
+from rig.gantry.calibration import CalibrationError, load_calibration
+from rig.interface import Optics
+from rig.scene import cylinder
+from sim.gantry.touchboard import mock_touch_board
+
+_names = itertools.count()
+
+
+def rig(*args, input: str | None = None) -> tuple[int, str, str]:
+    """Run ``rig ARGS`` in this process (so tests can set up the simulated bench); (exit code, stdout, stderr)."""
+    with CliRunner().isolation(input=input) as (out, err, _):
+        try:
+            main([str(a) for a in args])
+            code = 0
+        except SystemExit as e:
+            code = e.code
+        return code, out.getvalue().decode(), err.getvalue().decode()
+
+
+@pytest.fixture
+def bench():
+    made = []
+
+    def make(config: sg.BenchConfig | None = None):
+        enable_simulated_gantry()
+        name = f"clical{next(_names)}"
+        made.append(name)
+        b = sg.new_bench(name, config or sg.BenchConfig(mirror=sg.MirrorGeometry().sized(320, 240)))
+        return b, f"mockgrbl://{name}", f"sim://{name}"
+
+    yield make
+    for n in made:
+        sg.drop_bench(n)
+
+
+def _cone(b) -> list:
+    g = b.config.mirror
+    return ["--half-angle", math.degrees(g.half_angle), "--focal-px", g.focal_px]
+
+
+def test_every_step_runs_end_to_end_and_the_gantry_backend_takes_the_file(bench, tmp_path):
+    b, port, cam = bench()
+    mock_touch_board(b.name, fresh=True)
+    path = tmp_path / "rig.toml"
+    steps = [["mirror", "--camera", cam, *_cone(b)], ["gantry", "--port", port, "--camera", cam, "--view-distance", 100],
+             ["touch", "--port", f"mocktouch://{b.name}"], ["brightness", "--camera", cam]]
+    for i, step in enumerate(steps):
+        code, out, err = rig("calibrate", *step, "--calibration", path, "--rig-id", "bench-7", "--yes")
+        assert code == 0, err
+        assert out.splitlines()[-1].startswith("complete:" if i == len(steps) - 1 else "still to run:")
+    assert (tmp_path / "rig-mirror.png").exists()
+    cal = load_calibration(path)
+    assert cal.rig_id == "bench-7" and len(cal.touch.channels) == 8
+    g = b.config.mirror
+    assert math.dist(cal.mirror.centre, g.centre) < 1.0 and abs(cal.mirror.outer_radius - g.outer_radius) < 2.0
+    assert cal.brightness.dark == pytest.approx(g.dark, abs=1.5) and cal.brightness.bright == pytest.approx(g.bright, abs=1.5)
+    assert 0 < cal.gantry.soft_min[0] < cal.gantry.soft_max[0] < b.config.machine.travel[0]
+    r = open_gantry_rig(port, cam, cal, touch_port=f"mocktouch://{b.name}")
+    try:
+        obs = r.reset(cylinder(), Optics.paired(math.pi / 4, math.pi / 5), np.zeros((1, 3)))
+        assert obs.eyes.shape == (1, 2) and obs.touch.shape == (1, 6)
+    finally:
+        r.close()
+
+
+def test_answers_piped_in_correct_a_mis_set_steps_per_mm(bench, tmp_path):
+    machine = sg.MachineConfig(true_steps_per_mm=(80.8, 80.0, 400.0))
+    b, port, cam = bench(sg.BenchConfig(machine=machine))
+    path = tmp_path / "rig.toml"
+    code, out, err = rig("calibrate", "mirror", "--camera", cam, *_cone(b), "--calibration", path, input="\n")
+    assert code == 0, err
+    # Enter (target laid), yes (set $100), yes (probe the travel)
+    code, out, err = rig("calibrate", "gantry", "--port", port, "--camera", cam, "--calibration", path, input="\ny\ny\n")
+    assert code == 0, err
+    x_lines = [ln for ln in out.splitlines() if ln.startswith("X: asked")]
+    assert len(x_lines) == 2 and re.search(r"error -(0\.9|1\.0)", x_lines[0])     # found 1 % short, then corrected
+    assert re.search(r"Set \$100 from 80 to 80\.[6-9]\d*\?", out)
+    with pytest.raises(CalibrationError, match="no \\[brightness\\] section; re-run `rig calibrate brightness`"):
+        load_calibration(path)                                           # not whole yet: the backend refuses it
+    steps = read_sections(path)[1]["gantry"].steps_per_mm
+    assert steps[0] == pytest.approx(80.8, rel=0.005) and steps[1] == pytest.approx(80.0, rel=0.005)
+    assert b.device.settings[100] == pytest.approx(steps[0])
+
+
+def one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("rig"), err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize("args,answers,message", [
+    (["mirror", "--camera", "/no/such/camera.avi", "--half-angle", "60", "--focal-px", "180"], None, "no such file"),
+    (["mirror", "--camera", "{cam}"], None, "needs --half-angle"),
+    (["mirror", "--camera", "{cam}", "--marker", "1,2"], None, "X,Y,HEIGHT"),
+    (["mirror", "--camera", "{cam}", "--marker", "200,200,70"], None, "--marker needs --port"),
+    (["mirror", "--camera", "{cam}", "--half-angle", "60"], "\n", "camera's height above the apex"),
+    (["mirror", "--camera", "{cam}", "--half-angle", "60", "--focal-px", "180"], "", "aborted"),
+    (["gantry", "--port", "/dev/no-such-gantry"], None, "gantry port /dev/no-such-gantry"),
+    (["gantry", "--port", "{port}"], "maybe\n", "answer 'maybe'"),
+    (["gantry", "--port", "{port}", "--camera", "{cam}"], None, "no [mirror] section yet; run `rig calibrate mirror` first"),
+    (["gantry", "--port", "{port}", "--target", "nowhere"], None, "--target"),
+    (["touch", "--port", "/dev/no-such-board"], None, "touch board /dev/no-such-board"),
+    (["touch", "--port", "mocktouch://x", "--layout", "bumper@up"], None, "touch layout"),
+    (["brightness", "--camera", "{cam}"], None, "no [mirror] section yet"),
+])
+def test_bad_input_ends_in_one_clear_line_and_a_nonzero_exit(bench, tmp_path, args, answers, message):
+    b, port, cam = bench()
+    args = [a.format(port=port, cam=cam) for a in args]
+    yes = [] if answers is not None else ["--yes"]
+    code, out, err = rig("calibrate", *args, "--calibration", tmp_path / "rig.toml", *yes, input=answers)
+    assert code != 0
+    assert message in one_line(err)
+    assert not (tmp_path / "rig.toml").exists()
+
+
+def test_the_installed_command_reports_a_missing_camera_in_one_line(tmp_path):
+    r = subprocess.run([sys.executable, "-c", "from rig.cli import main; main()", "calibrate", "brightness", "--camera", "7",
+                        "--calibration", str(tmp_path / "none.toml")], capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0
+    assert "no [mirror] section yet" in one_line(r.stderr)
