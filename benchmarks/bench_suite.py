@@ -131,14 +131,15 @@ def generation_figures(f: Figures, s: Settings) -> None:
 
 def executor_figures(f: Figures, s: Settings) -> None:
     """The process executor on 2 workers against 1 on a default generation (recording on),
-    the two timed in alternation so that both see the same background load."""
+    the two timed in alternation, 2·repeats + 1 times each, so that both see the same
+    background load and a busy moment of the shared machine moves the medians little."""
     import bench_generation as bg
 
     job = bg.default_job(s.steps, record=True)
     busy0, own0, t0 = busy_seconds(), own_seconds(), time.perf_counter()
     one, two = bg.ProcessExecutor(1), bg.ProcessExecutor(2)
     try:
-        t1, t2 = bg.alternate_times([one, two], job, s.repeats)
+        t1, t2 = bg.alternate_times([one, two], job, 2 * s.repeats + 1)
     finally:
         one.close()
         two.close()
@@ -148,6 +149,8 @@ def executor_figures(f: Figures, s: Settings) -> None:
     b = f.add("executor.process_2", t2, "s", "ProcessExecutor(2).evaluate of the same job, timed in alternation",
               others_busy_cores=others)
     f.derived("executor.speedup_2", a / b, "x", "executor.process_1 / executor.process_2 (medians)")
+    f.derived("executor.speedup_2_best", min(t1) / min(t2), "x",
+              "fastest run of 1 worker / fastest of 2: the least disturbed runs (not the target's figure)")
 
 
 def vision_figures(f: Figures, s: Settings) -> None:

@@ -70,7 +70,8 @@ def command(quick: bool, json_path: Path | None, repeats: int | None, only: str 
         raise BenchError(f"unknown figure group(s) {', '.join(bad)}; choose from {', '.join(suite.GROUPS)}")
     if json_path is not None and not json_path.parent.exists():
         raise BenchError(f"{json_path}: its directory does not exist")
-    click.echo(f"rig bench: median of {settings.repeats} runs per figure, {settings.steps}-step episodes"
+    click.echo(f"rig bench: median of {settings.repeats} runs per figure ({2 * settings.repeats + 1} for the executor), "
+               f"{settings.steps}-step episodes"
                f"{' (quick)' if quick else ''}")
     doc = suite.run(settings, groups, _show)
     m, busy = doc["machine"], doc["load"]["others_busy_cores"]
