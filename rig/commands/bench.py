@@ -50,7 +50,7 @@ def _fmt(v: float) -> str:
 
 
 @click.command("bench")
-@click.option("--quick", is_flag=True, help="Fewer repeats and 100-step episodes (a rough figure in a minute).")
+@click.option("--quick", is_flag=True, help="3 repeats and 100-step episodes: rough figures in about ten seconds.")
 @click.option("--json", "json_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Also write the figures (machine, git commit, units, runs) to this JSON file.")
 @click.option("--repeats", type=click.IntRange(min=1), default=None,
