@@ -81,6 +81,9 @@ def test_every_step_runs_end_to_end_and_the_gantry_backend_takes_the_file(bench,
         assert obs.eyes.shape == (1, 2) and obs.touch.shape == (1, 6)
     finally:
         r.close()
+    b.device.settings[101] = 81.0                  # someone re-tuned the machine since: the file is stale
+    with pytest.raises(CalibrationError, match=r"stale: .*\$101=81.*re-run `rig calibrate gantry`"):
+        open_gantry_rig(port, cam, load_calibration(path))
 
 
 def test_answers_piped_in_correct_a_mis_set_steps_per_mm(bench, tmp_path):
