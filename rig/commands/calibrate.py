@@ -184,6 +184,7 @@ def mirror(camera_src, frames, method, half_angle, focal_px, camera_height, rim_
     import cv2
 
     from calibration.file import write_sections
+    from calibration.gantry import move
     from calibration.mirror import (
         cone_focal, detect_mirror, draw_detection, fit_azimuth, fit_elevation_map, marker_radii, mirror_calibration,
         post_sightings,
@@ -234,8 +235,6 @@ def mirror(camera_src, frames, method, half_angle, focal_px, camera_height, rim_
                         px, py = x + dx * d, y + dy * d
                         if not (5 <= px <= limit[0] - 5 and 5 <= py <= limit[1] - 5):
                             continue
-                        from calibration.gantry import move
-
                         move(client, px, py, feed=min(settings[110], settings[111]))
                         ang, top, foot = marker_radii(_frames(cam, 1)[0], det.centre, det.inner_radius, det.outer_radius)
                         sights += post_sightings(top, foot, d, height_mm=h, radius_mm=marker_radius, eye_height_mm=eye_height)
