@@ -118,9 +118,10 @@ def generation_times(steps: int = 300, repeats: int = 5, record: str = "all") ->
         for rep in range(repeats + 1):
             ev.population = typical_population(0)
             t0 = time.perf_counter()
-            ev.step(ex)
+            ev.step(ex)  # waits for the previous generation's episodes: steady state, writes overlapped
             if rep:
                 times.append(time.perf_counter() - t0)
+        ev.close()
     return times
 
 

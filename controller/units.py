@@ -187,7 +187,7 @@ def _splitmix(z):
     return z ^ (z >> uint64(31))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def fill_stream_codes(keys, counter, counts, out):
     """``stream_codes`` in a kernel: writes every robot's codes into ``out`` in robot order."""
     phi = uint64(0x9E3779B97F4A7C15)
@@ -214,7 +214,7 @@ def fill_stream_codes(keys, counter, counts, out):
 # so each target's sum runs over its sources in increasing order, as in the numpy path.
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def iterate_edges(ustart, estart, vstart, sensor_col, sensors, e_src, e_dst, v_src, v_dst, out_idx,
                   iters, codes, code_base, table, noisy, lower, gain, veto, state, sent, acc, bias, outputs):
     """Run every robot's network for its own number of iterations (edge lists).
@@ -272,7 +272,7 @@ def iterate_edges(ustart, estart, vstart, sensor_col, sensors, e_src, e_dst, v_s
                         outputs[r, j] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def step_edges(ustart, estart, vstart, sensor_col, touch, eyes, e_src, e_dst, v_src, v_dst, out_idx,
                iters, keys, counter, table, lower, gain, veto, state, sent, acc, bias, outputs, motors):
     """One noisy step of every robot, fused: ``iterate_edges`` with its noise codes hashed

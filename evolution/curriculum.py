@@ -113,6 +113,7 @@ class Curriculum:
                 self.save()
                 if on_generation:
                     on_generation(i, rep)
+            ev.close()
             st.done = True
             self.save()
             if on_stage:

@@ -122,15 +122,19 @@ def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, 
         polarity = np.stack([task.polarity(s.seed) for s in chunk])
     rig_seeds, net_seeds = noise_seeds(chunk)
     rec = RecordingRig(rig)
+    # what every trial of an individual shares is built once per individual (and the scene once)
+    scene_dict = scene.to_dict()
+    shared = {i: (genotype_to_json(genotypes[i]), decoded[i][0].to_dict() if record else None)
+              for i in {s.individual for s in chunk}}
     rec.begin([
         EpisodeMeta(
             episode_id=f"g{generation:04d}-i{s.individual:03d}-t{s.trial}",
             generation=generation, individual=s.individual, trial=s.trial, seed=int(s.seed),
-            genotype=genotype_to_json(genotypes[s.individual]), acceptance=o.acceptance if o.count else 0.0,
-            directions=o.directions, network=nets[i].to_dict() if record else None, scene=scene.to_dict(),
+            genotype=shared[s.individual][0], acceptance=o.acceptance if o.count else 0.0,
+            directions=o.directions, network=shared[s.individual][1], scene=scene_dict,
             task=scene.name, robot_radius=robot.radius,
         )
-        for i, (s, o) in enumerate(zip(chunk, optics))
+        for s, o in zip(chunk, optics)
     ])
     batch = NetworkBatch(nets, network)
     batch.reset(net_seeds)

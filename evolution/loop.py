@@ -11,15 +11,21 @@ generation count, NaN as worst, files), the operators are the small pure functio
    ``fitness.csv`` and ``population.csv``, and ``best.json`` when the best improves;
 4. breed the next population and write the checkpoint atomically.
 
-A stop at any point keeps the checkpoint of the last whole generation; resuming
-restores the population and the RNG state, so the run continues exactly as an
-uninterrupted one with the same seed would.
+Writing the episodes (3) and then the checkpoint (4) is handed to a writer thread
+that runs while the next generation is evaluated (the network kernels release the
+GIL); the checkpoint is written only once every episode of its generation is on disk, so a stop at any point keeps the checkpoint of the
+last whole generation with all its episodes, and resuming restores the population and
+the RNG state, so the run continues exactly as an uninterrupted one with the same seed
+would. ``flush`` waits for the queued writes (``run_all`` and the CLI call it; so does
+the next ``step``).
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Callable
 
@@ -79,6 +85,8 @@ class Evolution:
         self.population: list = []
         self.rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(exp.seed)))
         self.best: dict | None = None
+        self._writer: ThreadPoolExecutor | None = None
+        self._pending: list[Future] = []
 
     # ---------------------------------------------------------------- start / resume
 
@@ -134,14 +142,47 @@ class Evolution:
             atomic_write(run.config, dump_toml(ev.config_tables(), "toytown run: the resolved experiment"))
         return ev
 
-    def _checkpoint(self) -> None:
-        self.run.write_checkpoint({
+    def _checkpoint_state(self) -> dict:
+        # a deep copy (through JSON) so the writer thread sees this moment, not a later one
+        return json.loads(json.dumps({
             "generation": self.generation,
             "experiment": self.exp.to_dict(),
             "population": [genotype_to_json(g) for g in self.population],
             "rng": _rng_state(self.rng),
             "best": self.best,
-        })
+        }))
+
+    def _checkpoint(self) -> None:
+        self.run.write_checkpoint(self._checkpoint_state())
+
+    # ---------------------------------------------------------------- the writer thread
+
+    def _queue(self, fn, *args) -> None:
+        if self._writer is None:
+            self._writer = ThreadPoolExecutor(1, thread_name_prefix="toytown-writer")
+        self._pending.append(self._writer.submit(fn, *args))
+
+    def flush(self) -> None:
+        """Wait until every queued episode file and checkpoint is on disk (re-raising a failed write)."""
+        pending, self._pending = self._pending, []
+        for f in pending:
+            f.result()
+
+    def close(self) -> None:
+        try:
+            self.flush()
+        finally:
+            if self._writer is not None:
+                self._writer.shutdown()
+                self._writer = None
+
+    def _write_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict) -> None:
+        """The writer thread's job: a generation's episodes, then — only if they are all on
+        disk — the checkpoint that follows them. Failures: RecordError, one line."""
+        with GenerationWriter(path, generation, run_info=run_info) as w:
+            for e in episodes:
+                w.write(e)
+        self.run.write_checkpoint(checkpoint)
 
     # ---------------------------------------------------------------- one generation
 
@@ -165,6 +206,7 @@ class Evolution:
         g = self.generation
         seeds = self.rng.integers(0, 2**63 - 1, size=(self.exp.population, self.exp.trials), dtype=np.int64)
         scores, episodes = executor.evaluate(self.make_job(seeds), progress)
+        self.flush()  # the last generation's episodes and checkpoint, written meanwhile
         trial_scores = scores.reshape(self.exp.population, self.exp.trials)
         fitness = worst_of_trials(trial_scores)
         best_i = int(np.argmax(fitness))
@@ -177,9 +219,6 @@ class Evolution:
             best_episode = next(e for e in episodes if e.meta.individual == best_i and e.meta.trial == worst_trial)
             keep = episodes if self.exp.record == "all" else [e for e in episodes if e.meta.individual == best_i]
             path = self.run.episode_file(g)
-            with GenerationWriter(path, g, run_info={"seed": self.exp.seed, "fitness": self.exp.fitness}) as w:
-                for e in keep:
-                    w.write(e)
         summaries = [genotype_summary(x, self.network) for x in self.population]
         self.run.append_rows(self.run.population_csv, (
             [g, i, f"{fitness[i]:.6g}", f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"],
@@ -206,14 +245,21 @@ class Evolution:
             g, f"{report.best:.6g}", f"{report.median:.6g}", f"{report.worst:.6g}", f"{report.mean:.6g}", best_i,
             f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"], f"{report.wall_time:.3f}",
             s["receptors"]]])
-        self._checkpoint()
+        if path is not None:
+            self._queue(self._write_generation, path, g, {"seed": self.exp.seed, "fitness": self.exp.fitness}, keep,
+                        self._checkpoint_state())
+        else:
+            self._checkpoint()
         return report
 
     def run_all(self, executor, on_generation: Callable[[GenerationReport], None] | None = None) -> list[GenerationReport]:
         reports = []
-        while not self.done:
-            r = self.step(executor)
-            reports.append(r)
-            if on_generation:
-                on_generation(r)
+        try:
+            while not self.done:
+                r = self.step(executor)
+                reports.append(r)
+                if on_generation:
+                    on_generation(r)
+        finally:
+            self.close()
         return reports

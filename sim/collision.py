@@ -190,7 +190,7 @@ def arena_constants(arena: Arena, params: SimParams) -> tuple[int, np.ndarray]:
                             rp.radius + rp.whisker_reach, rp.whisker_angle])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _deepest_wall(shape, c, x, y):
     """(penetration, nx, ny) of the wall the body at (x, y) crosses most: ``walls`` and
     ``collide``'s argmax over them (the first wall of the deepest)."""
@@ -216,7 +216,7 @@ def _deepest_wall(shape, c, x, y):
     return best, nx, ny
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def wall_contact_compiled(shape, c, poses, pen, normal):
     """How far each proposed body crosses its deepest wall (``pen`` (n,), > 0 = struck)
     and that wall's outward normal (``normal`` (2, n)); True if any robot struck."""
@@ -231,7 +231,7 @@ def wall_contact_compiled(shape, c, poses, pen, normal):
     return hit
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _sign(x):
     if x > 0.0:
         return 1.0
@@ -240,7 +240,7 @@ def _sign(x):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def respond_compiled(shape, c, poses, pen, normal, angle, forward, bounce, noisy, kind, heading, speed):
     """``respond`` then ``project_inside``, in place on ``poses``, for the walls found by
     ``wall_contact_compiled`` (``angle`` = arctan2 of their normals). Writes the Impact's
@@ -292,7 +292,7 @@ def respond_compiled(shape, c, poses, pen, normal, angle, forward, bounce, noisy
             _, normal[0, r], normal[1, r] = _deepest_wall(shape, c, poses[r, 0], poses[r, 1])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def project_compiled(shape, c, poses):
     """``project_inside`` in place."""
     r = c[2]

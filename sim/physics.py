@@ -106,12 +106,12 @@ def drive_constants(params: RobotParams) -> np.ndarray:
                      params.control_period, params.heading_noise])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def drive_compiled(poses, motors, wheel, noisy, c, rates, out, sin_cos, forward):
     """``quantise_motors(as_motor_array(motors))`` → ``rates`` (n, 2), then ``drive`` up to
     its final heading: ``out[:, :2]`` the new centre, ``sin_cos`` (2, n) the sine and
@@ -164,7 +164,7 @@ def drive_compiled(poses, motors, wheel, noisy, c, rates, out, sin_cos, forward)
         forward[r] = 0.5 * (left + right)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def turn_compiled(heading, rates, noise, heading_noise):
     """``drive``'s heading noise in place: a robot whose wheels turn gets
     ``heading_noise``·N(0, 1) (``noise`` (n,)), and every heading is wrapped."""

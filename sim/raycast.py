@@ -32,7 +32,7 @@ except ImportError:                                                   # pragma: 
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _footprint(ob, i, ox, oy, ux, uy):
     """Interval (s_in, s_out) of the path (ox, oy) + s·(ux, uy) inside solid ``i``'s
     footprint, s_in clamped to 0; (inf, inf) when the path misses it."""
@@ -82,7 +82,7 @@ def _footprint(ob, i, ox, oy, ux, uy):
     return max(lo, 0.0), hi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _side_brightness(ob, i, hx, hy):
     """Brightness of solid ``i``'s side at the point (hx, hy) of its outline: 2·stripes
     equal sectors alternating brightness, stripe_brightness on the odd ones. A cylinder's
@@ -132,7 +132,7 @@ def _side_brightness(ob, i, hx, hy):
     return ob[i, 8]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _offer(ob, i, ox, oy, ux, uy, tan_el, c, nrows, eye, best_s, best_b, floor_pending):
     """Test solid ``i`` against every row of the column, keeping each row's nearest hit."""
     s_in, s_out = _footprint(ob, i, ox, oy, ux, uy)
@@ -156,7 +156,7 @@ def _offer(ob, i, ox, oy, ux, uy, tan_el, c, nrows, eye, best_s, best_b, floor_p
                 floor_pending[j] = False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _floor_brightness(fx, fy, floor_b, marks, gp, mstart, mitems, mmov):
     """The floor's brightness at (fx, fy): that of the top mark covering it, if any."""
     best_order = -1.0
@@ -185,7 +185,7 @@ def _floor_brightness(fx, fy, floor_b, marks, gp, mstart, mitems, mmov):
     return b
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def cast_columns(ox, oy, ux, uy, s_wall, wall_b, tan_el, eye, height, floor_b, ceil_b,
                  solids, gp, sstart, sitems, movers, marks, mstart, mitems, mmov, out):
     """Brightness of every (column, row) ray into ``out`` (C, R).
@@ -283,7 +283,7 @@ def cast_columns(ox, oy, ux, uy, s_wall, wall_b, tan_el, eye, height, floor_b, c
                 out[c, j] = best_b[j]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _solid_distance(ob, i, x, y):
     """Signed distance (m) from (x, y) to solid ``i``'s footprint (negative inside)."""
     rx = x - ob[i, 0]
@@ -298,7 +298,7 @@ def _solid_distance(ob, i, x, y):
     return out + min(max(qx, qy), 0.0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def near_solids(x, y, reach, solids, gp, sstart, sitems, movers, out):
     """out[r] = True where a solid's footprint comes within ``reach`` of point r: the
     broad phase that picks the few robots the contact physics must look at."""

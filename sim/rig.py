@@ -314,7 +314,7 @@ class CompiledStep:
         return Observation(eyes, touch, rig._steps * rig.params.robot.control_period)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def plain_room_eyes(shape, c, poses, dirs, off, tan_el, mask, noise, noise_std, levels, out):
     """``sim.vision.receptor_values`` in a room without objects or stripes, into ``out`` (n, k).
 

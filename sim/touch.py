@@ -57,7 +57,7 @@ def touch_sensors(arena: Arena, poses: np.ndarray, params: SimParams, impact: Im
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _tip_outside(shape, c, x, y):
     """Whether a whisker tip at (x, y) lies outside the room (its least clearance < 0)."""
     if shape == CIRCLE:
@@ -67,7 +67,7 @@ def _tip_outside(shape, c, x, y):
     return min(min(min(hw - x, hd - y), x + hw), y + hd) < 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def touch_compiled(shape, c, poses, angle, rect_angle, kind, normal_angle, heading, out):
     """``touch_sensors`` at the final ``poses`` into ``out`` (n, 6). ``angle`` (n,) is the
     arctan2 of the circle wall's outward normal at each pose; a rectangle's four walls

@@ -114,6 +114,7 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
                        f"generation is kept. Continue with: rig evolve --resume {run.root}", err=True)
             sys.exit(130)
         finally:
+            ev.close()  # the queued episode files and checkpoint reach the disk on every way out
             ex.close()
             if streamer is not None:
                 streamer.close()

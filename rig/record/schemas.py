@@ -223,8 +223,8 @@ class _LastJSON:
         return self.text
 
 
-_scene_json, _network_json = _LastJSON(), _LastJSON()
-_PLACEHOLDER_SCENE, _PLACEHOLDER_NETWORK = '"__scene__"', '"__network__"'
+_scene_json, _network_json, _genotype_json = _LastJSON(), _LastJSON(), _LastJSON()
+_PLACEHOLDER_SCENE, _PLACEHOLDER_NETWORK, _PLACEHOLDER_GENOTYPE = '"__scene__"', '"__network__"', '"__genotype__"'
 
 
 def encode_meta(ep, log_start_ns: int) -> bytes:
@@ -232,13 +232,14 @@ def encode_meta(ep, log_start_ns: int) -> bytes:
     d = {
         "format": FORMAT, "episode_id": m.episode_id, "generation": int(m.generation),
         "individual": int(m.individual), "trial": int(m.trial), "seed": int(m.seed),
-        "genotype": m.genotype, "acceptance": _jnum(m.acceptance),
+        "genotype": "__genotype__", "acceptance": _jnum(m.acceptance),
         "directions": [float(x) for x in m.directions], "network": "__network__", "scene": "__scene__",
         "task": m.task, "robot_radius": float(m.robot_radius), "fitness": _jnum(m.fitness),
         "trial_score": _jnum(m.trial_score), "steps": int(ep.motors.shape[0]),
         "receptors": int(ep.eyes.shape[1]), "log_start_ns": int(log_start_ns),
     }
     text = json.dumps(d, separators=(",", ":"), allow_nan=False)
+    text = text.replace(_PLACEHOLDER_GENOTYPE, _genotype_json(m.genotype), 1)
     text = text.replace(_PLACEHOLDER_NETWORK, _network_json(m.network), 1)
     return text.replace(_PLACEHOLDER_SCENE, _scene_json(m.scene), 1).encode()
 

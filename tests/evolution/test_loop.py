@@ -10,6 +10,7 @@ from evolution.config import ConfigError, Experiment
 from evolution.executors import LocalExecutor, ProcessExecutor
 from evolution.loop import Evolution
 from evolution.rundir import RunDir, RunError
+from rig.interface import ToytownError
 from rig.record import read_episodes
 from rig.scene import cylinder
 
@@ -32,6 +33,7 @@ def evolve(root, exp=SMALL, executor=None, generations=None):
     ex = executor or LocalExecutor()
     while not ev.done and (generations is None or ev.generation < generations):
         ev.step(ex)
+    ev.close()
     return ev
 
 
@@ -68,6 +70,7 @@ def test_a_resumed_run_equals_the_uninterrupted_one_bit_for_bit(tmp_path):
     ex = LocalExecutor()
     while not resumed.done:
         resumed.step(ex)
+    resumed.close()
     assert scores(whole.run.fitness_csv) == scores(resumed.run.fitness_csv)
     assert (tmp_path / "whole" / "population.csv").read_text() == (tmp_path / "part" / "population.csv").read_text()
     assert whole.run.checkpoint.read_text() == resumed.run.checkpoint.read_text()
@@ -114,3 +117,17 @@ def test_a_run_with_the_genetic_receptor_count_evolves_counts_other_than_two(tmp
     counts = {int(r["receptors"]) for r in rows(ev.run.population_csv)}
     assert counts - {2}
     assert all(1 <= c <= 6 for c in counts)
+
+
+def test_a_failed_episode_write_surfaces_as_one_error_and_holds_back_its_checkpoint(tmp_path):
+    ev = Evolution(SMALL, RunDir(tmp_path / "run"), cylinder())
+    ev.start()
+    ev.step(LocalExecutor())
+    ev.close()
+    (tmp_path / "run" / "episodes").rename(tmp_path / "run" / "moved")
+    (tmp_path / "run" / "episodes").write_text("not a directory")
+    ev.step(LocalExecutor())
+    with pytest.raises(ToytownError, match="cannot write episodes"):
+        ev.close()
+    # the checkpoint queued behind the failed write was not written: it still says generation 1
+    assert json.loads((tmp_path / "run" / "checkpoint.json").read_text())["generation"] == 1
