@@ -151,7 +151,9 @@ class RayExecutor:
                 if address:
                     ray.init(address=address, log_to_driver=False)
                 else:
-                    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+                    # a local Ray listens on loopback only (its GCS, raylet and object store)
+                    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
+                             _node_ip_address="127.0.0.1")
             except (ConnectionError, RuntimeError, ValueError) as e:
                 raise ExecutorError(f"cannot start or reach Ray{' at ' + address if address else ''}: {e}") from None
         self.workers = workers or int(ray.cluster_resources().get("CPU", 1))
