@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import urllib.parse
 
-from serial.serialutil import PortNotOpenError, SerialBase, SerialException
+from serial.serialutil import PortNotOpenError, SerialException
+
+from sim.gantry.virtual_serial import VirtualSerial
 
 from sim.gantry.device import DeviceDisconnected
 
 
-class Serial(SerialBase):
+class Serial(VirtualSerial):
     """A serial port wired to a ``sim.gantry.device.GrblDevice``."""
 
     def __init__(self, *args, **kwargs):
@@ -112,35 +114,3 @@ class Serial(SerialBase):
     def reset_input_buffer(self):
         self._pull()
         self._buf.clear()
-
-    def reset_output_buffer(self):
-        pass
-
-    @property
-    def out_waiting(self):
-        return 0
-
-    def _update_break_state(self):
-        pass
-
-    def _update_rts_state(self):
-        pass
-
-    def _update_dtr_state(self):
-        pass
-
-    @property
-    def cts(self):
-        return True
-
-    @property
-    def dsr(self):
-        return True
-
-    @property
-    def ri(self):
-        return False
-
-    @property
-    def cd(self):
-        return True

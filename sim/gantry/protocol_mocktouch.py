@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import urllib.parse
 
-from serial.serialutil import PortNotOpenError, SerialBase, SerialException
+from serial.serialutil import PortNotOpenError, SerialException
+
+from sim.gantry.virtual_serial import VirtualSerial
 
 
-class Serial(SerialBase):
+class Serial(VirtualSerial):
     def __init__(self, *args, **kwargs):
         self._board = None
         self._rx = bytearray()
@@ -68,35 +70,3 @@ class Serial(SerialBase):
 
     def reset_input_buffer(self):
         self._out.clear()
-
-    def reset_output_buffer(self):
-        pass
-
-    @property
-    def out_waiting(self):
-        return 0
-
-    def _update_break_state(self):
-        pass
-
-    def _update_rts_state(self):
-        pass
-
-    def _update_dtr_state(self):
-        pass
-
-    @property
-    def cts(self):
-        return True
-
-    @property
-    def dsr(self):
-        return True
-
-    @property
-    def ri(self):
-        return False
-
-    @property
-    def cd(self):
-        return True
