@@ -14,9 +14,8 @@ import urllib.parse
 
 from serial.serialutil import PortNotOpenError, SerialException
 
-from sim.gantry.virtual_serial import VirtualSerial
-
 from sim.gantry.device import DeviceDisconnected
+from sim.gantry.virtual_serial import VirtualSerial
 
 
 class Serial(VirtualSerial):
