@@ -35,7 +35,7 @@ import math
 import numpy as np
 
 from rig.gantry.calibration import TouchCalibration
-from rig.gantry.obstacles import Footprints
+from rig.gantry.obstacles import Footprints, arena_contact
 from rig.interface import RigError, RobotParams
 from rig.scene import Arena
 
@@ -56,14 +56,7 @@ def whisker_bearings(params: RobotParams) -> np.ndarray:
 
 def walls(arena: Arena, x, y) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clearance of (x, y) from each wall (negative outside) and the walls' outward normals."""
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    if arena.shape == "circle":
-        rho = np.hypot(x, y)
-        safe = np.where(rho > 0, rho, 1.0)
-        return (arena.radius - rho)[None], np.where(rho > 0, x / safe, 1.0)[None], np.where(rho > 0, y / safe, 0.0)[None]
-    hw, hd = arena.width / 2, arena.depth / 2
-    one, zero = np.ones_like(x), np.zeros_like(x)
-    return np.stack([hw - x, hd - y, x + hw, y + hd]), np.stack([one, zero, -one, zero]), np.stack([zero, one, zero, -one])
+    return arena_contact(arena, np.stack(np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float)), axis=-1))
 
 
 def body_clearance(arena: Arena, xy: np.ndarray, radius: float) -> np.ndarray:
