@@ -5,7 +5,9 @@ about one mutated bit per genotype, linear rank selection with the fittest twice
 likely to breed as the median, four trials scored by the worst, E3 on sighted robots.
 Choices the paper does not name are off by default (``elitism = 0``) or stated here:
 300 steps of 0.1 s per trial (30 s, enough to cross the 2 m room several times), and
-generation-0 network chromosomes of ``initial_genes`` random genes.
+generation-0 network chromosomes of ``initial_genes`` (30) random genes — about 17
+expressed links; with 12 genes most first networks cannot move and runs stall in the
+one-wheel spin that any jammed output unit gives.
 """
 
 from __future__ import annotations
@@ -47,7 +49,7 @@ class Experiment:
     mutation: float = 1.0           # expected flipped bits per genotype
     selection_pressure: float = 2.0 # expected offspring of the best (median: 1)
     elitism: int = 0                # best individuals copied unchanged (not in the paper)
-    initial_genes: int = 12         # network genes per chromosome in generation 0
+    initial_genes: int = 30         # network genes per chromosome in generation 0
     record: str = "all"             # all | best | none episodes to MCAP
     link_cost: float = 0.0          # fitness cost per link (off in the paper)
     genetic_receptors: bool = False # receptor count and directions under genetic control (§3.2.1)

@@ -34,8 +34,8 @@ CONDITIONS: dict[str, dict] = {
 
 @dataclass(frozen=True)
 class Plan:
-    seeds: int = 5
-    generations: int = 100
+    seeds: int = 8
+    generations: int = 200
     population: int = 40
     trials: int = 4
     steps: int = 300

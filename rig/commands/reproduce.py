@@ -9,8 +9,8 @@ import click
 
 
 @click.command("reproduce")
-@click.option("--seeds", type=click.IntRange(min=2), default=None, help="Seeds per condition [5].")
-@click.option("--generations", type=click.IntRange(min=1), default=None, help="Generations per run [100].")
+@click.option("--seeds", type=click.IntRange(min=2), default=None, help="Seeds per condition [8].")
+@click.option("--generations", type=click.IntRange(min=1), default=None, help="Generations per run [200].")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("reproduce"), show_default=True)
 @click.option("--workers", type=click.IntRange(min=1), default=None, help="Runs in parallel [all cores].")
 @click.option("--quick", is_flag=True, help="A tiny version (2 seeds, 3 generations, small population) for tests.")
