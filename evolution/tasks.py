@@ -1,6 +1,10 @@
 """The task curriculum of paper §6.1: a scene, a distribution of start poses, and an
 automatic fitness from the experimenter's view (poses and the scene), per task.
 
+Each ``level`` (the curriculum's default stopping rule) lies between what a controller
+sending random wheel signals scores and what a scripted, pose-aware controller scores
+(``tests/evolution/test_tasks.py``), for the worst of four trials.
+
 Every score is higher-is-fitter and computed from the trial's poses (n, T+1, 3), never
 from anything the robot senses. ``Task.level`` is the default stopping level of
 ``rig curriculum`` (a score a competent controller reaches, stated per task). Any task
@@ -200,22 +204,22 @@ TASKS: dict[str, Task] = {t.name: t for t in [
     Task("wander", "the paper's E3 in the empty cylinder: keep moving, keep to the centre (§5)", "cylinder",
          score_e3, level=150.0),
     Task("approach-mark", "move towards an object: a dark mark on the floor", "dark-mark", score_approach,
-         level=60.0),
+         level=150.0),
     Task("face-moving", "rotate to face an object moving round the room", "moving-object", score_face,
-         level=220.0),
+         level=250.0),
     Task("avoid-obstacles", "keep moving among obstacles without touching them", "obstacles", score_avoid,
-         level=3.0),
-    Task("between-objects", "shuttle between two dark posts", "two-objects", score_between, level=3.0),
+         level=4.0),
+    Task("between-objects", "shuttle between two dark posts", "two-objects", score_between, level=2.0),
     Task("corridor", "move along the centre of a striped corridor", "striped-corridor", score_corridor,
          level=3.0),
     Task("doorway", "find the doorway in a dividing wall and pass through it", "doorway", score_doorway,
-         level=2.0),
+         level=3.0),
     Task("maze", "explore a simple maze: visit as much of its floor as possible", "maze", score_explore,
-         level=40.0),
+         level=20.0),
     Task("return-to-place", "leave the start place and come back to it", "obstacles", score_return,
-         level=0.5),
+         level=0.3),
     Task("navigate-points", "travel between two specified points by a route of its own", "obstacles",
-         score_navigate, level=3.0),
+         score_navigate, level=2.0),
     Task("dynamic-world", "keep moving near the centre, clear of a moving obstacle", "moving-object",
          score_dynamic, level=100.0),
 ]}
