@@ -22,6 +22,18 @@ LOW_ECCENTRICITY = math.pi / 5    # β at or below: "low" (eyes "clearly pointin
 MAJORITY = 0.5                    # share of seeds for a behaviour to count as "evolved"
 
 
+def _spin() -> tuple[float, float]:
+    """E1 of the one-wheel spin over 300 steps, and its centre's speed (the robot's constants)."""
+    from rig.interface import RobotParams
+    r = RobotParams()
+    w = r.full_speed / r.wheel_base
+    speed = w * math.hypot(r.wheel_base / 2, r.axle_offset)
+    return speed * 300 * r.control_period, speed
+
+
+SPIN_E1, SPIN_SPEED = _spin()
+
+
 @dataclass
 class Claim:
     short: str
@@ -60,6 +72,18 @@ def _compare(a_rs, b_rs, name_a, name_b) -> tuple[bool, str]:
                                  f"(n = {len(a)} and {len(b)} seeds; permutation test p = {p:.3g})")
 
 
+def _e3_reason(parts: list[bool], acc, ecc, few: str) -> str:
+    why = []
+    if not parts[0]:
+        why.append("the early winners already varied their motors with what they saw")
+    if not parts[1]:
+        why.append("the paper's vision-using winners appeared after its early generations, and more may be needed here")
+    if not parts[2]:
+        why.append(f"the winners' optics spread widely across seeds (α {_ms(acc)}, β {_ms(ecc)}): several "
+                   "different eyes serve the same visually guided circling, and β's genetic range reaches π")
+    return "; ".join(why) + f"; {few}, with this project's own robot, room and unit constants"
+
+
 def claims(results: list[RunResult], plan: Plan) -> list[Claim]:
     out = []
     few = f"{plan.generations} generations × {plan.seeds} seeds"
@@ -76,11 +100,15 @@ def claims(results: list[RunResult], plan: Plan) -> list[Claim]:
         _verdict(parts),
         [f"{loop:.0%} of blind E1 winners loop (≥ {bh.MIN_TURNS:g} turns, path wider than a tight circle) "
          f"in at least half their trials", cmp_text],
-        "" if all(parts) else f"with {few} the difference may need more generations or seeds to show",
+        "" if all(parts) else (
+            f"a tight spin with one wheel full on and the other stopped already scores {SPIN_E1:.2f} m "
+            f"(the centre circles the stopped wheel at {SPIN_SPEED:.3f} m/s) and is found at once; looping wider "
+            "needs a wheel at half speed, which these saturating units give only from a graded input — in practice "
+            f"a photoreceptor — so blind robots loop only through touch; {few} here"),
     ))
 
     acc = [r.final.acceptance for r in e2s]
-    ecc = [r.final.eccentricity for r in e2s]
+    ecc = [r.final.eccentricity_travel for r in e2s]
     circ = _share(e2s, lambda r: r.final.circling >= 0.5)
     onoff = [r.final.on_off for r in e2s]
     parts = [np.mean(acc) >= HIGH_ACCEPTANCE, np.mean(ecc) >= HIGH_ECCENTRICITY, circ > MAJORITY,
@@ -91,7 +119,7 @@ def claims(results: list[RunResult], plan: Plan) -> list[Claim]:
         "with one motor full on and one off.",
         _verdict(parts),
         [f"α of the winners {_ms(acc)} rad (high: ≥ {HIGH_ACCEPTANCE:.3f})",
-         f"β of the winners {_ms(ecc)} rad (high: ≥ {HIGH_ECCENTRICITY:.3f})",
+         f"β of the winners, from the direction of travel, {_ms(ecc)} rad (high: ≥ {HIGH_ECCENTRICITY:.3f})",
          f"{circ:.0%} of winners circle tightly (radius of gyration < {bh.TIGHT_RADIUS} m) in most trials",
          f"share of steps with one motor full on and one off: {_ms(onoff)}"],
     ))
@@ -100,7 +128,7 @@ def claims(results: list[RunResult], plan: Plan) -> list[Claim]:
     late_c = [r.final.correlation for r in e3s]
     early_circ = _share(e3s, lambda r: r.early.circling >= 0.5 or r.early.looping >= 0.5)
     acc3 = [r.final.acceptance for r in e3s]
-    ecc3 = [r.final.eccentricity for r in e3s]
+    ecc3 = [r.final.eccentricity_travel for r in e3s]
     p_corr = permutation_test(late_c, early_c)
     parts = [early_circ > MAJORITY and np.mean(early_c) < bh.USES_VISION, np.mean(late_c) >= bh.USES_VISION,
              np.mean(acc3) >= 3 * math.pi / 8 and np.mean(ecc3) <= LOW_ECCENTRICITY]
@@ -112,9 +140,9 @@ def claims(results: list[RunResult], plan: Plan) -> list[Claim]:
         [f"early winners (generation ≈ {max(1, round(0.1 * plan.generations)) - 1}): {early_circ:.0%} circle or loop; "
          f"vision–motor |r| {_ms(early_c)}",
          f"last winners: vision–motor |r| {_ms(late_c)} (clear use: ≥ {bh.USES_VISION}); later vs early p = {p_corr:.3g}",
-         f"α {_ms(acc3)} rad (fairly high: ≥ {3 * math.pi / 8:.3f}), β {_ms(ecc3)} rad (low: ≤ {LOW_ECCENTRICITY:.3f})"],
-        "" if all(parts) else "the vision-using winners of the paper appeared after its early generations; "
-                              f"{few} here, and the robot, room and unit constants are this project's own",
+         f"α {_ms(acc3)} rad (fairly high: ≥ {3 * math.pi / 8:.3f}), β from the direction of travel {_ms(ecc3)} rad "
+         f"(low: ≤ {LOW_ECCENTRICITY:.3f})"],
+        "" if all(parts) else _e3_reason(parts, acc3, ecc3, few),
     ))
 
     rev = _share(e3b, lambda r: r.final.reversing >= 0.5)
@@ -124,6 +152,8 @@ def claims(results: list[RunResult], plan: Plan) -> list[Claim]:
         _verdict([rev > MAJORITY]),
         [f"{rev:.0%} of blind E3 winners reverse (a change of travel direction with ≥ {bh.REVERSE_RUN} steady steps "
          f"each side) in at least half their trials"],
+        "" if rev > MAJORITY else ("reversing needs a bumper to veto a jammed forward loop and start a backward one; "
+                                   f"no run found that circuit in {few}, where circling near the start pays first"),
     ))
 
     ok1, t1 = _compare(e1s, e1b, "E1 sighted", "E1 blind")
@@ -154,12 +184,12 @@ def write_report(root: Path, results: list[RunResult], plan: Plan, figures: list
             lines += [f"- likely reason: {c.reason}"]
         lines.append("")
     lines += ["## The runs", "",
-              "| condition | final best | final median | α of winner | β of winner | circles | loops | reverses | vision–motor r |",
+              "| condition | final best | final median | α of winner | β of winner (from travel) | circles | loops | reverses | vision–motor r |",
               "|---|---|---|---|---|---|---|---|---|"]
     for cond in CONDITIONS:
         rs = _by(results, cond)
         lines.append(f"| {cond} | {_ms(_final(rs))} | {_ms(r.median[-1] for r in rs)} | "
-                     f"{_ms(r.final.acceptance for r in rs)} | {_ms(r.final.eccentricity for r in rs)} | "
+                     f"{_ms(r.final.acceptance for r in rs)} | {_ms(r.final.eccentricity_travel for r in rs)} | "
                      f"{_share(rs, lambda r: r.final.circling):.0%} | {_share(rs, lambda r: r.final.looping):.0%} | "
                      f"{_share(rs, lambda r: r.final.reversing):.0%} | {_ms(r.final.correlation for r in rs)} |")
     lines += ["", "## How the behaviours are detected", "",
@@ -174,6 +204,10 @@ def write_report(root: Path, results: list[RunResult], plan: Plan, figures: list
               "- each is measured on every recorded trial of a generation's best individual; a winner 'circles' "
               "(etc.) when at least half its trials do. Definitions and tests: `evolution/behaviour.py`, "
               "`tests/evolution/test_behaviour.py`.",
+              "- **β from the direction of travel**: a winner that mostly travels backwards (its summed travel along its "
+              "own axis is negative in most trials) has its eccentricity counted as π − β, since forwards and "
+              "backwards are dual in this room (the paper's footnote 3); α, β thresholds: high α ≥ π/2, fairly "
+              "high α ≥ 3π/8, high β ≥ π/4, low β ≤ π/5;",
               "- significance: a two-sided permutation test on the difference of means across seeds.",
               "", "## Figures", ""]
     for f in figures:

@@ -67,6 +67,24 @@ def run_one(root: str, condition: str, seed: int, plan: Plan) -> str:
     return str(run.root)
 
 
+def add_run_time(root: Path, plan: Plan, seconds: float) -> float:
+    """Add ``seconds`` to the wall time the runs in ``root`` took (kept in ``timing.json``,
+    so a report re-made from finished runs still states what running them cost)."""
+    import dataclasses
+    import json
+
+    path = Path(root) / "timing.json"
+    try:
+        d = json.loads(path.read_text())
+    except (FileNotFoundError, ValueError):
+        d = {}
+    if d.get("plan") != dataclasses.asdict(plan):
+        d = {"plan": dataclasses.asdict(plan), "seconds": 0.0}
+    d["seconds"] = float(d["seconds"]) + seconds
+    path.write_text(json.dumps(d, indent=1))
+    return d["seconds"]
+
+
 def run_all(root: Path, plan: Plan, progress: Callable[[str], None] | None = None) -> list[Path]:
     """Every condition × seed, in parallel worker processes."""
     jobs = [(c, s) for c in CONDITIONS for s in range(1, plan.seeds + 1)]
@@ -89,11 +107,19 @@ class Winner:
     fitness: float
     acceptance: float
     eccentricity: float
+    backward: float          # share of its trials spent mostly travelling backwards
     circling: float          # share of its trials in tight circles
     looping: float           # share of its trials looping wider
     on_off: float            # mean share of steps with one motor full on, one off
     reversing: float         # share of its trials with at least one reversal
     correlation: float       # mean |r| of vision and motors over its trials
+
+
+    @property
+    def eccentricity_travel(self) -> float:
+        """β measured from the direction of travel: π − β for a robot that mostly moves
+        backwards (the paper's footnote 3: forwards and backwards are dual)."""
+        return math.pi - self.eccentricity if self.backward > 0.5 else self.eccentricity
 
 
 @dataclass
@@ -120,6 +146,7 @@ def winner(path: Path) -> Winner:
     return Winner(
         generation=m.generation, fitness=float(best), acceptance=float(m.acceptance),
         eccentricity=max((abs(d) for d in m.directions), default=0.0),
+        backward=float(np.mean([bh.axial_velocity(e.poses).sum() < 0 for e in mine])),
         circling=float(np.mean([bh.circling(e.poses)[1] for e in mine])),
         looping=float(np.mean([bh.looping(e.poses)[1] for e in mine])),
         on_off=float(np.mean([bh.one_motor_on_one_off(e.motors) for e in mine])),

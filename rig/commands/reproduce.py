@@ -18,7 +18,7 @@ def command(seeds, generations, out, workers, quick):
     """Run E1 sighted/blind, E2 sighted, E3 sighted/blind and write DIR/report.md."""
     import dataclasses
 
-    from evolution.reproduce import QUICK, Plan, analyse, run_all
+    from evolution.reproduce import QUICK, Plan, add_run_time, analyse, run_all
     from evolution.report import headline, write_report
     from rig.record.plot import plot_run
 
@@ -31,6 +31,7 @@ def command(seeds, generations, out, workers, quick):
     click.echo(f"reproduce in {out}: 5 conditions x {plan.seeds} seeds x {plan.generations} generations "
                f"(population {plan.population}, {plan.trials} trials x {plan.steps} steps)")
     run_all(out, plan, progress=lambda msg: click.echo(f"  {msg}"))
+    spent = add_run_time(out, plan, time.perf_counter() - t0)
     results = analyse(out, plan)
     figures = []
     fig_dir = out / "figures"
@@ -44,7 +45,6 @@ def command(seeds, generations, out, workers, quick):
     d.mkdir(parents=True, exist_ok=True)
     figures += [p for p in plot_run([out / "runs" / "e2-sighted-seed1"], d)
                 if "trajectory" in p.name or "optics" in p.name or "network" in p.name]
-    wall = time.perf_counter() - t0
-    report = write_report(out, results, plan, sorted(figures), wall)
-    click.echo(f"report: {report}  ({wall / 60:.1f} min)")
+    report = write_report(out, results, plan, sorted(figures), spent)
+    click.echo(f"report: {report}  (runs took {spent / 60:.1f} min in all; this call {(time.perf_counter() - t0) / 60:.1f} min)")
     click.echo(f"headline: {headline(results, plan)}")
