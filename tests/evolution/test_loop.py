@@ -131,3 +131,20 @@ def test_a_failed_episode_write_surfaces_as_one_error_and_holds_back_its_checkpo
         ev.close()
     # the checkpoint queued behind the failed write was not written: it still says generation 1
     assert json.loads((tmp_path / "run" / "checkpoint.json").read_text())["generation"] == 1
+
+
+def test_a_link_cost_lowers_every_trial_score_by_the_cost_times_the_links(tmp_path):
+    from evolution.episode import EpisodeSpec, run_batch
+    from evolution.genotype import random_genotype
+    from controller import NetworkParams
+    from rig.interface import RobotParams
+    from sim import SimRig
+
+    rng = np.random.default_rng(2)
+    genotypes = [random_genotype(rng, genes=30) for _ in range(3)]
+    specs = [EpisodeSpec(i, 0, 100 + i) for i in range(3)]
+    kw = dict(steps=40, fitness="e1", robot=RobotParams(), network=NetworkParams(), record=False)
+    plain = run_batch(SimRig(3), cylinder(), genotypes, specs, **kw).scores
+    costly = run_batch(SimRig(3), cylinder(), genotypes, specs, link_cost=0.01, **kw).scores
+    links = np.array([g.decode()[0].n_links for g in genotypes])
+    assert np.allclose(plain - costly, 0.01 * links) and links.min() > 0

@@ -1,0 +1,34 @@
+"""`rig tasks` and `rig curriculum` as a user runs them."""
+
+import json
+import subprocess
+import sys
+
+from evolution.tasks import TASKS
+
+RIG = [sys.executable, "-c", "from rig.cli import main; main()"]
+
+
+def test_rig_tasks_lists_every_task_on_one_line():
+    r = subprocess.run(RIG + ["tasks"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0
+    names = [ln.split()[0] for ln in r.stdout.splitlines()]
+    assert names[:len(TASKS)] == list(TASKS) and names[-1] == "NAME+reversal"
+
+
+def test_rig_curriculum_runs_two_tasks_and_records_where_each_moved_on(tmp_path):
+    r = subprocess.run(RIG + ["curriculum", "--tasks", "approach-mark,avoid-obstacles+reversal", "--budget", "2",
+                              "--population", "4", "--trials", "1", "--steps", "20", "--out", str(tmp_path / "c")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("moved on after generation") == 2
+    plan = json.loads((tmp_path / "c" / "curriculum.json").read_text())
+    assert [s["done"] for s in plan["stages"]] == [True, True]
+    assert (tmp_path / "c" / "02-avoid-obstacles+reversal" / "fitness.csv").exists()
+
+
+def test_rig_curriculum_refuses_an_unknown_task_in_one_line(tmp_path):
+    r = subprocess.run(RIG + ["curriculum", "--tasks", "approach-mark,fly", "--out", str(tmp_path / "c")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1 and "unknown task" in r.stderr
+    assert not (tmp_path / "c").exists()
