@@ -83,6 +83,7 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
     scene, task_opts = _scene_for(exp, load_scene)
     if exp.backend == "gantry" and executor != "local":
         raise click.UsageError(f"--executor {executor} runs only on the sim; the gantry drives one robot (use --executor local)")
+    streamer = _streamer(rerun_mode)  # before anything is written: a viewer that cannot start stops here
     rig = None
     if exp.backend == "gantry":
         rig = _open_gantry(port, camera, calibration, touch_port, scene, exp.seed)
@@ -98,7 +99,6 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
             click.echo(f"run {run.root}: {exp.fitness.upper()} {'blind' if exp.blind else 'sighted'}, "
                        f"population {exp.population}, {exp.trials} trials x {exp.steps} steps, "
                        f"{exp.generations} generations, seed {exp.seed}, backend {exp.backend}, executor {ex.name}")
-        streamer = _streamer(rerun_mode)
         try:
             while not ev.done:
                 rep = _one_generation(ev, ex, quiet)
@@ -161,5 +161,13 @@ def _open_gantry(port, camera, calibration, touch_port, scene, seed):
 def _streamer(mode):
     if mode is None:
         return None
+    from rig.interface import ToytownError
     from rig.record import LiveStreamer
-    return LiveStreamer(spawn=mode == "spawn", serve=mode == "serve")
+    from rig.record.rerun_log import server_url
+    try:
+        streamer = LiveStreamer(spawn=mode == "spawn", serve=mode == "serve")
+    except ToytownError as e:
+        raise click.UsageError(f"--rerun {mode}: {e} (`--rerun serve` serves on 127.0.0.1 for a viewer to connect)") from None
+    if mode == "serve":
+        click.echo(f"streaming each generation's best episode: open a viewer with `rerun {server_url()}`")
+    return streamer
