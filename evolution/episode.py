@@ -10,7 +10,6 @@ give identical fitness. A batch runs as many episodes at once as the rig drives
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from typing import Callable, Sequence

@@ -24,7 +24,6 @@ from matplotlib.patches import Circle, FancyArrowPatch
 from matplotlib.path import Path as MPath
 from matplotlib.ticker import MaxNLocator
 
-from rig.interface import TOUCH_SENSORS
 from rig.record.episode import Episode, RecordError
 from rig.record.geometry import extent, outlines, scene_of
 from rig.record.mcap_io import best_episode

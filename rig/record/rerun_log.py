@@ -17,7 +17,6 @@ from above with the world's y up (headings likewise mirrored).
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 import socket

@@ -3,7 +3,6 @@ uneven light, scenes with objects in the mirror, and a touch board on mocktouch:
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
