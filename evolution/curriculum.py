@@ -95,7 +95,7 @@ class Curriculum:
         for i, st in enumerate(self.stages):
             run = self.run_dir(i)
             task = get_task(st.task)
-            exp = self.base.replace(task=st.task, generations=st.budget)
+            exp = self.base.replace(task=st.task, scene=task.scene_name, generations=st.budget)
             if st.done:
                 previous = Evolution.resume(run, task.scene, exp).population
                 continue

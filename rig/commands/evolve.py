@@ -81,6 +81,8 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
         run = RunDir(out or default_run_dir(exp.fitness, exp.blind))
 
     scene, task_opts = _scene_for(exp, load_scene)
+    if exp.task and resume is None:
+        exp = exp.replace(scene=scene.name)  # the resolved config names the scene the task runs in
     if exp.backend == "gantry" and executor != "local":
         raise click.UsageError(f"--executor {executor} runs only on the sim; the gantry drives one robot (use --executor local)")
     streamer = _streamer(rerun_mode)  # before anything is written: a viewer that cannot start stops here
@@ -96,7 +98,8 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
         else:
             ev = Evolution(exp, run, scene, backend_options=task_opts)
             ev.start()
-            click.echo(f"run {run.root}: {exp.fitness.upper()} {'blind' if exp.blind else 'sighted'}, "
+            what = f"task {exp.task} (scene {exp.scene})" if exp.task else exp.fitness.upper()
+            click.echo(f"run {run.root}: {what} {'blind' if exp.blind else 'sighted'}, "
                        f"population {exp.population}, {exp.trials} trials x {exp.steps} steps, "
                        f"{exp.generations} generations, seed {exp.seed}, backend {exp.backend}, executor {ex.name}")
         try:
@@ -143,7 +146,7 @@ def _one_generation(ev, ex, quiet):
 def _scene_for(exp, load_scene):
     """The scene (and backend options) of the experiment: a task's, or a scene file's."""
     if exp.task:
-        from evolution.tasks import get_task  # the curriculum issue
+        from evolution.tasks import get_task
         task = get_task(exp.task)
         return task.scene, task.backend_options
     return load_scene(exp.scene), {}
