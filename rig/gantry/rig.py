@@ -111,6 +111,8 @@ class GantryRig(RigBase):
         self._steps = 0
         self._sent: np.ndarray | None = None
         self._retina: Retina | None = None
+        self.panorama: np.ndarray | None = None
+        """The panorama (elevation × azimuth, grey levels) the receptors were last sampled from."""
         self._seeds = np.random.SeedSequence(seed)
         self._rng = np.random.default_rng(self._seeds.spawn(1)[0])
         self._camera_checked = False
@@ -401,6 +403,7 @@ class GantryRig(RigBase):
         heading_machine = float(self._pose[2]) + self.cal.arena.rotation
         t = self._steps * self.params.control_period
         eyes = np.zeros(0)
+        self.panorama = None
         if self._retina is not None and self._retina.count:
             set_time = getattr(getattr(self.camera, "source", None), "set_scene_time", None)
             if set_time is not None:
@@ -410,6 +413,7 @@ class GantryRig(RigBase):
                 self.cal.check_camera(frame.image.shape, self.camera.name)
                 self._camera_checked = True
             pano = self.unwarper.unwarp(frame.image)
+            self.panorama = pano  # the latest unwarped view, for recorders (rig.record)
             raw = self._retina.brightness(pano, heading_machine)
             eyes = noisy_levels(raw, self.params.receptor_noise, self.params.brightness_levels, self._rng)
         touch = virtual_touch(self._scene.arena, self._pose, self.params, struck_normal, objects=self._objects, time=t)

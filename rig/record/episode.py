@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -73,6 +73,7 @@ class Episode:
     touch: np.ndarray     # (T+1, 6)
     motors: np.ndarray    # (T, 2) motor signals in [-1,1] given to step()
     outputs: np.ndarray   # (T, 4) output-unit activity S1..S4 (NaN if not noted)
+    images: list = field(default_factory=list)  # (time, uint8 panorama) per observation, gantry only
 
     @property
     def steps(self) -> int:
@@ -130,6 +131,7 @@ class RecordingRig(RigBase):
         self._touch: list[np.ndarray] = []
         self._motors: list[np.ndarray] = []
         self._outputs: list[np.ndarray] = []
+        self._images: list[tuple[float, np.ndarray]] = []
         self._activity: np.ndarray | None = None
         self._nan_outputs = np.full((self.robots, 4), np.nan)
 
@@ -173,6 +175,9 @@ class RecordingRig(RigBase):
         return obs
 
     def _record(self, obs: Observation) -> None:
+        pano = getattr(self.rig, "panorama", None)  # a camera backend's view (one robot: the gantry)
+        if pano is not None and self.robots == 1:
+            self._images.append((float(obs.time), np.clip(pano, 0, 255).astype(np.uint8)))
         self._time.append(float(obs.time))
         self._poses.append(np.array(self.rig.poses(), dtype=float))
         self._eyes.append(np.array(obs.eyes, dtype=float))
@@ -205,7 +210,8 @@ class RecordingRig(RigBase):
         out = []
         for i in range(n):
             k = min(int(self._counts[i]), eyes.shape[2])
-            out.append(Episode(self._metas[i], time.copy(), poses[i], eyes[i, :, :k], touch[i], motors[i], outputs[i]))
+            out.append(Episode(self._metas[i], time.copy(), poses[i], eyes[i, :, :k], touch[i], motors[i], outputs[i],
+                               list(self._images) if n == 1 else []))
         return out
 
 

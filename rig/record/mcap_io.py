@@ -59,6 +59,7 @@ MAGIC = b"\x89MCAP0\r\n"
 GAP_NS = 1_000_000_000
 TOPIC_META, TOPIC_SERIES, TOPIC_POSES, TOPIC_LOG, TOPIC_TRANSFORM = (
     "/episode/meta", "/episode/series", "/episode/poses", "/log", "/robot/transform")
+TOPIC_PANORAMA = "/gantry/panorama"
 _COMPRESSION = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
 
 
@@ -145,6 +146,8 @@ class GenerationWriter:
         text = (f"generation {m.generation} individual {m.individual} trial {m.trial} ({m.episode_id}): "
                 f"{episode.steps} steps, fitness {m.fitness:.4g}, trial score {m.trial_score:.4g}")
         self._add(self._channels[TOPIC_LOG], start, self._log_bytes(text, start, "Info"))
+        for t_img, img in episode.images:  # the gantry's panoramas, as foxglove.RawImage (mono8)
+            self.write_image(TOPIC_PANORAMA, start + int(round((t_img - t[0]) * 1e9)), img, frame_id="panorama")
         if self.transforms if transforms is None else transforms:
             ch = self._fox_channel(TOPIC_TRANSFORM, "FrameTransform")
             stamps = start + rel_ns
