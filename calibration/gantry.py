@@ -131,11 +131,15 @@ def probe_travel(client: GrblClient, settings: Mapping[int, float], axis: int, *
                 log.info("%s: %s limit switch at %.2f mm", client.port, name, found)
             break
     finally:
-        client.soft_reset()
-        client.home()
-        client.wait_idle()
-        if soft:
-            client.command("$20=1")
+        # stop first, then reset and re-home; GRBL's own soft limits come back on whatever happened
+        try:
+            client.feed_hold()
+            client.soft_reset()
+            client.home()
+            client.wait_idle()
+        finally:
+            if soft:
+                client.command("$20=1")
     return found
 
 

@@ -260,6 +260,7 @@ def mirror(camera_src, frames, method, half_angle, focal_px, camera_height, rim_
         if cam is not None:
             cam.close()
         if client is not None:
+            _stop(client)
             client.close()
 
 
@@ -394,7 +395,16 @@ def gantry(port, camera_src, target, spacing, view_distance, tolerance, margin, 
     finally:
         if cam is not None:
             cam.close()
+        _stop(client)
         client.close()
+
+
+def _stop(client) -> None:
+    """Feed hold on every way out of a step that moves the carriage (error, Ctrl-C or done)."""
+    try:
+        client.feed_hold()
+    except Exception:  # the port may be gone already; closing is all that is left
+        pass
 
 
 @command.command("touch")

@@ -14,6 +14,8 @@ else the monotonic clock.
 
 from __future__ import annotations
 
+import math
+
 import logging
 import threading
 import time
@@ -123,7 +125,10 @@ def parse_status(text: str) -> GrblStatus:
     kw: dict = {"state": state, "substate": int(sub) if sub else None, "raw": text}
 
     def nums(v: str) -> tuple[float, ...]:
-        return tuple(float(x) for x in v.split(","))
+        out = tuple(float(x) for x in v.split(","))
+        if not all(math.isfinite(x) for x in out):  # float() takes "nan" and "inf": a garbled report
+            raise ValueError(f"non-finite position {v!r}")
+        return out
 
     for p in parts[1:]:
         key, sep, val = p.partition(":")
@@ -267,7 +272,12 @@ class GrblClient:
             sent = self._pending.popleft()[1] if self._pending else "?"
             raise GrblError(code, sent.strip(), self.port)
         elif line.startswith("ALARM:"):
-            raise GrblAlarm(_int(line[6:], line, self.port), self.port)
+            code = _int(line[6:], line, self.port)
+            if self._expect_reset:  # a Ctrl-X during motion reports ALARM:3 before the banner: expected
+                log.info("%s: ALARM:%d while resetting", self.port, code)
+                self.messages.append(line)
+                return
+            raise GrblAlarm(code, self.port)
         elif line.startswith("<"):
             try:
                 st = parse_status(line)
@@ -294,11 +304,13 @@ class GrblClient:
     def _wait(self, done, timeout: float, what: str) -> None:
         deadline = self.clock.now() + timeout
         while not done():
-            if self._pump():
-                continue
-            if self.clock.now() >= deadline:
+            handled = self._pump()
+            if done():
+                return
+            if self.clock.now() >= deadline:  # checked on every pass: a chatty device cannot stall a wait
                 raise GrblTimeout(f"{self.port}: no {what} within {timeout:g} s")
-            self.clock.sleep(self.timeouts.poll)
+            if not handled:
+                self.clock.sleep(self.timeouts.poll)
 
     # ------------------------------------------------------------------ lines
 

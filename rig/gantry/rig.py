@@ -164,7 +164,7 @@ class GantryRig(RigBase):
         self._check_usable()
         if self._scene is None:
             raise RigError(f"{self.name}: step before reset")
-        m = as_motor_array(motors, 1)[0]
+        m = as_motor_array(motors, 1)[0]  # a malformed array is refused before anything moves
         with self._guard(f"step {self._steps + 1}"):
             if self.polarity_reversal:
                 m = -m
@@ -392,7 +392,7 @@ class GantryRig(RigBase):
             tol = 3 * self.params.full_speed * self.cal.arena.scale * period + 2.0
         pos = np.array(st.position(c.wco)[:2])
         err = float(np.hypot(*(pos - sent)))
-        if err > tol:
+        if not err <= tol:  # NaN counts as off target
             raise RigError(f"{self.name}: carriage at ({pos[0]:.3f}, {pos[1]:.3f}) is {err:.3f} mm from its target "
                            f"({sent[0]:.3f}, {sent[1]:.3f}): a corrupted command or lost steps")
         self._sent = sent

@@ -97,3 +97,18 @@ def test_probing_needs_hard_limits_and_margins_must_leave_room(make_bench):
         probe_travel(None, {21: 0, 22: 1, 130: 600.0}, 0)
     with pytest.raises(CalibrationError, match="leaves no room"):
         soft_limits((600.0, 8.0), 5.0)
+
+
+def test_a_probe_cut_short_by_a_stall_reports_it_and_turns_grbls_soft_limits_back_on(make_bench):
+    from rig.interface import RigError
+    from sim.gantry.device import Fault
+
+    machine = sg.MachineConfig(limit_switches=(560.0, 590.0, 200.0))
+    b = make_bench(sg.BenchConfig(machine=machine))
+    client = _connect(b)
+    settings = client.read_settings()
+    b.device.inject(Fault("stall", at_line=len(b.device.lines) + 3))   # during the slow crawl to the switch
+    with pytest.raises(RigError, match="stalled"):                     # the stall is named, not the reset's ALARM:3
+        probe_travel(client, settings, 0)
+    assert b.device.settings[20] == 1                                   # GRBL's own soft limits are back on
+    assert b.device.state != "Run"
