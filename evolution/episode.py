@@ -84,11 +84,14 @@ def run_batch(
     score_fn: Callable | None = None,
     progress: Callable[[float], None] | None = None,
     task=None,
+    on_chunk: Callable[[list], None] | None = None,
 ) -> BatchResult:
     """Run ``specs`` (episodes of ``genotypes[spec.individual]``) in chunks of ``rig.robots``.
 
     ``task`` (an ``evolution.tasks.Task``) replaces the paper's defaults: its start
     poses, its motor polarity per episode, and its score instead of ``fitness``.
+    ``on_chunk`` receives each chunk's recorded episodes as soon as the chunk ends (the
+    gantry runs one episode per chunk, and a fault later must not cost the earlier ones).
     """
     decoded = {i: genotypes[i].decode(network) for i in sorted({s.individual for s in specs})}
     scores = np.empty(len(specs))
@@ -104,6 +107,8 @@ def run_batch(
         scores[lo: lo + len(chunk)] = res.scores
         if record:
             episodes.extend(res.episodes)
+            if on_chunk is not None:
+                on_chunk(res.episodes)
     return BatchResult(scores, episodes if record else None)
 
 

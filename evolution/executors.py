@@ -46,7 +46,7 @@ class Job:
     task: str = ""                         # a named task (evolution.tasks); "" = the paper's room
 
 
-def evaluate_job(job: Job, rig=None, progress=None):
+def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
     """Run a job's episodes (on ``rig`` if given, else a fresh SimRig for them all)."""
     from controller import NetworkParams
     from evolution.episode import EpisodeSpec, run_batch
@@ -69,7 +69,7 @@ def evaluate_job(job: Job, rig=None, progress=None):
     try:
         res = run_batch(rig, scene, genotypes, specs, steps=job.steps, fitness=job.fitness, robot=robot,
                         network=network, generation=job.generation, record=job.record, link_cost=job.link_cost,
-                        progress=progress, task=task)
+                        progress=progress, task=task, on_chunk=on_chunk)
     finally:
         if own:
             rig.close()
@@ -105,8 +105,14 @@ class LocalExecutor:
     def __init__(self, rig=None):
         self.rig = rig
 
-    def evaluate(self, job: Job, progress=None):
-        return evaluate_job(job, self.rig, progress)
+    @property
+    def streams_chunks(self) -> bool:
+        """True on a rig that runs a generation in many chunks (the gantry): episodes can
+        be kept as each chunk ends."""
+        return self.rig is not None
+
+    def evaluate(self, job: Job, progress=None, on_chunk=None):
+        return evaluate_job(job, self.rig, progress, on_chunk)
 
     def close(self) -> None:
         pass

@@ -176,13 +176,34 @@ class Evolution:
                 self._writer.shutdown()
                 self._writer = None
 
-    def _write_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict) -> None:
+    def _write_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict,
+                          partial=None) -> None:
         """The writer thread's job: a generation's episodes, then — only if they are all on
-        disk — the checkpoint that follows them. Failures: RecordError, one line."""
+        disk — the checkpoint that follows them (and the partial file is dropped). Failures:
+        RecordError, one line."""
         with GenerationWriter(path, generation, run_info=run_info) as w:
             for e in episodes:
                 w.write(e)
         self.run.write_checkpoint(checkpoint)
+        if partial is not None:
+            partial.unlink(missing_ok=True)
+
+    def _evaluate_keeping_chunks(self, executor, job: Job, progress):
+        """Evaluate on a rig that runs episode by episode (the gantry), writing each finished
+        episode at once to ``episodes/gen-NNNN.partial-<time>.mcap``: a fault or Ctrl-C
+        mid-generation keeps every episode finished before it (with its trial score; the
+        individual's fitness is not known yet). The complete generation file replaces it."""
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        partial = self.run.episodes / f"gen-{self.generation:04d}.partial-{stamp}.mcap"
+        writer = GenerationWriter(partial, self.generation, run_info={"seed": self.exp.seed, "partial": True})
+        try:
+            scores, episodes = executor.evaluate(job, progress, on_chunk=lambda eps: [writer.write(e) for e in eps])
+        except BaseException:
+            writer.close()
+            log.warning("generation %d stopped: its finished episodes are kept in %s", self.generation, partial)
+            raise
+        writer.close()
+        return scores, episodes, partial
 
     # ---------------------------------------------------------------- one generation
 
@@ -205,7 +226,12 @@ class Evolution:
         t0 = time.perf_counter()
         g = self.generation
         seeds = self.rng.integers(0, 2**63 - 1, size=(self.exp.population, self.exp.trials), dtype=np.int64)
-        scores, episodes = executor.evaluate(self.make_job(seeds), progress)
+        job = self.make_job(seeds)
+        if job.record and getattr(executor, "streams_chunks", False):
+            scores, episodes, partial = self._evaluate_keeping_chunks(executor, job, progress)
+        else:
+            scores, episodes = executor.evaluate(job, progress)
+            partial = None
         self.flush()  # the last generation's episodes and checkpoint, written meanwhile
         trial_scores = scores.reshape(self.exp.population, self.exp.trials)
         fitness = worst_of_trials(trial_scores)
@@ -247,7 +273,7 @@ class Evolution:
             s["receptors"]]])
         if path is not None:
             self._queue(self._write_generation, path, g, {"seed": self.exp.seed, "fitness": self.exp.fitness}, keep,
-                        self._checkpoint_state())
+                        self._checkpoint_state(), partial)
         else:
             self._checkpoint()
         return report
