@@ -72,7 +72,7 @@ class Experiment:
         need(self.mutation >= 0, f"mutation must be >= 0 bits per genotype, got {self.mutation}")
         need(1.0 <= self.selection_pressure <= 2.0, f"selection_pressure must be in [1, 2], got {self.selection_pressure}")
         need(0 <= self.elitism < self.population, f"elitism must be in [0, population), got {self.elitism}")
-        need(self.initial_genes >= 0, f"initial_genes must be >= 0, got {self.initial_genes}")
+        need(self.initial_genes >= 1, f"initial_genes must be at least 1, got {self.initial_genes}")
         need(self.record in RECORD_MODES, f"record must be one of {', '.join(RECORD_MODES)}, got {self.record!r}")
         need(self.link_cost >= 0, f"link_cost must be >= 0, got {self.link_cost}")
 

@@ -102,18 +102,21 @@ class Curriculum:
             if run.checkpoint.exists():
                 ev = Evolution.resume(run, task.scene, exp)
             else:
-                ev = Evolution(exp, run, task.scene)
+                ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
                 ev.start(population=previous)
-            while not st.stop_reasons():
-                rep = ev.step(executor)
-                st.generations = ev.generation
-                st.best = max(st.best, rep.best)
-                if st.reached_at is None and rep.best >= st.level:
-                    st.reached_at = rep.generation
-                self.save()
-                if on_generation:
-                    on_generation(i, rep)
-            ev.close()
+            try:
+                while not st.stop_reasons():
+                    rep = ev.step(executor)
+                    ev.flush()  # the record never runs ahead of the checkpoint it describes
+                    st.generations = ev.generation
+                    st.best = max(st.best, rep.best)
+                    if st.reached_at is None and rep.best >= st.level:
+                        st.reached_at = rep.generation
+                    self.save()
+                    if on_generation:
+                        on_generation(i, rep)
+            finally:
+                ev.close()
             st.done = True
             self.save()
             if on_stage:

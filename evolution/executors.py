@@ -12,6 +12,8 @@ from __future__ import annotations
 import dataclasses
 import logging
 import os
+import signal
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from multiprocessing import get_context
@@ -119,6 +121,9 @@ class LocalExecutor:
 
 
 def _warm() -> None:
+    # Ctrl-C is the parent's to handle: a worker interrupted while it holds the pool's
+    # result-queue lock would leave the others (and the parent's shutdown) waiting forever
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     # compile (or load from cache) the kernels once per worker
     import controller  # noqa: F401
     import sim  # noqa: F401
@@ -138,7 +143,13 @@ class ProcessExecutor:
         return _merge(_gather(futures, lambda f: f.result(), progress))
 
     def close(self) -> None:
-        self.pool.shutdown(cancel_futures=True)
+        """Stop the workers; after an interrupt the ones still busy are terminated, not awaited."""
+        busy = sys.exc_info()[0] is not None
+        workers = list((getattr(self.pool, "_processes", None) or {}).values())
+        self.pool.shutdown(wait=not busy, cancel_futures=True)
+        if busy:
+            for p in workers:
+                p.terminate()
 
 
 class RayExecutor:

@@ -100,8 +100,6 @@ class Evolution:
     def start(self, population: list | None = None) -> None:
         """Create the run directory and generation 0: random genotypes, or ``population``
         (an earlier task's, when a curriculum seeds this one from it)."""
-        self.run.create()
-        atomic_write(self.run.config, dump_toml(self.config_tables(), "toytown run: the resolved experiment"))
         if population is not None:
             if len(population) != self.exp.population:
                 raise RunError(f"a seed population of {len(population)} for a population of {self.exp.population}")
@@ -110,6 +108,8 @@ class Evolution:
             self.population = [random_genotype(self.rng, blind=self.exp.blind, genes=self.exp.initial_genes,
                                                genetic_receptors=self.exp.genetic_receptors)
                                for _ in range(self.exp.population)]
+        self.run.create()
+        atomic_write(self.run.config, dump_toml(self.config_tables(), "toytown run: the resolved experiment"))
         self._checkpoint()
 
     @classmethod
@@ -130,12 +130,23 @@ class Evolution:
                 raise ConfigError(f"{run.root}: resuming with a changed config ({what}); "
                                   "pass --allow-config-change to accept it")
             exp = requested
+        if isinstance(state.get("scene"), dict):
+            # the scene the run began in, kept in the run: a scene file edited or moved since
+            # cannot change a resumed run
+            from rig.scene import scene_from_dict
+            stored_scene = scene_from_dict(state["scene"], f"{run.checkpoint} scene")
+            if stored_scene != scene:
+                log.warning("%s: resuming in the scene stored with the run, not the one given", run.root)
+            scene = stored_scene
         ev = cls(exp, run, scene, **kw)
         ev.generation = int(state["generation"])
         ev.population = [genotype_from_json(g, f"{run.checkpoint} population[{i}]") for i, g in enumerate(state["population"])]
         if len(ev.population) != exp.population:
             raise RunError(f"{run.root}: checkpoint holds {len(ev.population)} individuals, config says {exp.population}")
-        ev.rng = _restore_rng(state["rng"])
+        try:
+            ev.rng = _restore_rng(state["rng"])
+        except (KeyError, TypeError, ValueError) as e:
+            raise RunError(f"{run.checkpoint}: damaged checkpoint: bad RNG state ({e})") from None
         ev.best = state.get("best")
         run.truncate_from(ev.generation)
         if ev.exp != stored:
@@ -150,6 +161,7 @@ class Evolution:
             "population": [genotype_to_json(g) for g in self.population],
             "rng": _rng_state(self.rng),
             "best": self.best,
+            "scene": self.scene.to_dict(),
         }))
 
     def _checkpoint(self) -> None:

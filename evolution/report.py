@@ -15,6 +15,7 @@ import numpy as np
 
 from evolution import behaviour as bh
 from evolution.reproduce import CONDITIONS, Plan, RunResult, permutation_test
+from evolution.rundir import atomic_write
 
 HIGH_ACCEPTANCE = math.pi / 2     # α at or above: "high" (the upper half of (0, π])
 HIGH_ECCENTRICITY = math.pi / 4   # β at or above: "high" (the upper half of the paper's [0, π/2])
@@ -214,7 +215,7 @@ def write_report(root: Path, results: list[RunResult], plan: Plan, figures: list
         rel = f.relative_to(root) if f.is_relative_to(root) else f
         lines += [f"![{f.stem}]({rel.as_posix()})", ""]
     path = root / "report.md"
-    path.write_text("\n".join(lines), encoding="utf-8")
+    atomic_write(path, "\n".join(lines))
     return path
 
 

@@ -81,8 +81,14 @@ def add_run_time(root: Path, plan: Plan, seconds: float) -> float:
     if d.get("plan") != dataclasses.asdict(plan):
         d = {"plan": dataclasses.asdict(plan), "seconds": 0.0}
     d["seconds"] = float(d["seconds"]) + seconds
-    path.write_text(json.dumps(d, indent=1))
+    from evolution.rundir import atomic_write
+    atomic_write(path, json.dumps(d, indent=1))
     return d["seconds"]
+
+
+def _ignore_sigint() -> None:
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's (see evolution.executors)
 
 
 def run_all(root: Path, plan: Plan, progress: Callable[[str], None] | None = None) -> list[Path]:
@@ -90,7 +96,7 @@ def run_all(root: Path, plan: Plan, progress: Callable[[str], None] | None = Non
     jobs = [(c, s) for c in CONDITIONS for s in range(1, plan.seeds + 1)]
     workers = plan.workers or os.cpu_count() or 1
     out = []
-    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_ignore_sigint) as pool:
         futures = {pool.submit(run_one, str(root), c, s, plan): (c, s) for c, s in jobs}
         for f in as_completed(futures):
             out.append(Path(f.result()))

@@ -29,6 +29,10 @@ FITNESS_HEADER = ["generation", "best", "median", "worst", "mean", "best_individ
 POPULATION_HEADER = ["generation", "individual", "fitness", "acceptance", "eccentricity", "hidden", "links",
                      "receptors"]
 CHECKPOINT_FORMAT = "toytown-checkpoint/1"
+CHECKPOINT_KEYS = {"generation": int, "experiment": dict, "population": list, "rng": dict}
+
+_UMASK = os.umask(0)
+os.umask(_UMASK)
 
 
 class RunError(ToytownError):
@@ -40,6 +44,7 @@ def atomic_write(path: Path, text: str) -> None:
     path = Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o666 & ~_UMASK)  # mkstemp makes 0600; run files are as readable as any other
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
             f.flush()
@@ -87,8 +92,11 @@ class RunDir:
     def truncate_from(self, generation: int) -> None:
         """Drop what a crashed generation ≥ ``generation`` left behind (rows, episodes)."""
         for path in (self.fitness_csv, self.population_csv):
-            lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
-            keep = [lines[0]] + [ln for ln in lines[1:] if ln.strip() and int(ln.split(",", 1)[0]) < generation]
+            try:
+                lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+                keep = [lines[0]] + [ln for ln in lines[1:] if ln.strip() and int(ln.split(",", 1)[0]) < generation]
+            except (OSError, UnicodeDecodeError, IndexError, ValueError) as e:
+                raise RunError(f"{path}: cannot resume from it (damaged or missing: {e})") from None
             atomic_write(path, "".join(keep))
         for f in self.episodes.glob("gen-*.mcap"):
             try:
@@ -110,4 +118,7 @@ class RunDir:
             raise RunError(f"{self.checkpoint}: unreadable checkpoint: {e}") from None
         if not isinstance(d, dict) or d.get("format") != CHECKPOINT_FORMAT:
             raise RunError(f"{self.checkpoint}: not a toytown checkpoint (format tag {CHECKPOINT_FORMAT!r} expected)")
+        for key, kind in CHECKPOINT_KEYS.items():
+            if not isinstance(d.get(key), kind) or isinstance(d.get(key), bool):
+                raise RunError(f"{self.checkpoint}: damaged checkpoint: '{key}' missing or not a {kind.__name__}")
         return d

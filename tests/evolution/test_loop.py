@@ -148,3 +148,34 @@ def test_a_link_cost_lowers_every_trial_score_by_the_cost_times_the_links(tmp_pa
     costly = run_batch(SimRig(3), cylinder(), genotypes, specs, link_cost=0.01, **kw).scores
     links = np.array([g.decode()[0].n_links for g in genotypes])
     assert np.allclose(plain - costly, 0.01 * links) and links.min() > 0
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda d: d.pop("rng"), "'rng' missing"),
+    (lambda d: d.update(rng={"bit_generator": "MT19937"}), "bad RNG state"),
+    (lambda d: d.update(generation="two"), "'generation' missing or not a int"),
+])
+def test_a_damaged_checkpoint_is_refused_in_one_line(tmp_path, damage, message):
+    evolve(tmp_path / "run", generations=1)
+    path = tmp_path / "run" / "checkpoint.json"
+    d = json.loads(path.read_text())
+    damage(d)
+    path.write_text(json.dumps(d))
+    with pytest.raises(RunError, match=message):
+        Evolution.resume(RunDir(tmp_path / "run"), cylinder(), SMALL)
+
+
+def test_a_resumed_run_keeps_the_scene_it_began_in(tmp_path):
+    from rig.scene import Arena, Scene
+    evolve(tmp_path / "run", generations=1)
+    other = Scene("elsewhere", Arena("circle", radius=1.5), 0.5)
+    ev = Evolution.resume(RunDir(tmp_path / "run"), other, SMALL)
+    assert ev.scene == cylinder()
+
+
+def test_run_files_are_readable_like_any_other_file(tmp_path):
+    import os
+    ev = evolve(tmp_path / "run", generations=1)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (ev.run.checkpoint.stat().st_mode & 0o777) == 0o666 & ~umask
