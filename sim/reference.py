@@ -212,3 +212,30 @@ def ref_robot_step(scene: Scene, pose, motors, acceptance: float, directions, gr
             v = round(v * q) / q
         eyes.append(v)
     return final, touch, eyes
+
+
+def ref_clearance(scene: Scene, x: float, y: float, t: float = 0.0, *, walls: bool = False) -> float:
+    """Exact distance from (x, y) to the nearest solid object's footprint at time ``t``
+    (negative inside), and with ``walls`` to the room's walls too — one point at a time."""
+    a = scene.arena
+    best = math.inf
+    if walls:
+        best = a.radius - math.hypot(x, y) if a.shape == "circle" else min(a.width / 2 - abs(x), a.depth / 2 - abs(y))
+    for o in scene.objects:
+        if o.kind == "mark":
+            continue
+        cx, cy = o.position_at(t)
+        if o.kind == "cylinder":
+            best = min(best, math.hypot(x - cx, y - cy) - o.radius)
+            continue
+        if o.kind == "box":
+            mx, my, hw, hd, ang = cx, cy, o.width / 2, o.depth / 2, o.angle
+        else:
+            ex, ey = o.x2 + cx - o.x, o.y2 + cy - o.y
+            mx, my = (cx + ex) / 2, (cy + ey) / 2
+            hw, hd, ang = math.hypot(ex - cx, ey - cy) / 2, o.thickness / 2, math.atan2(ey - cy, ex - cx)
+        ca, sa = math.cos(ang), math.sin(ang)
+        qx = abs((x - mx) * ca + (y - my) * sa) - hw
+        qy = abs(-(x - mx) * sa + (y - my) * ca) - hd
+        best = min(best, math.hypot(max(qx, 0), max(qy, 0)) + min(max(qx, qy), 0))
+    return best

@@ -16,6 +16,7 @@ from sim.obstacles import Obstacles
 from sim.physics import wrap
 from sim.vision import receptor_values
 from sim.world import world_for
+from sim.reference import ref_clearance
 
 SP = SimParams()
 R = SP.robot.radius
@@ -24,25 +25,7 @@ FB, BB, FL, FR, BL, BR = range(6)
 
 def clearance(scene: Scene, x: float, y: float, t: float = 0.0) -> float:
     """Exact distance from (x, y) to the nearest solid object's footprint (negative inside)."""
-    best = math.inf
-    for o in scene.objects:
-        if o.kind == "mark":
-            continue
-        cx, cy = o.position_at(t)
-        if o.kind == "cylinder":
-            best = min(best, math.hypot(x - cx, y - cy) - o.radius)
-            continue
-        if o.kind == "box":
-            mx, my, hw, hd, ang = cx, cy, o.width / 2, o.depth / 2, o.angle
-        else:
-            ex, ey = o.x2 + cx - o.x, o.y2 + cy - o.y
-            mx, my = (cx + ex) / 2, (cy + ey) / 2
-            hw, hd, ang = math.hypot(ex - cx, ey - cy) / 2, o.thickness / 2, math.atan2(ey - cy, ex - cx)
-        ca, sa = math.cos(ang), math.sin(ang)
-        qx = abs((x - mx) * ca + (y - my) * sa) - hw
-        qy = abs(-(x - mx) * sa + (y - my) * ca) - hd
-        best = min(best, math.hypot(max(qx, 0), max(qy, 0)) + min(max(qx, qy), 0))
-    return best
+    return ref_clearance(scene, x, y, t)
 
 
 def room_gap(scene: Scene, x: float, y: float) -> float:

@@ -11,6 +11,7 @@ import pytest
 from rig.interface import Optics
 from rig.scene import Scene, builtin_scenes, load_scene
 from sim import SimParams, SimRig
+from sim.reference import ref_clearance
 
 R = SimParams().robot.radius
 LIBRARY = ["box-room", "dark-mark", "obstacles", "two-objects", "striped-corridor", "doorway", "maze",
@@ -19,26 +20,7 @@ LIBRARY = ["box-room", "dark-mark", "obstacles", "two-objects", "striped-corrido
 
 def clearance(scene: Scene, x: float, y: float, t: float) -> float:
     """Exact distance from (x, y) to the nearest solid object or room wall."""
-    a = scene.arena
-    best = a.radius - math.hypot(x, y) if a.shape == "circle" else min(a.width / 2 - abs(x), a.depth / 2 - abs(y))
-    for o in scene.objects:
-        if o.kind == "mark":
-            continue
-        cx, cy = o.position_at(t)
-        if o.kind == "cylinder":
-            best = min(best, math.hypot(x - cx, y - cy) - o.radius)
-            continue
-        if o.kind == "box":
-            mx, my, hw, hd, ang = cx, cy, o.width / 2, o.depth / 2, o.angle
-        else:
-            ex, ey = o.x2 + cx - o.x, o.y2 + cy - o.y
-            mx, my = (cx + ex) / 2, (cy + ey) / 2
-            hw, hd, ang = math.hypot(ex - cx, ey - cy) / 2, o.thickness / 2, math.atan2(ey - cy, ex - cx)
-        ca, sa = math.cos(ang), math.sin(ang)
-        qx = abs((x - mx) * ca + (y - my) * sa) - hw
-        qy = abs(-(x - mx) * sa + (y - my) * ca) - hd
-        best = min(best, math.hypot(max(qx, 0), max(qy, 0)) + min(max(qx, qy), 0))
-    return best
+    return ref_clearance(scene, x, y, t, walls=True)
 
 
 def free_poses(scene: Scene, n: int, rng) -> np.ndarray:
