@@ -14,9 +14,9 @@ from sim import SimParams, SimRig
 from sim.collision import BLOCK, NONE, REFLECT, SKID, TO_NORMAL
 from sim.obstacles import Obstacles
 from sim.physics import wrap
+from sim.reference import ref_clearance
 from sim.vision import receptor_values
 from sim.world import world_for
-from sim.reference import ref_clearance
 
 SP = SimParams()
 R = SP.robot.radius
