@@ -245,6 +245,11 @@ class GrblDevice:
                 out += self._out.popleft()[1]
             return bytes(out)
 
+    def exchange(self, text: str) -> list[str]:
+        """Send ``text`` and return the reply lines ready now (what a terminal shows)."""
+        self.receive(text.encode())
+        return [line for line in self.transmit().decode().split("\r\n") if line]
+
     def waiting(self) -> int:
         with self._lock:
             if not self.connected:

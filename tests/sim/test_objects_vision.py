@@ -11,6 +11,7 @@ import pytest
 from rig.interface import Optics, stack_optics
 from rig.scene import Arena, Scene, SceneObject, cylinder
 from sim.raycast import cast_columns
+from sim.reference import ref_perimeter
 from sim.vision import cast_rays, cast_world, receptor_values, wall_hits
 from sim.world import world_for
 
@@ -42,16 +43,7 @@ def _stripe(o: SceneObject, pos: float, period: float) -> float:
 
 def _box_perimeter(hw: float, hd: float, px: float, py: float) -> float:
     """Arc length CCW round a w×d rectangle from the middle of its +x face to (px, py)."""
-    corners = [(hw, 0.0), (hw, hd), (-hw, hd), (-hw, -hd), (hw, -hd), (hw, 0.0)]
-    run, best = 0.0, (math.inf, 0.0)
-    for (x0, y0), (x1, y1) in zip(corners, corners[1:]):
-        seg = math.hypot(x1 - x0, y1 - y0)
-        u = max(0.0, min(1.0, ((px - x0) * (x1 - x0) + (py - y0) * (y1 - y0)) / seg ** 2))
-        d = math.hypot(x0 + u * (x1 - x0) - px, y0 + u * (y1 - y0) - py)
-        if d < best[0]:
-            best = (d, run + u * seg)
-        run += seg
-    return best[1]
+    return ref_perimeter(Arena("rectangle", width=2 * hw, depth=2 * hd), px, py)
 
 
 def object_hits(o: SceneObject, scene: Scene, t_now: float, p, d):

@@ -23,8 +23,7 @@ def _device(**kw) -> GrblDevice:
 
 
 def _say(d: GrblDevice, text: str) -> list[str]:
-    d.receive(text.encode())
-    return [s for s in d.transmit().decode().split("\r\n") if s]
+    return d.exchange(text)
 
 
 def test_with_true_steps_per_mm_the_carriage_moves_dollar100_over_true_per_commanded_mm():

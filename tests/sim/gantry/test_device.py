@@ -14,8 +14,7 @@ def _device(**kw) -> GrblDevice:
 
 
 def _say(d: GrblDevice, text: str) -> list[str]:
-    d.receive(text.encode())
-    return [s for s in d.transmit().decode().split("\r\n") if s]
+    return d.exchange(text)
 
 
 def test_power_on_prints_the_banner_and_demands_homing():
