@@ -194,9 +194,26 @@ def gantry_figures(f: Figures, s: Settings) -> None:
           "ms/step", "GantryRig.step over mockgrbl:// in simulated time, two eyes (host time per step)")
 
 
+def gym_figures(f: Figures, s: Settings) -> None:
+    """The Gymnasium environments (``bench_gym``): ToytownVectorEnv's one SimRig batch against
+    SyncVectorEnv over as many single envs, side by side, in env-steps/s."""
+    try:
+        import bench_gym as bgy
+    except ImportError as e:
+        f.skip("gym", f"the Gymnasium environments need gymnasium: pip install -e '.[gym]' ({e})")
+        return
+    n, steps = bgy.ENVS, min(s.steps, 100)
+    v = f.add("gym.vector_env", bgy.vector_rate(n, steps, s.repeats), "env-steps/s",
+              f"ToytownVectorEnv: {n} robots in one SimRig batch, {steps}-step episodes, random actions")
+    y = f.add("gym.sync_vector_env", bgy.sync_rate(n, steps, s.repeats), "env-steps/s",
+              f"gymnasium.vector.SyncVectorEnv over {n} single ToytownEnv, the same episodes")
+    f.derived("gym.vector_over_sync", v / y, "x", "gym.vector_env / gym.sync_vector_env")
+
+
 GROUPS: dict[str, Callable[[Figures, Settings], None]] = {
     "sim": sim_figures, "reference": reference_figures, "generation": generation_figures,
     "executor": executor_figures, "vision": vision_figures, "gantry": gantry_figures,
+    "gym": gym_figures,
 }
 """Figure groups in the order they run (``reference`` divides by ``sim``'s loop rate)."""
 

@@ -56,12 +56,13 @@ def _fmt(v: float) -> str:
 @click.option("--repeats", type=click.IntRange(min=1), default=None,
               help="Runs per figure; each figure is their median (default 5, --quick 3).")
 @click.option("--only", default=None, metavar="GROUPS",
-              help="Comma-separated figure groups: sim, reference, generation, executor, vision, gantry.")
+              help="Comma-separated figure groups: sim, reference, generation, executor, vision, gantry, gym.")
 def command(quick: bool, json_path: Path | None, repeats: int | None, only: str | None) -> None:
     """Measure robot-steps per second of the paper's setting (one core and all cores), the
     scalar reference and neat-python's network in the same run, one default generation
     with recording on and off, the process executor on 2 cores against 1, vision among
-    10 to 1,000 objects and the gantry path; each figure the median of repeated runs."""
+    10 to 1,000 objects, the gantry path and the Gymnasium environments (vector against
+    SyncVectorEnv); each figure the median of repeated runs."""
     suite = _suite()
     settings = suite.Settings.make(quick, repeats)
     groups = [g.strip() for g in only.split(",") if g.strip()] if only else None

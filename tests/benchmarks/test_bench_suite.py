@@ -32,7 +32,8 @@ def test_every_figure_group_runs_on_tiny_sizes_and_gives_a_json_document():
     figs = doc["figures"]
     for name in ("sim.loop_1core", "sim.generation_1core", "sim.generation_all_cores", "reference.robot_steps",
                  "reference.speedup", "generation.record_on", "generation.record_off", "generation.recording_cost",
-                 "executor.process_1", "executor.process_2", "executor.speedup_2"):
+                 "executor.process_1", "executor.process_2", "executor.speedup_2", "gym.vector_env",
+                 "gym.sync_vector_env", "gym.vector_over_sync"):
         assert name in figs, name
     for name, fig in figs.items():
         assert math.isfinite(fig["value"]) and fig["unit"] and fig["what"], name
@@ -45,6 +46,7 @@ def test_every_figure_group_runs_on_tiny_sizes_and_gives_a_json_document():
     assert {t["figure"] for t in doc["targets"]} <= set(figs)
     assert all(isinstance(t["met"], bool) for t in doc["targets"])
     assert figs["sim.loop_1core"]["unit"] == "robot-steps/s" and figs["generation.record_on"]["unit"] == "s"
+    assert figs["gym.vector_env"]["unit"] == figs["gym.sync_vector_env"]["unit"] == "env-steps/s"
 
 
 def test_only_some_groups_run_when_asked_and_an_unknown_group_is_refused():
