@@ -32,6 +32,7 @@ COMMANDS: dict[str, str] = {
     "bench": "rig.commands.bench",
     "mock-gantry": "rig.commands.mock_gantry",
     "reproduce": "rig.commands.reproduce",
+    "devices": "rig.commands.devices",
 }
 """Command name → module holding ``command``. A name whose module is absent is not listed."""
 
@@ -49,6 +50,7 @@ class LazyGroup(click.Group):
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.option("-v", "--verbose", count=True, help="More log output (-v info, -vv debug).")
+@click.version_option(package_name="toytown", prog_name="rig", message="%(prog)s (toytown) %(version)s")
 def cli(verbose: int) -> None:
     """toytown: evolve the controllers and eyes of visually guided robots, in
     simulation (--backend sim) and on the gantry rig (--backend gantry)."""

@@ -102,17 +102,20 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
             click.echo(f"run {run.root}: {what} {'blind' if exp.blind else 'sighted'}, "
                        f"population {exp.population}, {exp.trials} trials x {exp.steps} steps, "
                        f"{exp.generations} generations, seed {exp.seed}, backend {exp.backend}, executor {ex.name}")
+        from rig.commands.progress import GenerationProgress
+        shown = GenerationProgress(ev.generation, ev.exp.generations, quiet=quiet)
         try:
             while not ev.done:
-                rep = _one_generation(ev, ex, quiet)
+                rep = _one_generation(ev, ex, shown)
                 s = rep.summary
-                click.echo(f"gen {rep.generation:4d}  best {rep.best:9.4g}  median {rep.median:9.4g}  "
-                           f"worst {rep.worst:9.4g}  | best: alpha {s['acceptance']:.3f} beta {s['eccentricity']:.3f} "
-                           f"{'' if s['receptors'] == 2 else str(s['receptors']) + ' eyes '}"
-                           f"hidden {s['hidden']} links {s['links']}  ({rep.wall_time:.2f} s)")
+                shown.end(f"gen {rep.generation:4d} ({rep.generation + 1}/{ev.exp.generations})  best {rep.best:9.4g}  median {rep.median:9.4g}  "
+                          f"worst {rep.worst:9.4g}  | best: alpha {s['acceptance']:.3f} beta {s['eccentricity']:.3f} "
+                          f"{'' if s['receptors'] == 2 else str(s['receptors']) + ' eyes '}"
+                          f"hidden {s['hidden']} links {s['links']}  ({rep.wall_time:.2f} s{{left}})")
                 if streamer is not None and rep.best_episode is not None:
                     streamer.log_best(rep.best_episode, rep.generation)
         except KeyboardInterrupt:
+            shown.clear()
             click.echo(f"\ninterrupted: generation {ev.generation} was not finished; the checkpoint of the last whole "
                        f"generation is kept. Continue with: rig evolve --resume {run.root}", err=True)
             sys.exit(130)
@@ -124,23 +127,17 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
     finally:
         if rig is not None:
             rig.close()
-    click.echo(f"done: {ev.generation} generations in {run.root}  (fitness.csv, best.json, episodes/; "
-               f"`rig plot {run.root}` draws the figures, `rig replay {run.root}/episodes/gen-{ev.generation - 1:04d}.mcap --best` replays)")
+    last = run.episode_file(ev.generation - 1) if ev.generation else None
+    replay = (f", `rig replay {last} --best` replays" if last is not None and last.exists()
+              else "; no episodes recorded (--record none), so none to replay" if ev.exp.record == "none" else "")
+    click.echo(f"done: {ev.generation} generations in {run.root}  (fitness.csv, best.json"
+               f"{', episodes/' if ev.exp.record != 'none' else ''}; `rig plot {run.root}` draws the figures{replay})")
 
 
-def _one_generation(ev, ex, quiet):
-    if quiet:
-        return ev.step(ex)
-    with click.progressbar(length=1000, label=f"gen {ev.generation:4d}", file=sys.stderr, width=30) as bar:
-        state = {"n": 0}
-
-        def progress(frac: float) -> None:
-            n = int(frac * 1000)
-            if n > state["n"]:
-                bar.update(n - state["n"])
-                state["n"] = n
-
-        return ev.step(ex, progress)
+def _one_generation(ev, ex, shown):
+    """One generation, its progress drawn in place on a terminal (``rig.commands.progress``)."""
+    shown.begin(ev.generation)
+    return ev.step(ex, shown.tick if shown.live else None)
 
 
 def _scene_for(exp, load_scene):
@@ -153,8 +150,10 @@ def _scene_for(exp, load_scene):
 
 
 def _open_gantry(port, camera, calibration, touch_port, scene, seed):
-    if not port or not camera:
-        raise click.UsageError("--backend gantry needs --port (GRBL serial port or mockgrbl://NAME) and --camera")
+    missing = [what for what, v in (("--port (GRBL serial port or mockgrbl://NAME)", port),
+                                    ("--camera (device index, file, URL or sim://NAME)", camera)) if not v]
+    if missing:
+        raise click.UsageError(f"--backend gantry needs {' and '.join(missing)}; `rig devices` lists ports and cameras")
     from rig.gantry import open_gantry_rig
     if port.startswith("mockgrbl://") or str(camera).startswith("sim://"):
         import sim.gantry  # noqa: F401  registers mockgrbl:// and sim:// (the simulated gantry)
@@ -170,7 +169,9 @@ def _streamer(mode):
     try:
         streamer = LiveStreamer(spawn=mode == "spawn", serve=mode == "serve")
     except ToytownError as e:
-        raise click.UsageError(f"--rerun {mode}: {e} (`--rerun serve` serves on 127.0.0.1 for a viewer to connect)") from None
+        why = str(e).split("; use --save", 1)[0]  # the replay command's remedy is not evolve's
+        raise click.UsageError(f"--rerun {mode}: {why}; use `--rerun serve` (serves on 127.0.0.1 for a viewer to "
+                               "connect) or replay the episodes afterwards with `rig replay`") from None
     if mode == "serve":
         click.echo(f"streaming each generation's best episode: open a viewer with `rerun {server_url()}`")
     return streamer

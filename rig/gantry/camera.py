@@ -11,6 +11,7 @@ counted ``dropped``, and a deadline on every capture.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import urllib.parse
 from dataclasses import dataclass
@@ -55,7 +56,8 @@ class OpenCVSource:
 
     def __init__(self, target: int | str) -> None:
         self.target = target
-        self.cap = cv2.VideoCapture(target)
+        with quiet_opencv():  # a missing device is our one-line CameraError, not OpenCV's warnings
+            self.cap = cv2.VideoCapture(target)
         if not self.cap.isOpened():
             raise CameraError(f"camera {target!r}: OpenCV cannot open it")
         self._file = isinstance(target, str) and Path(target).exists()
@@ -151,3 +153,17 @@ def open_camera(url: str, clock=None, **kw) -> Camera:
         from rig.gantry.grbl import MonotonicClock
         clock = MonotonicClock()
     return Camera(src, url, clock, **kw)
+
+
+@contextlib.contextmanager
+def quiet_opencv():
+    """OpenCV's own log lines (its warnings on stderr) off for the block, unless logging at debug."""
+    if log.isEnabledFor(logging.DEBUG):
+        yield
+        return
+    level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+    try:
+        yield
+    finally:
+        cv2.utils.logging.setLogLevel(level)
