@@ -28,6 +28,8 @@ class ConfigError(ToytownError, ValueError):
 
 BACKENDS = ("sim", "gantry")
 FITNESS_NAMES = ("e1", "e2", "e3")
+TASK_FITNESS = "task"
+"""``fitness`` of a run with a ``task``: the task's own score (``evolution.tasks``)."""
 RECORD_MODES = ("all", "best", "none")
 
 
@@ -59,8 +61,11 @@ class Experiment:
             if not cond:
                 raise ConfigError(msg)
 
+        if self.task:  # a task scores by its own fitness: the config says so rather than a stale "e3"
+            object.__setattr__(self, "fitness", TASK_FITNESS)
         need(self.backend in BACKENDS, f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
-        need(self.fitness in FITNESS_NAMES, f"fitness must be one of {', '.join(FITNESS_NAMES)}, got {self.fitness!r}")
+        need(self.fitness in FITNESS_NAMES or (self.fitness == TASK_FITNESS and self.task),
+             f"fitness must be one of {', '.join(FITNESS_NAMES)} (or {TASK_FITNESS!r} with a task), got {self.fitness!r}")
         need(not (self.blind and self.fitness == "e2"),
              "E2 scores the photoreceptors' brightness: it cannot evolve blind robots (the paper ran E2 sighted only)")
         need(self.population >= 2, f"population must be at least 2, got {self.population}")

@@ -65,6 +65,8 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
     from rig.scene import load_scene
 
     flags = {k: v for k, v in flags.items() if v is not None}
+    if "task" in flags and "fitness" in flags:
+        raise click.UsageError("--task scores by the task's own fitness; drop --fitness (see `rig tasks`)")
     if resume is not None and out is not None:
         raise click.UsageError("give either --out (a new run) or --resume (an existing run), not both")
     if resume is not None:
@@ -78,7 +80,7 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
     else:
         base = load_experiment(config_file) if config_file else Experiment()
         exp = base.replace(**flags)
-        run = RunDir(out or default_run_dir(exp.fitness, exp.blind))
+        run = RunDir(out or default_run_dir(exp.task or exp.fitness, exp.blind))
 
     scene, task_opts = _scene_for(exp, load_scene)
     if exp.task and resume is None:
