@@ -21,14 +21,6 @@ import numpy as np
 from evolution.fitness import FITNESS, NEEDS_EYES, e3_width
 from rig.scene import Scene
 
-FITNESS_TITLES = {
-    "e1": "E1 = Σ D (distance travelled)",
-    "e2": "E2 = Σ D · Σ B (distance × brightness)",
-    "e3": "E3 = Σ D · Σ G (distance × nearness to the centre)",
-}
-"""A fitness function's name as figures and docs print it."""
-
-
 class EpisodeScorer:
     """Scores ``n`` trials step by step; ``fitness`` is "e1".."e3", or pass a ``task``."""
 
