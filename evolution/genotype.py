@@ -8,7 +8,7 @@ The optics chromosome (format 1) is two 4-bit fields, most significant bit first
 
 giving the paper's bilaterally symmetric pair at ±β (``Optics.paired``). The paper
 states β ∈ [0, π/2] but gives this formula, which reaches π (eyes looking backwards);
-we follow the formula (DESIGN.md). A blind
+we follow the formula (docs/design.md). A blind
 genotype (``blind=True``) has no eyes; its optics chromosome is empty or, if carried,
 not expressed. On disk a genotype is JSON with a format tag::
 

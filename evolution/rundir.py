@@ -1,4 +1,4 @@
-"""The run directory (DESIGN.md "Genotype and runs"): what a run leaves on disk.
+"""The run directory (docs/design.md "Genotype and runs"): what a run leaves on disk.
 
     RUN/config.toml               the resolved experiment (and the robot/network constants)
     RUN/fitness.csv               a row per generation

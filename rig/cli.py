@@ -3,7 +3,7 @@
 Each subcommand lives in ``rig/commands/<name>.py`` as a click command named
 ``command``; the group imports a command's module only when that command is used (or
 ``--help`` lists it), and each module imports the heavy packages (``sim``,
-``controller``, ``evolution``, ``calibration``) inside its function — DESIGN.md's rule
+``controller``, ``evolution``, ``calibration``) inside its function — docs/design.md's rule
 that ``rig`` reaches the other packages only from the CLI, lazily. Only the CLI prints.
 """
 

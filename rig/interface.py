@@ -1,4 +1,4 @@
-"""The Rig contract and the types every backend shares (DESIGN.md, "The Rig contract").
+"""The Rig contract and the types every backend shares (docs/design.md, "The Rig contract").
 
 A backend drives ``robots`` robots at once. The loop every user writes::
 
@@ -253,7 +253,7 @@ class RigError(ToytownError, RuntimeError):
 
 @runtime_checkable
 class Rig(Protocol):
-    """A world of ``robots`` robots, simulated or real (DESIGN.md).
+    """A world of ``robots`` robots, simulated or real (docs/design.md).
 
     ``reset(seed=...)`` takes one int or one seed per robot (see ``robot_keys``): a
     backend draws each robot's noise from that robot's own stream, so an episode's

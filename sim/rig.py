@@ -1,4 +1,4 @@
-"""SimRig: the paper's simulated robot, n of them stepped at once in one room (DESIGN.md).
+"""SimRig: the paper's simulated robot, n of them stepped at once in one room (docs/design.md).
 
 One step: motor signals → the five wheel rates → a noisy drive (``sim.physics``) →
 wall collisions (``sim.collision``) → collisions with the scene's objects, moved to the

@@ -13,7 +13,7 @@ objects are placed at the scene ``time`` (s). A scene without objects keeps the 
 vectorised path below.
 
 A receptor's value is the mean of a ``grid`` × ``grid`` square of rays spaced
-(i + ½)/g·α − α/2 in azimuth and elevation round its horizontal axis (DESIGN.md),
+(i + ½)/g·α − α/2 in azimuth and elevation round its horizontal axis (docs/design.md),
 plus Gaussian noise, clipped to [0, 1] and quantised to a few brightness levels.
 Everything is batched over robots and rays; no Python loop runs per robot or per ray.
 """
