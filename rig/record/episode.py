@@ -83,6 +83,14 @@ class Episode:
     def duration(self) -> float:
         return float(self.time[-1] - self.time[0]) if self.time.size else 0.0
 
+    @property
+    def receptors(self) -> int:
+        return int(self.eyes.shape[1])
+
+    def pack(self) -> "PackedEpisode":
+        """This episode with its arrays in the compact lossless encoding (``rig.record.codec``)."""
+        return pack_episodes([self])[0]
+
     def check(self, where: str = "episode") -> None:
         """Raise ``RecordError`` unless the arrays have the shapes of one T-step episode."""
         t = self.motors.shape[0] if self.motors.ndim == 2 else -1
@@ -96,6 +104,41 @@ class Episode:
                 raise RecordError(f"{where} {self.meta.episode_id}: {name} has shape {got}, expected {shape}")
         if self.eyes.ndim != 2 or self.eyes.shape[0] != t + 1:
             raise RecordError(f"{where} {self.meta.episode_id}: eyes has shape {self.eyes.shape}, expected ({t + 1}, k)")
+
+
+@dataclass
+class PackedEpisode:
+    """An episode whose arrays travel as the compact encoding (a tenth of the float64 bytes):
+    what a worker process ships back to be written; ``unpack`` gives the ``Episode`` again."""
+
+    meta: EpisodeMeta
+    steps: int
+    receptors: int
+    time: np.ndarray      # (T+1,) kept plain: the writer places the episode on the log timeline
+    blob: bytes
+    images: list = field(default_factory=list)
+
+    def unpack(self) -> Episode:
+        from rig.record.codec import decode
+
+        d = decode(self.blob)
+        return Episode(self.meta, d["time"], d["poses"], d["eyes"], d["touch"], d["motors"], d["outputs"],
+                       list(self.images))
+
+
+def pack_episodes(episodes: Sequence[Episode]) -> list[PackedEpisode]:
+    """Each episode packed (encoded together: a few numpy calls per batch)."""
+    from rig.record.codec import encode_many
+
+    for e in episodes:
+        e.check()
+    return [PackedEpisode(e.meta, e.steps, e.receptors, np.asarray(e.time, dtype=float), b, list(e.images))
+            for e, b in zip(episodes, encode_many(episodes))]
+
+
+def unpack(episode) -> Episode:
+    """An ``Episode`` from an Episode or a PackedEpisode."""
+    return episode.unpack() if isinstance(episode, PackedEpisode) else episode
 
 
 def default_meta(slot: int, scene=None, optics: Optics | None = None) -> EpisodeMeta:

@@ -2,37 +2,40 @@
 
 Layout of ``episodes/gen-NNNN.mcap`` (channels; every message encoding named):
 
-==================  ======================  ==========  ======================================
-topic               schema                  encoding    per episode
-==================  ======================  ==========  ======================================
-/episode/meta       toytown.EpisodeMeta     json        1: ids, seed, genotype, α, directions,
-                    (jsonschema)                        network, scene, fitness, log_start_ns
-/episode/series     toytown.EpisodeSeries   protobuf    1: every step's time, pose, eyes, touch,
-                                                        motors, outputs (packed float64)
-/episode/poses      foxglove.PosesInFrame   protobuf    1: the whole trajectory (frame "world");
-                                                        ``poses=False`` leaves it out
-/log                foxglove.Log            protobuf    1: a line naming the episode and fitness
-/robot/transform    foxglove.FrameTransform protobuf    opt-in: one per step, world → robot
-(caller's topic)    foxglove.RawImage /     protobuf    ``write_image``: gantry frames, panoramas
-                    foxglove.CompressedImage
-==================  ======================  ==========  ======================================
+==================  ========================  ==========  ====================================
+topic               schema                    encoding    per episode
+==================  ========================  ==========  ====================================
+/episode/meta       toytown.EpisodeMeta       json        1: ids, seed, genotype, α, directions,
+                    (jsonschema)                          network, scene, fitness, log_start_ns
+/episode/series     toytown.CompactSeries     protobuf    1: every step's time, pose, eyes,
+                                                          touch, motors, outputs, lossless
+                                                          (``rig.record.codec``; format 1
+                                                          files: toytown.EpisodeSeries)
+/log                foxglove.Log              protobuf    1: a line naming the episode and fitness
+/scene              foxglove.SceneUpdate      protobuf    once a file: the room, its objects and
+                                                          the robot's body (frame "robot")
+/robot/transform    foxglove.FrameTransform   protobuf    shown episodes: one per step, world →
+                                                          robot, at log_start_ns + the step's time
+/episode/poses      foxglove.PosesInFrame     protobuf    shown episodes: the whole trajectory
+/gantry/panorama    foxglove.CompressedImage  protobuf    gantry: every observation's panorama (PNG)
+==================  ========================  ==========  ====================================
 
 A metadata record ``toytown`` holds the format tag, the generation and the run info.
 
+*Shown* episodes are the ones a viewer plays (``write(..., show=True)``; the evolution loop
+shows the generation's best individual's trials): the compact series is the ground truth for
+every episode, and the per-step Foxglove messages (about 100 bytes a step before compression)
+would multiply a file's size if every episode had them.
+
 Log time: each episode's messages sit at its own slot, ``log_start_ns`` (stored in its meta):
 the first episode starts at 0 and each next one at the previous one's end plus one second,
-rounded up to a whole second, so episodes never overlap in Foxglove's or Rerun's timeline;
-per-step transforms are at ``log_start_ns`` + the step's sim time.
+rounded up to a whole second, so episodes never overlap in Foxglove's or Rerun's timeline.
 
-Cost: per-step messages would cost ~3 µs each in the Python MCAP writer (48,000 a default
-generation), so the per-step arrays travel as one ``EpisodeSeries`` per episode and the
-trajectory as one ``PosesInFrame``; per-step ``FrameTransform`` messages are written only when
-asked (``transforms=True``, e.g. for a generation's best episode or ``--record-poses``).
-A default generation (160 episodes x 300 steps) takes ~37 ms to write and ~4.5 MB
-(~25 ms and 3.1 MB without the PosesInFrame); see ``benchmarks/bench_record.py``.
-Chunks are LZ4-compressed (zstd adds ~50 % to the write time for ~20 % less space) and each
-``write`` ends by flushing its chunk, so a crash loses at most the episode under way;
-``read_episodes`` and ``salvage`` read a cut file up to its last whole chunk.
+Chunks are zstd-compressed (format 1 files: LZ4) and each ``write`` ends by flushing its
+chunk, so a crash loses at most the episode under way; ``read_episodes`` and ``salvage``
+read a cut file up to its last whole chunk. ``write_many`` encodes a batch of episodes in a
+few numpy calls; a ``PackedEpisode`` (encoded where it was evaluated, e.g. in a worker
+process) is written as it is.
 """
 
 from __future__ import annotations
@@ -50,8 +53,8 @@ from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
-from rig.record import schemas
-from rig.record.episode import Episode, EpisodeMeta, RecordError
+from rig.record import codec, schemas
+from rig.record.episode import Episode, EpisodeMeta, PackedEpisode, RecordError
 
 log = logging.getLogger(__name__)
 
@@ -59,7 +62,7 @@ MAGIC = b"\x89MCAP0\r\n"
 GAP_NS = 1_000_000_000
 TOPIC_META, TOPIC_SERIES, TOPIC_POSES, TOPIC_LOG, TOPIC_TRANSFORM = (
     "/episode/meta", "/episode/series", "/episode/poses", "/log", "/robot/transform")
-TOPIC_PANORAMA = "/gantry/panorama"
+TOPIC_PANORAMA, TOPIC_SCENE = "/gantry/panorama", "/scene"
 _COMPRESSION = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
 
 
@@ -73,9 +76,9 @@ class GenerationWriter:
     """Writes one generation's episodes to ``path``; use as a context manager."""
 
     def __init__(self, path: Path, generation: int, *, run_info: dict | None = None,
-                 transforms: bool = False, poses: bool = True, compression: str = "lz4") -> None:
-        """``transforms``: per-step FrameTransforms for every episode (else per ``write``);
-        ``poses``: one PosesInFrame per episode (what Foxglove and Rerun draw; ~30 % of the bytes)."""
+                 transforms: bool = False, poses: bool = False, compression: str = "zstd") -> None:
+        """``transforms`` / ``poses``: per-step FrameTransforms / one PosesInFrame for every
+        episode, not only the shown ones (each ~20 compressed bytes a step)."""
         self.path = Path(path)
         self.generation = int(generation)
         self.transforms = transforms
@@ -100,9 +103,9 @@ class GenerationWriter:
         self._cursor = 0
         self._channel(TOPIC_META, schemas.META_SCHEMA_NAME, "jsonschema",
                       json.dumps(schemas.META_JSON_SCHEMA).encode(), "json")
-        self._channel(TOPIC_SERIES, schemas.SERIES_SCHEMA_NAME, "protobuf", schemas.SERIES_DESCRIPTOR, "protobuf")
-        self._fox_channel(TOPIC_POSES, "PosesInFrame")
+        self._channel(TOPIC_SERIES, schemas.COMPACT_SCHEMA_NAME, "protobuf", schemas.COMPACT_DESCRIPTOR, "protobuf")
         self._fox_channel(TOPIC_LOG, "Log")
+        self._scene_key: tuple | None = None
 
     # ----------------------------------------------------------------- channels
 
@@ -129,30 +132,65 @@ class GenerationWriter:
 
     # ----------------------------------------------------------------- writing
 
-    def write(self, episode: Episode, *, transforms: bool | None = None) -> None:
-        """Write one episode and flush its chunk to disk."""
+    def write(self, episode: Episode | PackedEpisode, *, show: bool = False, transforms: bool | None = None,
+              poses: bool | None = None) -> None:
+        """Write one episode and flush its chunk to disk; ``show``: with its per-step
+        FrameTransforms and its PosesInFrame, for Foxglove's 3D panel and Rerun."""
         self._check_open()
-        episode.check(str(self.path))
+        packed = episode if isinstance(episode, PackedEpisode) else None
+        if packed is None:
+            episode.check(str(self.path))
+        self._write(episode, packed.blob if packed else codec.encode(episode), show, transforms, poses)
+
+    def write_many(self, episodes, *, show=()) -> None:
+        """Write episodes in order (each flushed as it is written); those whose id is in
+        ``show`` with their per-step Foxglove messages. Unpacked ones are encoded together."""
+        self._check_open()
+        raw = [e for e in episodes if not isinstance(e, PackedEpisode)]
+        for e in raw:
+            e.check(str(self.path))
+        blobs = iter(codec.encode_many(raw))
+        show = set(show)
+        for e in episodes:
+            blob = e.blob if isinstance(e, PackedEpisode) else next(blobs)
+            self._write(e, blob, e.meta.episode_id in show, None, None)
+
+    def _write(self, episode, blob: bytes, show: bool, transforms: bool | None, poses: bool | None) -> None:
+        m = episode.meta
+        times = episode.time
+        t0 = float(times[0]) if len(times) else 0.0
+        rel_ns = np.round((np.asarray(times, dtype=float) - t0) * 1e9).astype(np.int64)
         start = self._cursor
-        t = np.asarray(episode.time, dtype=float)
-        rel_ns = np.round((t - t[0]) * 1e9).astype(np.int64) if t.size else np.zeros(0, np.int64)
         end = start + (int(rel_ns[-1]) if rel_ns.size else 0)
         self._cursor = int(math.ceil((end + GAP_NS) / 1e9)) * 1_000_000_000
-        m = episode.meta
+        key = (json.dumps(m.scene, sort_keys=True, default=str), float(m.robot_radius))
+        if key != self._scene_key:  # the room (again only if it changed): Foxglove's 3D panel
+            from rig.record.foxglove_scene import scene_update
+
+            self._scene_key = key
+            self._add(self._fox_channel(TOPIC_SCENE, "SceneUpdate"), start,
+                      scene_update(m.scene, m.robot_radius, start))
         self._add(self._channels[TOPIC_META], start, schemas.encode_meta(episode, start))
-        self._add(self._channels[TOPIC_SERIES], start, schemas.encode_series(episode))
-        if self.poses:
-            self._add(self._channels[TOPIC_POSES], start, schemas.encode_poses_in_frame(episode.poses, start))
+        self._add(self._channels[TOPIC_SERIES], start,
+                  schemas.encode_compact_series(m.episode_id, episode.steps, episode.receptors, blob))
         text = (f"generation {m.generation} individual {m.individual} trial {m.trial} ({m.episode_id}): "
                 f"{episode.steps} steps, fitness {m.fitness:.4g}, trial score {m.trial_score:.4g}")
         self._add(self._channels[TOPIC_LOG], start, self._log_bytes(text, start, "Info"))
-        for t_img, img in episode.images:  # the gantry's panoramas, as foxglove.RawImage (mono8)
-            self.write_image(TOPIC_PANORAMA, start + int(round((t_img - t[0]) * 1e9)), img, frame_id="panorama")
-        if self.transforms if transforms is None else transforms:
-            ch = self._fox_channel(TOPIC_TRANSFORM, "FrameTransform")
-            stamps = start + rel_ns
-            for ts, data in zip(stamps, schemas.encode_frame_transforms(episode.poses, stamps)):
-                self._add(ch, int(ts), data)
+        for t_img, img in episode.images:  # the gantry's panoramas, lossless PNG
+            self.write_image(TOPIC_PANORAMA, start + int(round((t_img - t0) * 1e9)), _png(img), frame_id="panorama",
+                             format="png")
+        want_poses = show or (self.poses if poses is None else poses)
+        want_tf = show or (self.transforms if transforms is None else transforms)
+        if want_poses or want_tf:
+            xyh = episode.unpack().poses if isinstance(episode, PackedEpisode) else episode.poses
+            if want_poses:
+                self._add(self._fox_channel(TOPIC_POSES, "PosesInFrame"), start,
+                          schemas.encode_poses_in_frame(xyh, start))
+            if want_tf:
+                ch = self._fox_channel(TOPIC_TRANSFORM, "FrameTransform")
+                stamps = start + rel_ns
+                for ts, data in zip(stamps, schemas.encode_frame_transforms(xyh, stamps)):
+                    self._add(ch, int(ts), data)
         self._w.flush()
         self.episodes_written += 1
 
@@ -204,6 +242,16 @@ class GenerationWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _png(img) -> bytes:
+    import cv2
+
+    a = np.ascontiguousarray(np.clip(img, 0, 255).astype(np.uint8))
+    ok, buf = cv2.imencode(".png", a if a.ndim == 2 else a[:, :, ::-1], [cv2.IMWRITE_PNG_COMPRESSION, 3])
+    if not ok:
+        raise RecordError(f"cannot encode a {a.shape} panorama as PNG")
+    return buf.tobytes()
 
 
 # ---------------------------------------------------------------------------- reading
@@ -264,13 +312,14 @@ def _scan(f: IO[bytes], result: ScanResult) -> Iterator[tuple[str, object]]:
 
 
 class _Decoder:
-    """Turns the records of a scan into Episodes."""
+    """Turns the records of a scan into Episodes (format 1 and 2 series, and panoramas)."""
 
-    def __init__(self, want: str | None = None, metas_only: bool = False) -> None:
-        self.want, self.metas_only = want, metas_only
+    def __init__(self, want: str | None = None, metas_only: bool = False, images: bool = True) -> None:
+        self.want, self.metas_only, self.images = want, metas_only, images
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         self.metas: dict[str, dict] = {}
+        self.pending: tuple[Episode, int, np.ndarray] | None = None   # the last episode, its start, rel ns
 
     def feed(self, rec) -> Iterator[Episode | EpisodeMeta]:
         if isinstance(rec, Schema):
@@ -282,6 +331,7 @@ class _Decoder:
             if ch is None:
                 return
             if ch.topic == TOPIC_META:
+                yield from self.finish()
                 d = schemas.decode_meta(rec.data)
                 if self.want is None or d["episode_id"] == self.want:
                     if self.metas_only:
@@ -289,10 +339,56 @@ class _Decoder:
                     else:
                         self.metas[d["episode_id"]] = d
             elif ch.topic == TOPIC_SERIES and not self.metas_only and self.metas:
-                s = schemas.decode_series(rec.data)
+                schema = self.schemas.get(ch.schema_id)
+                if schema is not None and schema.name == schemas.COMPACT_SCHEMA_NAME:
+                    s = schemas.decode_compact_series(rec.data)
+                else:
+                    s = schemas.decode_series(rec.data)
                 d = self.metas.pop(s["episode_id"], None)
                 if d is not None:
-                    yield Episode(_meta(d), s["time"], s["poses"], s["eyes"], s["touch"], s["motors"], s["outputs"])
+                    ep = Episode(_meta(d), s["time"], s["poses"], s["eyes"], s["touch"], s["motors"], s["outputs"])
+                    t = ep.time
+                    rel = np.round((t - t[0]) * 1e9).astype(np.int64) if t.size else np.zeros(0, np.int64)
+                    self.pending = (ep, int(d.get("log_start_ns", rec.log_time)), rel)
+            elif ch.topic == TOPIC_PANORAMA and self.images and self.pending is not None:
+                self._image(ch, rec)
+
+    def _image(self, ch: Channel, rec: Message) -> None:
+        ep, start, rel = self.pending
+        schema = self.schemas.get(ch.schema_id)
+        img = _decode_image(schema.name if schema else "", rec.data)
+        if img is None:
+            return
+        i = int(np.searchsorted(rel, rec.log_time - start))
+        exact = i < rel.size and rel[i] == rec.log_time - start
+        ep.images.append((float(ep.time[i]) if exact else float(ep.time[0]) + (rec.log_time - start) / 1e9, img))
+
+    def finish(self) -> Iterator[Episode]:
+        if self.pending is not None:
+            ep, self.pending = self.pending[0], None
+            yield ep
+
+
+def _decode_image(schema_name: str, data: bytes) -> np.ndarray | None:
+    """A panorama as the uint8 array the rig saw: from a PNG CompressedImage or a RawImage."""
+    f = schemas.parse_fields(data)
+    if schema_name == "foxglove.CompressedImage":
+        import cv2
+
+        a = cv2.imdecode(np.frombuffer(f.get(2, b""), np.uint8), cv2.IMREAD_UNCHANGED)
+        if a is None:
+            raise ValueError("undecodable panorama image")
+        return a if a.ndim == 2 else np.ascontiguousarray(a[:, :, ::-1])
+    if schema_name == "foxglove.RawImage":  # format 1: timestamp 1, frame_id 7, width 2, height 3, encoding 4, step 5, data 6
+        w, h, enc, step = int(f.get(2, 0)), int(f.get(3, 0)), f.get(4, b"").decode(), int(f.get(5, 0))
+        ch = 3 if enc in ("rgb8", "bgr8") else 1
+        raw = np.frombuffer(f.get(6, b""), np.uint8)
+        if raw.size < h * step or step < w * ch:
+            raise ValueError("truncated panorama image")
+        a = raw[: h * step].reshape(h, step)[:, : w * ch]
+        a = a.reshape(h, w, ch) if ch == 3 else a.reshape(h, w)
+        return np.ascontiguousarray(a[:, :, ::-1] if enc == "bgr8" else a)
+    return None
 
 
 def _meta(d: dict) -> EpisodeMeta:
@@ -323,6 +419,13 @@ def _iterate(path: Path, recover: bool | None, decoder: _Decoder) -> Iterator:
                     for out in decoder.feed(rec):
                         n += 1
                         yield out
+                if kind == "chunk":  # an episode's messages end with its chunk
+                    for out in decoder.finish():
+                        n += 1
+                        yield out
+            for out in decoder.finish():
+                n += 1
+                yield out
         except ValueError as e:
             raise RecordError(f"{path}: damaged episode message: {e}") from None
         if result.error and not damaged:

@@ -1,8 +1,10 @@
 """The message schemas of an episode file and their fast encoders.
 
 - ``toytown.EpisodeMeta`` (jsonschema / json): who the episode was, its genotype and scene.
-- ``toytown.EpisodeSeries`` (protobuf, a FileDescriptorSet built here): the whole episode's
-  per-step arrays as packed repeated doubles. Packed doubles are on the wire a tag, a length
+- ``toytown.CompactSeries`` (protobuf): the whole episode's per-step arrays in the compact,
+  lossless ``rig.record.codec`` encoding (format 2, written now).
+- ``toytown.EpisodeSeries`` (protobuf, a FileDescriptorSet built here; format 1, still read):
+  the whole episode's per-step arrays as packed repeated doubles. Packed doubles are on the wire a tag, a length
   and the raw little-endian float64 bytes, so ``ndarray.tobytes`` encodes them at memory
   speed and the values come back bit for bit.
 - Foxglove's well-known ``foxglove.PosesInFrame`` and ``foxglove.FrameTransform`` are encoded
@@ -22,7 +24,9 @@ from google.protobuf import descriptor_pb2
 
 META_SCHEMA_NAME = "toytown.EpisodeMeta"
 SERIES_SCHEMA_NAME = "toytown.EpisodeSeries"
-FORMAT = "toytown.episodes/1"
+COMPACT_SCHEMA_NAME = "toytown.CompactSeries"
+FORMAT = "toytown.episodes/2"
+FORMATS_READ = ("toytown.episodes/1", FORMAT)
 
 META_JSON_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -78,6 +82,23 @@ SERIES_DESCRIPTOR: bytes = _series_descriptor()
 """Row-major flattening: eyes is (steps+1) x receptors, touch (steps+1) x 6, outputs steps x 4."""
 
 
+def _compact_descriptor() -> bytes:
+    fds = descriptor_pb2.FileDescriptorSet()
+    f = fds.file.add(name="toytown/CompactSeries.proto", package="toytown", syntax="proto3")
+    m = f.message_type.add(name="CompactSeries")
+    F = descriptor_pb2.FieldDescriptorProto
+    m.field.add(name="episode_id", number=1, type=F.TYPE_STRING, label=F.LABEL_OPTIONAL)
+    m.field.add(name="steps", number=2, type=F.TYPE_UINT32, label=F.LABEL_OPTIONAL)
+    m.field.add(name="receptors", number=3, type=F.TYPE_UINT32, label=F.LABEL_OPTIONAL)
+    m.field.add(name="codec", number=4, type=F.TYPE_STRING, label=F.LABEL_OPTIONAL)
+    m.field.add(name="data", number=5, type=F.TYPE_BYTES, label=F.LABEL_OPTIONAL)
+    return fds.SerializeToString()
+
+
+COMPACT_DESCRIPTOR: bytes = _compact_descriptor()
+"""``data``: one zstd frame of the episode's columns (``rig.record.codec``, named by ``codec``)."""
+
+
 # ---------------------------------------------------------------------------- protobuf wire
 
 
@@ -124,9 +145,8 @@ def _read_varint(buf: memoryview, pos: int) -> tuple[int, int]:
 
 
 def parse_fields(data: bytes) -> dict[int, Any]:
-    """Top-level fields of a protobuf message: varints as int, length-delimited as bytes.
-
-    Only what ``EpisodeSeries`` uses (wire types 0 and 2); anything else is an error.
+    """Top-level fields of a protobuf message: varints and fixed32/64 as int, length-delimited
+    as bytes (a repeated field keeps its last value). Groups (wire types 3, 4) are an error.
     """
     buf = memoryview(data)
     pos, out = 0, {}
@@ -141,6 +161,12 @@ def parse_fields(data: bytes) -> dict[int, Any]:
                 raise ValueError("truncated field")
             out[number] = bytes(buf[pos : pos + n])
             pos += n
+        elif wire in (1, 5):
+            size = 8 if wire == 1 else 4
+            if pos + size > len(buf):
+                raise ValueError("truncated field")
+            out[number] = int.from_bytes(buf[pos : pos + size], "little")
+            pos += size
         else:
             raise ValueError(f"unexpected wire type {wire} for field {number}")
     return out
@@ -165,6 +191,30 @@ def encode_series(ep) -> bytes:
         _doubles(12, ep.outputs),
     ]
     return b"".join(parts)
+
+
+def encode_compact_series(episode_id: str, steps: int, receptors: int, blob: bytes) -> bytes:
+    """One ``toytown.CompactSeries`` message around an encoded blob (``rig.record.codec``)."""
+    from rig.record.codec import CODEC
+
+    return b"".join([_len_field(1, episode_id.encode()), b"\x10" + _varint(int(steps)),
+                     b"\x18" + _varint(int(receptors)), _len_field(4, CODEC.encode()), _len_field(5, blob)])
+
+
+def decode_compact_series(data: bytes) -> dict[str, Any]:
+    """The arrays of a ``CompactSeries`` message, as ``decode_series`` gives them."""
+    from rig.record import codec
+
+    f = parse_fields(data)
+    name = f.get(4, b"").decode(errors="replace")
+    if name != codec.CODEC:
+        raise ValueError(f"unknown series codec {name!r}")
+    out = codec.decode(f.get(5, b""))
+    steps, k = int(f.get(2, 0)), int(f.get(3, 0))
+    if out["motors"].shape[0] != steps or out["eyes"].shape[1] != k:
+        raise ValueError("compact series disagrees with its step and receptor counts")
+    out["episode_id"] = f.get(1, b"").decode()
+    return out
 
 
 def decode_series(data: bytes) -> dict[str, Any]:

@@ -16,6 +16,8 @@ from rig.record.mcap_io import (
     read_run_info, salvage,
 )
 
+from rig.record import codec
+
 from .conftest import make_generation
 
 ARRAYS = ("time", "poses", "eyes", "touch", "motors", "outputs")
@@ -44,7 +46,7 @@ def test_a_generation_file_holds_population_times_trials_episodes_each_with_its_
     back = list(read_episodes(path))
     assert [e.meta.episode_id for e in back] == [e.meta.episode_id for e in generation]
     assert all(e.steps == 40 and e.poses.shape == (41, 3) for e in back)
-    assert read_run_info(path) == {"generation": 3, "format": "toytown.episodes/1", "run_info": {"seed": 7}}
+    assert read_run_info(path) == {"generation": 3, "format": "toytown.episodes/2", "run_info": {"seed": 7}}
 
 
 def test_read_episodes_are_bit_for_bit_the_written_ones(tmp_path, generation):
@@ -63,15 +65,15 @@ def test_read_episodes_are_bit_for_bit_the_written_ones(tmp_path, generation):
 
 
 def test_series_and_poses_decode_with_the_standard_protobuf_decoder(tmp_path, generation):
-    path = _write(tmp_path / "g.mcap", generation[:2], transforms=True)
+    path = _write(tmp_path / "g.mcap", generation[:2], transforms=True, poses=True)
     with open(path, "rb") as f:
         msgs = list(make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
             topics=[TOPIC_SERIES, TOPIC_POSES, TOPIC_TRANSFORM]))
     ep = generation[0]
     series = next(d for _, ch, _, d in msgs if ch.topic == TOPIC_SERIES)
     assert series.episode_id == ep.meta.episode_id and series.steps == 40 and series.receptors == 2
-    assert np.array_equal(np.array(series.x), ep.poses[:, 0])
-    assert np.array_equal(np.array(series.eyes).reshape(41, 2), ep.eyes)
+    assert series.codec == codec.CODEC
+    assert codec.decode(series.data)["poses"].tobytes() == ep.poses.tobytes()
     poses = next(d for _, ch, _, d in msgs if ch.topic == TOPIC_POSES)
     assert poses.frame_id == "world" and len(poses.poses) == 41
     p = poses.poses[7]
@@ -180,18 +182,18 @@ def test_images_are_written_with_foxglove_image_schemas(tmp_path, generation):
 
 
 def test_rerun_converts_the_mcap_file_as_it_is(tmp_path, generation):
-    path = _write(tmp_path / "g.mcap", generation[:2], transforms=True)
+    path = _write(tmp_path / "g.mcap", generation[:2], transforms=True, poses=True)
     rerun = Path(shutil.which("rerun") or Path(__import__("sys").executable).with_name("rerun"))
     rrd = tmp_path / "g.rrd"
     subprocess.run([str(rerun), "mcap", "convert", str(path), "-o", str(rrd)], check=True, capture_output=True)
     subprocess.run([str(rerun), "rrd", "verify", str(rrd)], check=True, capture_output=True)
     printed = subprocess.run([str(rerun), "rrd", "print", str(rrd)], check=True, capture_output=True, text=True).stdout
-    for archetype in ("InstancePoses3D", "TextLog", "Transform3D", "toytown.EpisodeSeries"):
+    for archetype in ("InstancePoses3D", "TextLog", "Transform3D", "toytown.CompactSeries"):
         assert archetype in printed
 
 
-def test_poses_in_frame_can_be_left_out_and_the_episodes_still_read_back(tmp_path, generation):
-    path = _write(tmp_path / "g.mcap", generation[:3], poses=False)
+def test_poses_in_frame_is_left_out_unless_shown_and_the_episodes_still_read_back(tmp_path, generation):
+    path = _write(tmp_path / "g.mcap", generation[:3])
     with open(path, "rb") as f:
         topics = {ch.topic for _, ch, _ in make_reader(f).iter_messages()}
     assert TOPIC_POSES not in topics
