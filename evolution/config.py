@@ -53,6 +53,8 @@ class Experiment:
     record: str = "all"             # all | best | none episodes to MCAP
     link_cost: float = 0.0          # fitness cost per link (off in the paper)
     genetic_receptors: bool = False # receptor count and directions under genetic control (§3.2.1)
+    retain: str = "all"             # all | recent: which recorded episodes stay (rig.record.retention)
+    retain_generations: int = 10    # recent: the last N generations kept whole
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:
@@ -75,6 +77,8 @@ class Experiment:
         need(self.initial_genes >= 1, f"initial_genes must be at least 1, got {self.initial_genes}")
         need(self.record in RECORD_MODES, f"record must be one of {', '.join(RECORD_MODES)}, got {self.record!r}")
         need(self.link_cost >= 0, f"link_cost must be >= 0, got {self.link_cost}")
+        need(self.retain in ("all", "recent"), f"retain must be all or recent, got {self.retain!r}")
+        need(self.retain_generations >= 1, f"retain_generations must be at least 1, got {self.retain_generations}")
 
     def replace(self, **changes: Any) -> "Experiment":
         return dataclasses.replace(self, **changes)

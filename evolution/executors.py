@@ -46,6 +46,7 @@ class Job:
     network: dict[str, Any] = field(default_factory=dict)
     backend_options: dict[str, Any] = field(default_factory=dict)
     task: str = ""                         # a named task (evolution.tasks); "" = the paper's room
+    pack: bool = False                     # ship recorded episodes encoded (rig.record.PackedEpisode)
 
 
 def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
@@ -75,6 +76,10 @@ def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
     finally:
         if own:
             rig.close()
+    if job.pack and res.episodes:  # encoded where evaluated: a tenth of the bytes to ship and write
+        from rig.record import pack_episodes
+
+        return res.scores, pack_episodes(res.episodes)
     return res.scores, res.episodes
 
 

@@ -22,6 +22,7 @@ the next ``step``).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import time
@@ -40,7 +41,8 @@ from evolution.fitness import worst_of_trials
 from evolution.genotype import genotype_from_json, genotype_to_json, random_genotype
 from evolution.rundir import RunDir, RunError, atomic_write
 from rig.interface import RobotParams
-from rig.record import GenerationWriter
+from rig.record import GenerationWriter, unpack
+from rig.record.retention import Retention
 from rig.scene import Scene
 
 log = logging.getLogger(__name__)
@@ -189,16 +191,17 @@ class Evolution:
                 self._writer = None
 
     def _write_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict,
-                          partial=None) -> None:
-        """The writer thread's job: a generation's episodes, then — only if they are all on
-        disk — the checkpoint that follows them (and the partial file is dropped). Failures:
-        RecordError, one line."""
+                          partial=None, show=()) -> None:
+        """The writer thread's job: a generation's episodes (those in ``show`` with their
+        per-step Foxglove messages), then — only if they are all on disk — the checkpoint
+        that follows them (and the partial file is dropped), then the retention policy.
+        Failures: RecordError, one line."""
         with GenerationWriter(path, generation, run_info=run_info) as w:
-            for e in episodes:
-                w.write(e)
+            w.write_many(episodes, show=show)
         self.run.write_checkpoint(checkpoint)
         if partial is not None:
             partial.unlink(missing_ok=True)
+        Retention(self.exp.retain, self.exp.retain_generations).apply(self.run.episodes, generation)
 
     def _evaluate_keeping_chunks(self, executor, job: Job, progress):
         """Evaluate on a rig that runs episode by episode (the gantry), writing each finished
@@ -239,6 +242,8 @@ class Evolution:
         g = self.generation
         seeds = self.rng.integers(0, 2**63 - 1, size=(self.exp.population, self.exp.trials), dtype=np.int64)
         job = self.make_job(seeds)
+        if job.record and getattr(executor, "name", "local") != "local":
+            job = dataclasses.replace(job, pack=True)  # workers encode their episodes
         if job.record and getattr(executor, "streams_chunks", False):
             scores, episodes, partial = self._evaluate_keeping_chunks(executor, job, progress)
         else:
@@ -254,7 +259,7 @@ class Evolution:
             for e in episodes:
                 e.meta.fitness = float(fitness[e.meta.individual])
             worst_trial = int(np.argmin(trial_scores[best_i]))
-            best_episode = next(e for e in episodes if e.meta.individual == best_i and e.meta.trial == worst_trial)
+            best_episode = unpack(next(e for e in episodes if e.meta.individual == best_i and e.meta.trial == worst_trial))
             keep = episodes if self.exp.record == "all" else [e for e in episodes if e.meta.individual == best_i]
             path = self.run.episode_file(g)
         summaries = [genotype_summary(x, self.network) for x in self.population]
@@ -269,7 +274,8 @@ class Evolution:
             summary=summaries[best_i], wall_time=0.0, episodes_file=str(path) if path else None,
             best_episode=best_episode,
         )
-        if self.best is None or report.best > self.best["fitness"]:
+        improved = self.best is None or report.best > self.best["fitness"]
+        if improved:
             self.best = {"fitness": report.best, "generation": g, "individual": best_i,
                          "genotype": genotype_to_json(self.population[best_i])}
             atomic_write(self.run.best, genotype_to_json(self.population[best_i]) + "\n")
@@ -284,8 +290,9 @@ class Evolution:
             f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"], f"{report.wall_time:.3f}",
             s["receptors"]]])
         if path is not None:
-            self._queue(self._write_generation, path, g, {"seed": self.exp.seed, "fitness": self.exp.fitness}, keep,
-                        self._checkpoint_state(), partial)
+            info = {"seed": self.exp.seed, "fitness": self.exp.fitness, "best_individual": best_i, "improved": improved}
+            show = [e.meta.episode_id for e in keep if e.meta.individual == best_i]
+            self._queue(self._write_generation, path, g, info, keep, self._checkpoint_state(), partial, show)
         else:
             self._checkpoint()
         return report
