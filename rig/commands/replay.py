@@ -42,24 +42,12 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
     if not episodes:
         raise RecordError(f"{mcap_file}: holds no complete episode")
 
-    from rig.record.rerun_log import log_episode, log_room, open_recording, replay_blueprint, server_url
+    from rig.record.rerun_log import server_url
 
-    scene = episodes[0].meta.scene
-    if len(episodes) == 1:
-        prefixes = [""]
-    else:
-        prefixes = [f"episodes/{e.meta.episode_id}/" for e in episodes]
-    blueprint = replay_blueprint(prefixes=prefixes, scene=scene)
-    rec = open_recording("toytown", spawn=save is None and not serve, save=save, serve=serve,
-                         port=port, blueprint=blueprint)
-    rec.send_recording_name(mcap_file.stem)
-    log_room(scene, recording=rec)
-    for ep, prefix in zip(episodes, prefixes):
-        log_episode(ep, recording=rec, prefix=prefix, room=False)
-    rec.flush()
-    if save is not None:
-        rec.disconnect()  # closes the .rrd with its footer
-    what = episodes[0].meta.episode_id if len(episodes) == 1 else f"{len(episodes)} episodes"
+    if len(episodes) > 1:  # one Rerun recording per episode, the fittest first: one at a time, selectable
+        episodes.sort(key=lambda e: -e.meta.fitness if e.meta.fitness == e.meta.fitness else float("inf"))
+    recs = _replay(episodes, mcap_file, save, serve, port)
+    what = episodes[0].meta.episode_id if len(episodes) == 1 else f"{len(episodes)} episodes, each its own recording"
     if save is not None:
         click.echo(f"replayed {what} from {mcap_file} into {save}")
     elif serve:
@@ -75,6 +63,55 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
         except KeyboardInterrupt:
             click.echo("stopped serving")
         finally:
-            rec.disconnect()
+            for rec in recs:
+                rec.disconnect()
     else:
         click.echo(f"replayed {what} from {mcap_file} in the Rerun viewer")
+
+
+def _replay(episodes, mcap_file: Path, save: Path | None, serve: bool, port: int) -> list:
+    """Log each episode as its own recording (named by its id) to the viewer, the server or
+    ``save`` (one .rrd holding them all, merged by ``rerun rrd merge``); the open streams."""
+    import subprocess
+    import tempfile
+
+    from rig.record.episode import RecordError
+    from rig.record.rerun_log import _rerun_executable, log_episode, open_recording, replay_blueprint, server_url
+
+    single = len(episodes) == 1
+    tmp = tempfile.TemporaryDirectory(prefix="toytown-replay-") if save is not None and not single else None
+    recs, parts = [], []
+    try:
+        for i, ep in enumerate(episodes):
+            bp = replay_blueprint(scene=ep.meta.scene, panorama=bool(ep.images))
+            rid = f"{mcap_file.stem}/{ep.meta.episode_id}"
+            if save is not None:
+                out = save if single else Path(tmp.name) / f"{i:04d}.rrd"
+                rec = open_recording("toytown", save=out, blueprint=bp, recording_id=rid)
+                parts.append(out)
+            elif serve:
+                rec = open_recording("toytown", serve=i == 0, connect=server_url(port=port) if i else None,
+                                     port=port, blueprint=bp, recording_id=rid)
+            else:
+                rec = open_recording("toytown", spawn=True, port=port, blueprint=bp, recording_id=rid)
+            rec.send_recording_name(mcap_file.stem if single else f"{ep.meta.episode_id} (fitness {ep.meta.fitness:.4g})")
+            log_episode(ep, recording=rec)
+            rec.flush()
+            if save is not None:
+                rec.disconnect()  # closes the .rrd with its footer
+            else:
+                recs.append(rec)
+        if tmp is not None:
+            try:
+                save.parent.mkdir(parents=True, exist_ok=True)
+            except OSError as e:
+                raise RecordError(f"{save}: cannot write: {e.strerror or e}") from None
+            res = subprocess.run([_rerun_executable(), "rrd", "merge", *map(str, parts), "-o", str(save)],
+                                 capture_output=True, text=True)
+            if res.returncode != 0:
+                err = (res.stderr.strip().splitlines() or ["failed"])[-1]
+                raise RecordError(f"{save}: cannot merge the episodes' recordings: {err}")
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    return recs

@@ -40,6 +40,7 @@ process) is written as it is.
 
 from __future__ import annotations
 
+import copy
 import json
 import logging
 import math
@@ -106,6 +107,7 @@ class GenerationWriter:
         self._channel(TOPIC_SERIES, schemas.COMPACT_SCHEMA_NAME, "protobuf", schemas.COMPACT_DESCRIPTOR, "protobuf")
         self._fox_channel(TOPIC_LOG, "Log")
         self._scene_key: tuple | None = None
+        self._shared: dict[str, tuple[str, object]] = {}   # key -> (episode id holding it, a copy of it)
 
     # ----------------------------------------------------------------- channels
 
@@ -170,7 +172,7 @@ class GenerationWriter:
             self._scene_key = key
             self._add(self._fox_channel(TOPIC_SCENE, "SceneUpdate"), start,
                       scene_update(m.scene, m.robot_radius, start))
-        self._add(self._channels[TOPIC_META], start, schemas.encode_meta(episode, start))
+        self._add(self._channels[TOPIC_META], start, schemas.encode_meta(episode, start, self._refs(m)))
         self._add(self._channels[TOPIC_SERIES], start,
                   schemas.encode_compact_series(m.episode_id, episode.steps, episode.receptors, blob))
         text = (f"generation {m.generation} individual {m.individual} trial {m.trial} ({m.episode_id}): "
@@ -193,6 +195,18 @@ class GenerationWriter:
                     self._add(ch, int(ts), data)
         self._w.flush()
         self.episodes_written += 1
+
+    def _refs(self, m: EpisodeMeta) -> dict[str, str]:
+        """The shared meta fields an earlier episode of this file already holds."""
+        refs = {}
+        for key in schemas.SHARED_KEYS:
+            value = getattr(m, key)
+            held = self._shared.get(key)
+            if held is not None and held[1] == value:
+                refs[key] = held[0]
+            else:  # a private copy, so that a caller changing the value later is seen
+                self._shared[key] = (m.episode_id, copy.deepcopy(value))
+        return refs
 
     def _log_bytes(self, text: str, t_ns: int, level: str) -> bytes:
         fm_log, ts, lv = _foxglove("Log"), _foxglove("Timestamp"), _foxglove("LogLevel")
@@ -319,6 +333,7 @@ class _Decoder:
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         self.metas: dict[str, dict] = {}
+        self.shared: dict[str, tuple[str, object]] = {}
         self.pending: tuple[Episode, int, np.ndarray] | None = None   # the last episode, its start, rel ns
 
     def feed(self, rec) -> Iterator[Episode | EpisodeMeta]:
@@ -332,7 +347,7 @@ class _Decoder:
                 return
             if ch.topic == TOPIC_META:
                 yield from self.finish()
-                d = schemas.decode_meta(rec.data)
+                d = self._resolve(schemas.decode_meta(rec.data))
                 if self.want is None or d["episode_id"] == self.want:
                     if self.metas_only:
                         yield _meta(d)
@@ -352,6 +367,19 @@ class _Decoder:
                     self.pending = (ep, int(d.get("log_start_ns", rec.log_time)), rel)
             elif ch.topic == TOPIC_PANORAMA and self.images and self.pending is not None:
                 self._image(ch, rec)
+
+    def _resolve(self, d: dict) -> dict:
+        """Fill in the fields this meta shares with an earlier episode (format 2)."""
+        for key in schemas.SHARED_KEYS:
+            ref = d.pop(key + "_ref", None)
+            if ref is None:
+                self.shared[key] = (d["episode_id"], d.get(key))
+                continue
+            held = self.shared.get(key)
+            if held is None or held[0] != ref:
+                raise ValueError(f"episode {d['episode_id']}: its {key} refers to episode {ref}, not read before it")
+            d[key] = held[1]
+        return d
 
     def _image(self, ch: Channel, rec: Message) -> None:
         ep, start, rel = self.pending

@@ -10,6 +10,7 @@ Entities (under ``prefix``; timelines ``step`` (sequence) and ``time`` (sim seco
   (the paper's Figures 5-8 and 10)
 - ``{prefix}signals/{eyes,motors,touch,outputs}/*`` Scalars with SeriesLines names
 - ``{prefix}fitness`` TextDocument (markdown)
+- ``{prefix}camera/panorama`` Image: the gantry's unwarped panorama at every observation
 
 Rerun's 2-D views put +y down; the room is drawn with y negated so that it looks as it does
 from above with the world's y up (headings likewise mirrored).
@@ -165,17 +166,36 @@ def log_episode(episode: Episode, *, recording=None, prefix: str = "", room: boo
     if not np.isnan(ep.outputs).all():
         for j in range(4):
             series(f"{p}signals/outputs/S{j + 1}", ep.outputs[:, j], f"S{j + 1}", EYE_COLORS[j], slice(0, t))
+    log_panoramas(ep, recording=recording, prefix=p, step_offset=step_offset, time_offset=time_offset)
 
 
-def replay_blueprint(prefix: str = "", *, prefixes: Sequence[str] | None = None, scene: dict | None = None) -> rrb.Blueprint:
-    """2-D room view beside time series of receptors, motors, touch, and the fitness text.
+def log_panoramas(ep: Episode, *, recording=None, prefix: str = "", step_offset: int = 0,
+                  time_offset: float = 0.0) -> int:
+    """The gantry's panoramas (what the camera saw at each observation) as Images; how many."""
+    if not ep.images:
+        return 0
+    t = np.asarray(ep.time, dtype=float)
+    t0 = float(t[0]) if t.size else 0.0
+    for t_img, img in ep.images:
+        i = int(np.clip(np.searchsorted(t, t_img), 0, max(0, t.size - 1)))
+        rr.set_time("step", sequence=i + step_offset, recording=recording)
+        rr.set_time("time", duration=float(t_img) - t0 + time_offset, recording=recording)
+        rr.log(f"{prefix}camera/panorama", rr.Image(np.ascontiguousarray(img)), recording=recording)
+    rr.reset_time(recording=recording)
+    return len(ep.images)
+
+
+def replay_blueprint(prefix: str = "", *, prefixes: Sequence[str] | None = None, scene: dict | None = None,
+                     panorama: bool = False) -> rrb.Blueprint:
+    """2-D room view beside time series of receptors, motors, touch, and the fitness text;
+    ``panorama``: the gantry's camera panorama under the room.
 
     ``prefixes``: several episodes in one room (their signals overlaid)."""
     ps = list(prefixes) if prefixes else [prefix]
-    return rrb.Blueprint(_layout(ps, scene), rrb.TimePanel(timeline="time"))
+    return rrb.Blueprint(_layout(ps, scene, panorama), rrb.TimePanel(timeline="time"))
 
 
-def _layout(ps: list[str], scene: dict | None) -> rrb.Horizontal:
+def _layout(ps: list[str], scene: dict | None, panorama: bool = False) -> rrb.Horizontal:
     half = extent(scene_of(scene)) * 1.08
 
     def contents(sub: str) -> list[str]:
@@ -192,6 +212,9 @@ def _layout(ps: list[str], scene: dict | None) -> rrb.Horizontal:
         rrb.TextDocumentView(name="fitness", origin="/", contents=[f"/{q}fitness" for q in ps[:1]]),
         row_shares=[2, 2, 1.5, 1.5],
     )
+    if panorama:
+        room = rrb.Vertical(room, rrb.Spatial2DView(name="panorama (gantry camera)", origin=f"/{ps[0]}camera"),
+                            row_shares=[3, 1])
     return rrb.Horizontal(room, plots, column_shares=[3, 2])
 
 

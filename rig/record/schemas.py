@@ -54,6 +54,9 @@ META_JSON_SCHEMA: dict[str, Any] = {
         "steps": {"type": "integer"},
         "receptors": {"type": "integer"},
         "log_start_ns": {"type": "integer", "description": "log time of the episode's t = 0"},
+        "genotype_ref": {"type": "string", "description": "genotype is null: it is that earlier episode's"},
+        "network_ref": {"type": "string", "description": "network is null: it is that earlier episode's"},
+        "scene_ref": {"type": "string", "description": "scene is null: it is that earlier episode's"},
     },
     "required": ["episode_id", "generation", "individual", "trial", "steps", "receptors"],
 }
@@ -277,7 +280,14 @@ _scene_json, _network_json, _genotype_json = _LastJSON(), _LastJSON(), _LastJSON
 _PLACEHOLDER_SCENE, _PLACEHOLDER_NETWORK, _PLACEHOLDER_GENOTYPE = '"__scene__"', '"__network__"', '"__genotype__"'
 
 
-def encode_meta(ep, log_start_ns: int) -> bytes:
+SHARED_KEYS = ("genotype", "network", "scene")
+"""Meta fields an episode may share with an earlier one of its file: written once, then as
+``"<key>_ref": "<episode id that holds it>"`` (format 2; the trials of an individual share
+its genotype and network, a generation its scene)."""
+
+
+def encode_meta(ep, log_start_ns: int, refs: dict[str, str] | None = None) -> bytes:
+    """The meta's JSON; a key in ``refs`` is written as a reference to that episode's value."""
     m = ep.meta
     d = {
         "format": FORMAT, "episode_id": m.episode_id, "generation": int(m.generation),
@@ -286,8 +296,11 @@ def encode_meta(ep, log_start_ns: int) -> bytes:
         "directions": [float(x) for x in m.directions], "network": "__network__", "scene": "__scene__",
         "task": m.task, "robot_radius": float(m.robot_radius), "fitness": _jnum(m.fitness),
         "trial_score": _jnum(m.trial_score), "steps": int(ep.motors.shape[0]),
-        "receptors": int(ep.eyes.shape[1]), "log_start_ns": int(log_start_ns),
+        "receptors": int(ep.receptors), "log_start_ns": int(log_start_ns),
     }
+    for key, ref in (refs or {}).items():
+        d[key] = None
+        d[key + "_ref"] = ref
     text = json.dumps(d, separators=(",", ":"), allow_nan=False)
     text = text.replace(_PLACEHOLDER_GENOTYPE, _genotype_json(m.genotype), 1)
     text = text.replace(_PLACEHOLDER_NETWORK, _network_json(m.network), 1)
