@@ -41,12 +41,12 @@ META_JSON_SCHEMA: dict[str, Any] = {
         "individual": {"type": "integer"},
         "trial": {"type": "integer"},
         "seed": {"type": "integer"},
-        "genotype": {"type": "string", "description": "the genotype's JSON text"},
+        "genotype": {"type": ["string", "null"], "description": "the genotype's JSON text"},
         "acceptance": {"type": ["number", "null", "string"], "description": "alpha, radians"},
         "directions": {"type": "array", "items": {"type": "number"},
                        "description": "receptor directions relative to heading, radians"},
         "network": {"type": ["object", "null"]},
-        "scene": {"type": "object"},
+        "scene": {"type": ["object", "null"]},
         "task": {"type": "string"},
         "robot_radius": {"type": "number"},
         "fitness": {"type": ["number", "null", "string"]},
@@ -295,7 +295,7 @@ def encode_meta(ep, log_start_ns: int, refs: dict[str, str] | None = None) -> by
         "genotype": "__genotype__", "acceptance": _jnum(m.acceptance),
         "directions": [float(x) for x in m.directions], "network": "__network__", "scene": "__scene__",
         "task": m.task, "robot_radius": float(m.robot_radius), "fitness": _jnum(m.fitness),
-        "trial_score": _jnum(m.trial_score), "steps": int(ep.motors.shape[0]),
+        "trial_score": _jnum(m.trial_score), "steps": int(ep.steps),
         "receptors": int(ep.receptors), "log_start_ns": int(log_start_ns),
     }
     for key, ref in (refs or {}).items():
