@@ -184,3 +184,74 @@ def with_controller(n: int, T: int, R: int, path: Path) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# ------------------------------------------------------------------ the figures of ``rig bench``
+
+BEFORE = {
+    # measured on commit 86e09b1 (format 1: float64 EpisodeSeries + a PosesInFrame per episode, LZ4 chunks)
+    # on this 2-core VM: `rig evolve --out R` (the default run) and `python benchmarks/bench_suite.py --only generation`
+    "bytes_per_robot_step": 79.2,     # 190,162,619 B / (50 x 160 x 300) robot-steps
+    "default_run_mb": 190.2,
+    "recording_cost": 27.5,           # % (the issue: 26 %, and 10.8-14.8 % in other runs)
+}
+
+
+def alternate_generation_times(steps: int, repeats: int, block: int = 3) -> tuple[list[float], list[float]]:
+    """Seconds per generation of ``Evolution.step`` recording every episode and recording
+    none: blocks of ``block`` generations each, the two taking turns (after a warm-up block
+    each) so both see the same load; a block's time ends when its last episode is on disk,
+    so the writer thread's work is all counted in the recording block, none in the other."""
+    import bench_generation as bg
+    from evolution.executors import LocalExecutor
+
+    on, off = [], []
+    with tempfile.TemporaryDirectory() as d:
+        evs = [bg.evolution(Path(d) / "on", steps, "all"), bg.evolution(Path(d) / "off", steps, "none")]
+        ex = LocalExecutor()
+        try:
+            for rep in range(repeats + 1):
+                for ev, out in zip(evs, (on, off)):
+                    t0 = time.perf_counter()
+                    for _ in range(block):
+                        ev.population = bg.typical_population(0)
+                        ev.step(ex)
+                    ev.flush()
+                    if rep:
+                        out.append((time.perf_counter() - t0) / block)
+        finally:
+            for ev in evs:
+                ev.close()
+    return on, off
+
+
+def generation_bytes(steps: int = 300) -> tuple[int, int]:
+    """Bytes of one default generation's file (typical evolved networks) and its robot-steps."""
+    import bench_generation as bg
+    from evolution.executors import LocalExecutor
+
+    with tempfile.TemporaryDirectory() as d:
+        ev = bg.evolution(Path(d) / "run", steps, "all")
+        ev.step(LocalExecutor())
+        ev.close()
+        size = ev.run.episode_file(0).stat().st_size
+    return size, bg.ROBOTS * steps
+
+
+def default_run_bytes() -> tuple[int, int, float]:
+    """The real default run (``rig evolve``: 50 generations, every episode): bytes of
+    ``episodes/``, robot-steps, seconds."""
+    from evolution.config import Experiment
+    from evolution.executors import LocalExecutor
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+
+    exp = Experiment()
+    with tempfile.TemporaryDirectory() as d:
+        ev = Evolution(exp, RunDir(Path(d) / "run"), cylinder())
+        ev.start()
+        t0 = time.perf_counter()
+        ev.run_all(LocalExecutor())
+        wall = time.perf_counter() - t0
+        size = sum(f.stat().st_size for f in ev.run.episodes.glob("gen-*.mcap"))
+    return size, exp.generations * exp.population * exp.trials * exp.steps, wall

@@ -194,9 +194,37 @@ def gantry_figures(f: Figures, s: Settings) -> None:
           "ms/step", "GantryRig.step over mockgrbl:// in simulated time, two eyes (host time per step)")
 
 
+def record_figures(f: Figures, s: Settings) -> None:
+    """Recording (issue 18): bytes per robot-step, the default run's size, and the cost of
+    recording a default generation (on and off timed in alternation), each beside the figure
+    of the format-1 recorder before it (``bench_record.BEFORE``, measured on commit 86e09b1)."""
+    import bench_record as brec
+
+    before = brec.BEFORE
+    size, robot_steps = brec.generation_bytes(s.steps)
+    f.add("record.bytes_per_robot_step", [size / robot_steps], "B",
+          f"episodes/gen-0000.mcap of one default generation ({size} B) / its robot-steps",
+          before=before["bytes_per_robot_step"])
+    on, off = brec.alternate_generation_times(s.steps, s.repeats)
+    a = f.add("record.generation_on", on, "s", "Evolution.step per generation, every episode recorded: blocks of 3 "
+              "generations to the last episode on disk, in alternation with off")
+    b = f.add("record.generation_off", off, "s", "Evolution.step per generation, record = none, in alternation with on")
+    f.add("record.recording_cost", [100.0 * (a / b - 1.0)], "%", "record.generation_on / record.generation_off - 1",
+          before=before["recording_cost"],
+          paired=[round(100.0 * (x / y - 1.0), 1) for x, y in zip(on, off)])
+    if s.quick:
+        f.skip("record.default_run_mb", "the default run (50 generations) is not run with --quick")
+        return
+    total, steps, wall = brec.default_run_bytes()
+    f.add("record.default_run_mb", [total / 1e6], "MB",
+          f"episodes/ of the default run (rig evolve: 50 generations, every episode; {wall:.1f} s)",
+          before=before["default_run_mb"], bytes_per_robot_step=total / steps)
+
+
 GROUPS: dict[str, Callable[[Figures, Settings], None]] = {
     "sim": sim_figures, "reference": reference_figures, "generation": generation_figures,
     "executor": executor_figures, "vision": vision_figures, "gantry": gantry_figures,
+    "record": record_figures,
 }
 """Figure groups in the order they run (``reference`` divides by ``sim``'s loop rate)."""
 
@@ -206,6 +234,9 @@ TARGETS = (
     ("peer.speedup", ">=", 70, "x neat-python's network alone", False),
     ("reference.speedup", ">=", 60, "x the scalar reference", False),
     ("executor.speedup_2", ">=", 1.7, "process executor, 2 cores over 1, on a default generation", True),
+    ("record.bytes_per_robot_step", "<=", 8.0, "bytes per robot-step recorded (issue 18: <= 8)", True),
+    ("record.default_run_mb", "<=", 20.0, "MB the default run writes with every episode (issue 18: <= 20)", True),
+    ("record.recording_cost", "<=", 5.0, "% a default generation costs more recorded (issue 18: <= 5)", True),
 )
 """(figure, op, value, what, judged only on the default 300-step generation)."""
 
@@ -218,7 +249,7 @@ def targets(figures: dict, settings: Settings) -> list[dict]:
         if name in figures:
             v = figures[name]["value"]
             out.append({"figure": name, "target": f"{op} {want}", "what": what, "value": v,
-                        "met": bool(v >= want if op == ">=" else v < want)})
+                        "met": bool(v >= want if op == ">=" else v <= want if op == "<=" else v < want)})
     return out
 
 

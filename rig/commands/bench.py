@@ -42,6 +42,8 @@ def _show(name: str, fig: dict) -> None:
     spread = ""
     if len(fig.get("runs", ())) > 1:
         spread = f"  runs {_fmt(min(fig['runs']))} .. {_fmt(max(fig['runs']))}"
+    if "before" in fig:
+        spread += f"  (before: {_fmt(fig['before'])})"
     click.echo(f"  {name:34} {_fmt(fig['value']):>10} {fig['unit']:<14}{spread}")
 
 

@@ -13,8 +13,10 @@ Every float64 the rig produced comes back bit for bit, but each column is stored
   wrapping; zigzagged so a small change either way has zero high bytes), byte-shuffled so
   that zstd sees each byte plane in a run — a pose changes smoothly, so its high bytes repeat.
 
-The blob is one zstd frame (level 3) of: a header, then each column's block. Decoding uses
-only integer arithmetic and one IEEE division per level, so it gives the same bits anywhere.
+The blob is a header, then each column's block, laid out for a general-purpose compressor:
+the file's zstd chunk compression (MCAP's own) does the rest, once (a blob may also be a zstd
+frame of the same, which ``decode`` reads too). Decoding uses only integer arithmetic and one
+IEEE division per level, so it gives the same bits anywhere.
 A robot's pose noise is real entropy (wheel noise ~1e-3 m against a float64 ulp ~1e-16 m:
 about 43 bits per coordinate per moving step), so poses set the floor of the size.
 """
@@ -27,7 +29,7 @@ import numpy as np
 import zstandard
 
 CODEC = "toytown.compact/1"
-LEVEL = 3
+_ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 _MAGIC = b"TTC1"
 _DELTA, _LEVELS, _BITS, _DERIVED, _RAW = 1, 2, 3, 4, 5
 _EXC = 255                       # the code of an exception (its float64 is stored after the codes)
@@ -39,7 +41,6 @@ _MOTOR_LEVELS = ((2, 2), (31, 31))
 _ANY_LEVELS = ((1, 0),)
 _BIT_WEIGHTS = (1 << np.arange(6)).astype(np.uint8)
 
-_cctx = zstandard.ZstdCompressor(level=LEVEL)
 
 
 class CodecError(ValueError):
@@ -139,7 +140,7 @@ def _per_episode(blocks: list[bytes], N: int, per: int) -> list[list[bytes]]:
 
 
 def encode(ep) -> bytes:
-    """One episode's arrays (time, poses, eyes, touch, motors, outputs) as one zstd frame."""
+    """One episode's arrays (time, poses, eyes, touch, motors, outputs) as one compact blob."""
     return encode_many([ep])[0]
 
 
@@ -187,16 +188,18 @@ def _encode_group(eps, steps: int, k: int) -> list[bytes]:
             parts.append(bytes([_DERIVED]))
         else:
             parts += [bytes([_RAW]), *_levels(motors[i].T, _MOTOR_LEVELS)]
-        blobs.append(_cctx.compress(b"".join(parts)))
+        blobs.append(b"".join(parts))
     return blobs
 
 
 def decode(blob: bytes) -> dict[str, np.ndarray]:
     """The arrays of an encoded episode: time, poses, eyes, touch, motors, outputs (float64)."""
-    try:
-        raw = zstandard.ZstdDecompressor().decompress(blob)
-    except zstandard.ZstdError as e:
-        raise CodecError(f"damaged compact series: {e}") from None
+    raw = bytes(blob)
+    if raw[:4] == _ZSTD_MAGIC:
+        try:
+            raw = zstandard.ZstdDecompressor().decompress(raw, max_output_size=1 << 30)
+        except zstandard.ZstdError as e:
+            raise CodecError(f"damaged compact series: {e}") from None
     buf = memoryview(raw)
     if bytes(buf[:4]) != _MAGIC:
         raise CodecError("not a toytown.compact/1 series")

@@ -31,16 +31,15 @@ Log time: each episode's messages sit at its own slot, ``log_start_ns`` (stored 
 the first episode starts at 0 and each next one at the previous one's end plus one second,
 rounded up to a whole second, so episodes never overlap in Foxglove's or Rerun's timeline.
 
-Chunks are zstd-compressed (format 1 files: LZ4) and each ``write`` ends by flushing its
-chunk, so a crash loses at most the episode under way; ``read_episodes`` and ``salvage``
-read a cut file up to its last whole chunk. ``write_many`` encodes a batch of episodes in a
+Chunks are zstd-compressed (format 1 files: LZ4); each ``write`` ends by flushing its chunk,
+so a crash loses at most the episode under way (``write_many``: the chunk of 16 under way);
+``read_episodes`` and ``salvage`` read a cut file up to its last whole chunk. ``write_many`` encodes a batch of episodes in a
 few numpy calls; a ``PackedEpisode`` (encoded where it was evaluated, e.g. in a worker
 process) is written as it is.
 """
 
 from __future__ import annotations
 
-import copy
 import json
 import logging
 import math
@@ -107,7 +106,7 @@ class GenerationWriter:
         self._channel(TOPIC_SERIES, schemas.COMPACT_SCHEMA_NAME, "protobuf", schemas.COMPACT_DESCRIPTOR, "protobuf")
         self._fox_channel(TOPIC_LOG, "Log")
         self._scene_key: tuple | None = None
-        self._shared: dict[str, tuple[str, object]] = {}   # key -> (episode id holding it, a copy of it)
+        self._shared: dict[str, tuple[str, object]] = {}   # key -> (episode id holding it, the value)
 
     # ----------------------------------------------------------------- channels
 
@@ -144,20 +143,25 @@ class GenerationWriter:
             episode.check(str(self.path))
         self._write(episode, packed.blob if packed else codec.encode(episode), show, transforms, poses)
 
-    def write_many(self, episodes, *, show=()) -> None:
-        """Write episodes in order (each flushed as it is written); those whose id is in
-        ``show`` with their per-step Foxglove messages. Unpacked ones are encoded together."""
+    def write_many(self, episodes, *, show=(), chunk: int = 16) -> None:
+        """Write episodes in order, ``chunk`` to a flushed chunk (fewer, better-compressed
+        chunks than one an episode: a crash loses at most the chunk under way, and the loop
+        rewrites a cut generation whole on resume); those whose id is in ``show`` with their
+        per-step Foxglove messages. Unpacked ones are encoded together."""
         self._check_open()
         raw = [e for e in episodes if not isinstance(e, PackedEpisode)]
         for e in raw:
             e.check(str(self.path))
         blobs = iter(codec.encode_many(raw))
         show = set(show)
-        for e in episodes:
+        episodes = list(episodes)
+        for i, e in enumerate(episodes):
             blob = e.blob if isinstance(e, PackedEpisode) else next(blobs)
-            self._write(e, blob, e.meta.episode_id in show, None, None)
+            self._write(e, blob, e.meta.episode_id in show, None, None,
+                        flush=(i + 1) % max(1, chunk) == 0 or i + 1 == len(episodes))
 
-    def _write(self, episode, blob: bytes, show: bool, transforms: bool | None, poses: bool | None) -> None:
+    def _write(self, episode, blob: bytes, show: bool, transforms: bool | None, poses: bool | None,
+               flush: bool = True) -> None:
         m = episode.meta
         times = episode.time
         t0 = float(times[0]) if len(times) else 0.0
@@ -193,7 +197,8 @@ class GenerationWriter:
                 stamps = start + rel_ns
                 for ts, data in zip(stamps, schemas.encode_frame_transforms(xyh, stamps)):
                     self._add(ch, int(ts), data)
-        self._w.flush()
+        if flush:
+            self._w.flush()
         self.episodes_written += 1
 
     def _refs(self, m: EpisodeMeta) -> dict[str, str]:
@@ -204,8 +209,8 @@ class GenerationWriter:
             held = self._shared.get(key)
             if held is not None and held[1] == value:
                 refs[key] = held[0]
-            else:  # a private copy, so that a caller changing the value later is seen
-                self._shared[key] = (m.episode_id, copy.deepcopy(value))
+            else:  # the value itself: a meta is not changed once written (the loop sets fitness before)
+                self._shared[key] = (m.episode_id, value)
         return refs
 
     def _log_bytes(self, text: str, t_ns: int, level: str) -> bytes:
