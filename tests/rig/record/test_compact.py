@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import zstandard
 
 from rig.record import codec, pack_episodes
 from rig.record.episode import Episode
@@ -96,11 +97,13 @@ def test_quantised_signals_cost_about_a_byte_and_derived_motors_nothing():
     outputs = np.round(ep.outputs)              # outputs all 0 or 1, as a saturated network's
     motors = np.stack([outputs[:, 0] - outputs[:, 1], outputs[:, 2] - outputs[:, 3]], axis=1)
     still = Episode(ep.meta, ep.time, np.zeros_like(ep.poses), ep.eyes, ep.touch, motors, outputs)
-    size = len(codec.encode(still))             # a robot that never moves
-    assert size < 3 * 301                        # 2 receptor codes, a touch byte, 4 output codes a step, zstd'd
+    blob = codec.encode(still)                  # a robot that never moves
+    assert len(blob) < 8 * 301 + 12 * 8 * 301    # 7 one-byte codes a step; time and poses 8 bytes a value
+    size = len(zstandard.compress(blob))         # as the file's zstd chunks store it
+    assert size < 3 * 301
     moved = Episode(ep.meta, ep.time, np.zeros_like(ep.poses), ep.eyes, ep.touch, motors + 0.0, outputs)
     moved.motors[5, 0] = 0.25                    # no longer S1 - S2: stored, and so it costs bytes
-    assert len(codec.encode(moved)) > size
+    assert len(codec.encode(moved)) > len(blob)
     assert codec.decode(codec.encode(moved))["motors"].tobytes() == moved.motors.tobytes()
 
 
@@ -109,7 +112,9 @@ def test_a_damaged_blob_is_one_clear_error():
     with pytest.raises(codec.CodecError):
         codec.decode(bytes(blob[: len(blob) // 2]))
     with pytest.raises(codec.CodecError):
-        codec.decode(b"not zstd at all")
+        codec.decode(b"not a compact series at all")
+    with pytest.raises(codec.CodecError):
+        codec.decode(zstandard.compress(bytes(blob))[:-3])
 
 
 def test_old_format_files_still_read_bit_for_bit():
