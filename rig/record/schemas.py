@@ -302,9 +302,14 @@ def encode_meta(ep, log_start_ns: int, refs: dict[str, str] | None = None) -> by
         d[key] = None
         d[key + "_ref"] = ref
     text = json.dumps(d, separators=(",", ":"), allow_nan=False)
-    text = text.replace(_PLACEHOLDER_GENOTYPE, _genotype_json(m.genotype), 1)
-    text = text.replace(_PLACEHOLDER_NETWORK, _network_json(m.network), 1)
-    return text.replace(_PLACEHOLDER_SCENE, _scene_json(m.scene), 1).encode()
+    refs = refs or {}
+    if "genotype" not in refs:
+        text = text.replace(_PLACEHOLDER_GENOTYPE, _genotype_json(m.genotype), 1)
+    if "network" not in refs:
+        text = text.replace(_PLACEHOLDER_NETWORK, _network_json(m.network), 1)
+    if "scene" not in refs:
+        text = text.replace(_PLACEHOLDER_SCENE, _scene_json(m.scene), 1)
+    return text.encode()
 
 
 def decode_meta(data: bytes) -> dict[str, Any]:
