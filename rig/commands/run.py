@@ -63,5 +63,5 @@ def command(genotype, backend, fitness, trials, steps, seed, scene, record_path,
         with GenerationWriter(record_path, 0) as w:
             for e in res.episodes:
                 e.meta.fitness = float(worst_of_trials(res.scores[None, :])[0])
-                w.write(e)
+                w.write(e, show=True)  # a few episodes: each with its per-step Foxglove messages
         click.echo(f"  recorded to {record_path}")

@@ -169,7 +169,7 @@ class GenerationWriter:
         start = self._cursor
         end = start + (int(rel_ns[-1]) if rel_ns.size else 0)
         self._cursor = int(math.ceil((end + GAP_NS) / 1e9)) * 1_000_000_000
-        key = (json.dumps(m.scene, sort_keys=True, default=str), float(m.robot_radius))
+        key = (m.scene, float(m.robot_radius))
         if key != self._scene_key:  # the room (again only if it changed): Foxglove's 3D panel
             from rig.record.foxglove_scene import scene_update
 

@@ -72,9 +72,9 @@ def thin(path: Path, *, reason: str) -> bool:
     tmp = path.with_name(path.name + ".thin.tmp")
     new_info = dict(run_info, thinned=f"kept individual {best}'s {len(kept)} of {len(episodes)} episodes ({reason})")
     try:
+        shown = min(kept, key=lambda e: e.meta.trial_score).meta.episode_id if kept else None  # its worst trial
         with GenerationWriter(tmp, info["generation"], run_info=new_info) as w:
-            for e in kept:
-                w.write(e, show=True)
+            w.write_many(kept, show=[shown])
         os.replace(tmp, path)
     except OSError as e:
         tmp.unlink(missing_ok=True)
