@@ -194,14 +194,20 @@ BEFORE = {
     "bytes_per_robot_step": 79.2,     # 190,162,619 B / (50 x 160 x 300) robot-steps
     "default_run_mb": 190.2,
     "recording_cost": 27.5,           # % (the issue: 26 %, and 10.8-14.8 % in other runs)
+    # % CPU, blocks of 3 generations on / off as in alternate_generation_times, 4 runs under load
+    # (19.4, 33.3, 19.4, 19.9; median): the format-1 recorder's work, about 55 ms a generation
+    "recording_cpu_cost": 19.6,
 }
 
 
-def alternate_generation_times(steps: int, repeats: int, block: int = 3) -> tuple[list[float], list[float]]:
+def alternate_generation_times(steps: int, repeats: int, block: int = 3,
+                               cpu: dict | None = None) -> tuple[list[float], list[float]]:
     """Seconds per generation of ``Evolution.step`` recording every episode and recording
     none: blocks of ``block`` generations each, the two taking turns (after a warm-up block
     each) so both see the same load; a block's time ends when its last episode is on disk,
-    so the writer thread's work is all counted in the recording block, none in the other."""
+    so the writer thread's work is all counted in the recording block, none in the other.
+    ``cpu``, if given, gets this process's CPU seconds per generation ("on", "off"): the
+    recording's cost in work, which other processes' load does not change."""
     import bench_generation as bg
     from evolution.executors import LocalExecutor
 
@@ -211,14 +217,16 @@ def alternate_generation_times(steps: int, repeats: int, block: int = 3) -> tupl
         ex = LocalExecutor()
         try:
             for rep in range(repeats + 1):
-                for ev, out in zip(evs, (on, off)):
-                    t0 = time.perf_counter()
+                for ev, out, key in zip(evs, (on, off), ("on", "off")):
+                    t0, c0 = time.perf_counter(), time.process_time()
                     for _ in range(block):
                         ev.population = bg.typical_population(0)
                         ev.step(ex)
                     ev.flush()
                     if rep:
                         out.append((time.perf_counter() - t0) / block)
+                        if cpu is not None:
+                            cpu.setdefault(key, []).append((time.process_time() - c0) / block)
         finally:
             for ev in evs:
                 ev.close()

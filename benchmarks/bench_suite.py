@@ -200,25 +200,34 @@ def record_figures(f: Figures, s: Settings) -> None:
     of the format-1 recorder before it (``bench_record.BEFORE``, measured on commit 86e09b1)."""
     import bench_record as brec
 
-    before = brec.BEFORE
+    def bf(key: str) -> dict:  # "before" figures were measured on the default 300-step generation
+        return {} if s.steps != Settings().steps else {"before": brec.BEFORE[key]}
+
     size, robot_steps = brec.generation_bytes(s.steps)
     f.add("record.bytes_per_robot_step", [size / robot_steps], "B",
           f"episodes/gen-0000.mcap of one default generation ({size} B) / its robot-steps",
-          before=before["bytes_per_robot_step"])
-    on, off = brec.alternate_generation_times(s.steps, s.repeats)
+          **bf("bytes_per_robot_step"))
+    cpu: dict = {}
+    on, off = brec.alternate_generation_times(s.steps, s.repeats, cpu=cpu)
     a = f.add("record.generation_on", on, "s", "Evolution.step per generation, every episode recorded: blocks of 3 "
               "generations to the last episode on disk, in alternation with off")
     b = f.add("record.generation_off", off, "s", "Evolution.step per generation, record = none, in alternation with on")
-    f.add("record.recording_cost", [100.0 * (a / b - 1.0)], "%", "record.generation_on / record.generation_off - 1",
-          before=before["recording_cost"],
-          paired=[round(100.0 * (x / y - 1.0), 1) for x, y in zip(on, off)])
+    paired = [100.0 * (x / y - 1.0) for x, y in zip(on, off)]
+    f.add("record.recording_cost", paired, "%", "median over the alternating pairs of blocks of on / off - 1 "
+          "(each pair saw the same load)", **bf("recording_cost"),
+          ratio_of_medians=100.0 * (a / b - 1.0))
+    c_on, c_off = statistics.median(cpu["on"]), statistics.median(cpu["off"])
+    f.add("record.recording_cpu_cost", [100.0 * (c_on / c_off - 1.0)], "%",
+          "CPU seconds of this process (evaluation + writer thread) per generation, on / off - 1: "
+          "the recording's work, whatever the machine's load", **bf("recording_cpu_cost"),
+          cpu_ms=round((c_on - c_off) * 1e3, 1))
     if s.quick:
         f.skip("record.default_run_mb", "the default run (50 generations) is not run with --quick")
         return
     total, steps, wall = brec.default_run_bytes()
     f.add("record.default_run_mb", [total / 1e6], "MB",
           f"episodes/ of the default run (rig evolve: 50 generations, every episode; {wall:.1f} s)",
-          before=before["default_run_mb"], bytes_per_robot_step=total / steps)
+          **bf("default_run_mb"), bytes_per_robot_step=total / steps)
 
 
 GROUPS: dict[str, Callable[[Figures, Settings], None]] = {
