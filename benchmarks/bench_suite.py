@@ -221,8 +221,8 @@ def record_figures(f: Figures, s: Settings) -> None:
           "CPU seconds of this process (evaluation + writer thread) per generation, on / off - 1: "
           "the recording's work, whatever the machine's load", **bf("recording_cpu_cost"),
           cpu_ms=round((c_on - c_off) * 1e3, 1))
-    if s.quick:
-        f.skip("record.default_run_mb", "the default run (50 generations) is not run with --quick")
+    if s.quick or s.steps != Settings().steps:
+        f.skip("record.default_run_mb", "the default run (50 generations of 300 steps) runs only at the default settings")
         return
     total, steps, wall = brec.default_run_bytes()
     f.add("record.default_run_mb", [total / 1e6], "MB",

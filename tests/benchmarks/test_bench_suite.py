@@ -32,7 +32,8 @@ def test_every_figure_group_runs_on_tiny_sizes_and_gives_a_json_document():
     figs = doc["figures"]
     for name in ("sim.loop_1core", "sim.generation_1core", "sim.generation_all_cores", "reference.robot_steps",
                  "reference.speedup", "generation.record_on", "generation.record_off", "generation.recording_cost",
-                 "executor.process_1", "executor.process_2", "executor.speedup_2"):
+                 "executor.process_1", "executor.process_2", "executor.speedup_2", "record.bytes_per_robot_step",
+                 "record.recording_cost", "record.recording_cpu_cost"):
         assert name in figs, name
     for name, fig in figs.items():
         assert math.isfinite(fig["value"]) and fig["unit"] and fig["what"], name
