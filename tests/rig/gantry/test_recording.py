@@ -1,4 +1,4 @@
-"""Gantry episodes carry the unwarped panoramas into the MCAP as foxglove.RawImage."""
+"""Gantry episodes carry the unwarped panoramas into the MCAP as lossless PNG foxglove.CompressedImage."""
 
 import math
 
@@ -31,8 +31,11 @@ def test_a_recorded_gantry_episode_holds_a_panorama_per_observation(tmp_path):
         msgs = [m for _, ch, _, m in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
             topics=["/gantry/panorama"])]
     assert len(msgs) == 5
-    h, w_ = ep.images[0][1].shape
-    assert (msgs[0].height, msgs[0].width, msgs[0].encoding) == (h, w_, "mono8")
-    assert np.array_equal(np.frombuffer(msgs[2].data, np.uint8).reshape(h, w_), ep.images[2][1])
+    import cv2
+
+    assert msgs[0].format == "png" and msgs[0].frame_id == "panorama"
+    assert np.array_equal(cv2.imdecode(np.frombuffer(msgs[2].data, np.uint8), cv2.IMREAD_UNCHANGED), ep.images[2][1])
     (back,) = read_episodes(path)
     assert np.array_equal(back.poses, ep.poses)
+    assert [t for t, _ in back.images] == [t for t, _ in ep.images]
+    assert all(np.array_equal(a, b) for (_, a), (_, b) in zip(back.images, ep.images))
