@@ -76,7 +76,7 @@ def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
     finally:
         if own:
             rig.close()
-    if job.pack and res.episodes:  # encoded where evaluated: a tenth of the bytes to ship and write
+    if job.pack and res.episodes:  # encoded where evaluated: under a third of the bytes to ship, none to encode here
         from rig.record import pack_episodes
 
         return res.scores, pack_episodes(res.episodes)

@@ -291,7 +291,7 @@ class Evolution:
             s["receptors"]]])
         if path is not None:
             info = {"seed": self.exp.seed, "fitness": self.exp.fitness, "best_individual": best_i, "improved": improved}
-            show = [e.meta.episode_id for e in keep if e.meta.individual == best_i]
+            show = [best_episode.meta.episode_id]  # Foxglove's per-step messages: the generation's best only
             self._queue(self._write_generation, path, g, info, keep, self._checkpoint_state(), partial, show)
         else:
             self._checkpoint()

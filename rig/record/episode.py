@@ -108,7 +108,7 @@ class Episode:
 
 @dataclass
 class PackedEpisode:
-    """An episode whose arrays travel as the compact encoding (a tenth of the float64 bytes):
+    """An episode whose arrays travel as the compact encoding (under a third of the float64 bytes):
     what a worker process ships back to be written; ``unpack`` gives the ``Episode`` again."""
 
     meta: EpisodeMeta
