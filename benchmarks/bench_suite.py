@@ -210,10 +210,47 @@ def gym_figures(f: Figures, s: Settings) -> None:
     f.derived("gym.vector_over_sync", v / y, "x", "gym.vector_env / gym.sync_vector_env")
 
 
+def record_figures(f: Figures, s: Settings) -> None:
+    """Recording (issue 18): bytes per robot-step, the default run's size, and the cost of
+    recording a default generation (on and off timed in alternation), each beside the figure
+    of the format-1 recorder before it (``bench_record.BEFORE``, measured on commit 86e09b1)."""
+    import bench_record as brec
+
+    def bf(key: str) -> dict:  # "before" figures were measured on the default 300-step generation
+        return {} if s.steps != Settings().steps else {"before": brec.BEFORE[key]}
+
+    size, robot_steps = brec.generation_bytes(s.steps)
+    f.add("record.bytes_per_robot_step", [size / robot_steps], "B",
+          f"episodes/gen-0000.mcap of one default generation ({size} B) / its robot-steps",
+          **bf("bytes_per_robot_step"))
+    cpu: dict = {}
+    on, off = brec.alternate_generation_times(s.steps, s.repeats, cpu=cpu)
+    a = f.add("record.generation_on", on, "s", "Evolution.step per generation, every episode recorded: blocks of 3 "
+              "generations to the last episode on disk, in alternation with off")
+    b = f.add("record.generation_off", off, "s", "Evolution.step per generation, record = none, in alternation with on")
+    paired = [100.0 * (x / y - 1.0) for x, y in zip(on, off)]
+    f.add("record.recording_cost", paired, "%", "median over the alternating pairs of blocks of on / off - 1 "
+          "(each pair saw the same load)", **bf("recording_cost"),
+          ratio_of_medians=100.0 * (a / b - 1.0))
+    c_on, c_off = statistics.median(cpu["on"]), statistics.median(cpu["off"])
+    f.add("record.recording_cpu_cost", [100.0 * (c_on / c_off - 1.0)], "%",
+          "CPU seconds of this process (evaluation + writer thread) per generation, on / off - 1: "
+          "the recording's work, whatever the machine's load", **bf("recording_cpu_cost"),
+          cpu_ms=round((c_on - c_off) * 1e3, 1))
+    if s.quick or s.steps != Settings().steps:
+        f.skip("record.default_run_mb", "the default run (50 generations of 300 steps) runs only at the default settings")
+        return
+    total, steps, wall = brec.default_run_bytes()
+    f.add("record.default_run_mb", [total / 1e6], "MB",
+          f"episodes/ of the default run (rig evolve: 50 generations, every episode; {wall:.1f} s)",
+          **bf("default_run_mb"), bytes_per_robot_step=total / steps)
+
+
 GROUPS: dict[str, Callable[[Figures, Settings], None]] = {
     "sim": sim_figures, "reference": reference_figures, "generation": generation_figures,
     "executor": executor_figures, "vision": vision_figures, "gantry": gantry_figures,
     "gym": gym_figures,
+    "record": record_figures,
 }
 """Figure groups in the order they run (``reference`` divides by ``sim``'s loop rate)."""
 
@@ -223,6 +260,9 @@ TARGETS = (
     ("peer.speedup", ">=", 70, "x neat-python's network alone", False),
     ("reference.speedup", ">=", 60, "x the scalar reference", False),
     ("executor.speedup_2", ">=", 1.7, "process executor, 2 cores over 1, on a default generation", True),
+    ("record.bytes_per_robot_step", "<=", 8.0, "bytes per robot-step recorded (issue 18: <= 8)", True),
+    ("record.default_run_mb", "<=", 20.0, "MB the default run writes with every episode (issue 18: <= 20)", True),
+    ("record.recording_cost", "<=", 5.0, "% a default generation costs more recorded (issue 18: <= 5)", True),
 )
 """(figure, op, value, what, judged only on the default 300-step generation)."""
 
@@ -235,7 +275,7 @@ def targets(figures: dict, settings: Settings) -> list[dict]:
         if name in figures:
             v = figures[name]["value"]
             out.append({"figure": name, "target": f"{op} {want}", "what": what, "value": v,
-                        "met": bool(v >= want if op == ">=" else v < want)})
+                        "met": bool(v >= want if op == ">=" else v <= want if op == "<=" else v < want)})
     return out
 
 
