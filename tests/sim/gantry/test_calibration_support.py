@@ -17,6 +17,7 @@ from sim.vision import cast_rays
 
 
 def _device(**kw) -> GrblDevice:
+    kw.setdefault("start_position", (0.0, 0.0, 0.0))
     d = GrblDevice(MachineConfig(homing=False, **kw), SimClock())
     d.transmit()
     return d
@@ -38,10 +39,13 @@ def test_with_true_steps_per_mm_the_carriage_moves_dollar100_over_true_per_comma
 
 
 def test_far_limit_switches_trip_where_they_physically_are_even_with_soft_limits_on():
-    d = _device(limit_switches=(300.0, 600.0, 200.0))
-    assert _say(d, "G90 G1 X400 F6000\n") == ["ok"]       # inside $130, so GRBL takes it
+    d = GrblDevice(MachineConfig(limit_switches=(300.0, 600.0, 200.0), start_position=(400.0, 300.0, 50.0)), SimClock())
+    _say(d, "$H\n")
+    d.advance(30.0)
+    d.transmit()
+    assert _say(d, "G90 G1 X-400 F6000\n") == ["ok"]     # inside $130 (machine space [-600, 0]), so GRBL takes it
     d.advance(10.0)
-    assert d.alarm == 1 and 300.0 <= d.physical_position()[0] < 300.5
+    assert d.alarm == 1 and 299.5 < d.physical_position()[0] <= 300.0   # the switch 300 mm from the home switch at 600
 
 
 def test_lighting_scales_levels_by_its_gain_field():
