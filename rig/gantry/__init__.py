@@ -67,9 +67,10 @@ def open_gantry_rig(port: str, camera: str, calibration: Path | str | Calibratio
         client = GrblClient(transport, port=port, timeouts=timeouts)
         opened.append(client)
         settings = client.connect(home=cal.gantry.home_on_connect)
-        cal.check_device(settings, port)
+        cal.check_device(settings, port, frame=client.frame, work_offset=client.work_offset())
         cam = open_camera(camera, clock=client.clock)
         opened.append(cam)
+        _check_camera_sees_the_port(cam, client, camera, port)
         cal.check_camera(cam.capture().image.shape, camera)
         board = None
         if touch_port is not None:
@@ -89,9 +90,25 @@ def open_gantry_rig(port: str, camera: str, calibration: Path | str | Calibratio
     except BaseException:
         for part in reversed(opened):
             try:
-                if isinstance(part, GrblClient):
-                    part.feed_hold()
+                if isinstance(part, GrblClient) and part.moving:
+                    part.feed_hold()     # only while moving: a feed hold while idle suspends GRBL
                 part.close()
             except Exception:
                 pass
         raise
+
+
+def _check_camera_sees_the_port(cam, client: GrblClient, camera: str, port: str) -> None:
+    """A simulated camera shows its own bench's carriage only: refuse it when the gantry port
+    does not drive that bench (a real port, a pty of another device, another bench), since
+    the picture would never move. Checked on the wire: a status request must reach the
+    bench's device."""
+    device = getattr(getattr(getattr(cam, "source", None), "bench", None), "device", None)
+    received = getattr(device, "received", None)
+    if received is None:
+        return
+    n = len(received)
+    client.status()
+    if len(device.received) == n:
+        raise RigError(f"camera {camera} is simulated, but the gantry port {port} does not drive its bench: the camera "
+                       f"would show a carriage that never moves; give the real camera, or the mockgrbl:// port of that bench")

@@ -21,12 +21,15 @@ One TOML file, written by ``rig calibrate`` (issue 7) and read by ``GantryRig``:
 
     [gantry]                      # rig calibrate gantry
     steps_per_mm = [80.0, 80.0, 400.0]
-    travel = [600.0, 600.0, 100.0]      # mm, measured machine travel, machine box [0, travel]
-    soft_min = [5.0, 5.0]               # mm, no target is ever sent outside [soft_min, soft_max]
+    travel = [600.0, 600.0, 100.0]      # mm, measured machine travel; the table frame is [0, travel]
+    soft_min = [5.0, 5.0]               # mm (table frame), no target is ever sent outside [soft_min, soft_max]
     soft_max = [595.0, 595.0]
     park = [300.0, 300.0]               # mm, where close() leaves the carriage
     feed_rate = 6000.0                  # mm/min, stepped moves
     home_on_connect = true
+    force_origin = false                # the machine's build: HOMING_FORCE_SET_ORIGIN ("Z" in $I's [OPT:])
+    homing_dir_mask = 0                 # its $23 when calibrated
+    work_offset = [0.0, 0.0, 0.0]       # mm, its WCO (G54 + G92) when calibrated
 
     [arena]                       # rig calibrate gantry: world (metres) → machine (mm)
     origin = [300.0, 300.0]       # mm, machine position of the world origin
@@ -167,9 +170,29 @@ class GantryCalibration:
     park: tuple[float, float] = (300.0, 300.0)
     feed_rate: float = 6000.0
     home_on_connect: bool = True
+    force_origin: bool = False
+    homing_dir_mask: int = 0
+    work_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @property
+    def machine_low(self) -> tuple[float, float]:
+        """Machine position (mm) of the table frame's corner, by the recorded convention
+        (``rig.gantry.grbl.MachineFrame.low``): table = MPos − machine_low."""
+        if not self.home_on_connect:
+            return (0.0, 0.0)
+        return tuple(0.0 if self.force_origin and self.homing_dir_mask >> i & 1 else -self.travel[i] for i in range(2))
+
+    @property
+    def convention(self) -> str:
+        if not self.home_on_connect:
+            return "power-up origin (homing off)"
+        return f"{'force-origin' if self.force_origin else 'default (negative space)'}, $23={self.homing_dir_mask}"
 
     def __post_init__(self) -> None:
-        for n, size in (("steps_per_mm", 3), ("travel", 3), ("soft_min", 2), ("soft_max", 2), ("park", 2)):
+        if isinstance(self.homing_dir_mask, bool) or int(self.homing_dir_mask) != self.homing_dir_mask or not 0 <= self.homing_dir_mask <= 7:
+            raise ValueError(f"homing_dir_mask must be a whole number 0..7 (GRBL's $23), got {self.homing_dir_mask}")
+        object.__setattr__(self, "homing_dir_mask", int(self.homing_dir_mask))
+        for n, size in (("steps_per_mm", 3), ("travel", 3), ("soft_min", 2), ("soft_max", 2), ("park", 2), ("work_offset", 3)):
             v = tuple(float(x) for x in getattr(self, n))
             if len(v) != size:
                 raise ValueError(f"{n} must have {size} values, got {len(v)}")
@@ -269,8 +292,27 @@ class Calibration:
     touch: TouchCalibration = field(default_factory=TouchCalibration)
     format: int = FORMAT_VERSION
 
-    def check_device(self, settings: Mapping[int, float], source: str = "the gantry") -> None:
-        """Raise if GRBL's settings ($100–$102 steps/mm, $130–$132 travel) no longer match."""
+    def check_device(self, settings: Mapping[int, float], source: str = "the gantry", *, frame=None,
+                     work_offset: tuple[float, ...] | None = None) -> None:
+        """Raise if GRBL's settings ($100–$102 steps/mm, $130–$132 travel), its coordinate
+        convention (``frame``: a ``rig.gantry.grbl.MachineFrame``) or its work offset no longer
+        match the calibration; each message says what to do."""
+        g = self.gantry
+        if frame is not None:
+            now = (frame.homing, frame.force_origin, frame.homing_dir_mask) if frame.homing else (False,)
+            then = (g.home_on_connect, g.force_origin, g.homing_dir_mask) if g.home_on_connect else (False,)
+            if now != then:
+                conv = (f"{'force-origin' if frame.force_origin else 'default (negative space)'}, $23={frame.homing_dir_mask}"
+                        if frame.homing else "power-up origin (homing off)")
+                raise CalibrationError(f"calibration {self.rig_id} was made on a machine with coordinate convention {g.convention}, "
+                                       f"but {source} now has {conv}: its soft limits would be in the wrong place; set the "
+                                       f"machine back, or re-run `rig calibrate gantry`", "gantry")
+        if work_offset is not None and any(abs(float(a) - float(b)) > 1e-3 for a, b in zip(work_offset, g.work_offset)):
+            was = ", ".join(f"{a}{v:g}" for a, v in zip("XYZ", g.work_offset))
+            now_s = ", ".join(f"{v:g}" for v in work_offset)
+            raise CalibrationError(f"calibration {self.rig_id}: the work offset (G54 + G92) of {source} is now ({now_s}) mm but was "
+                                   f"({', '.join(f'{v:g}' for v in g.work_offset)}) when calibrated (another sender changed it): "
+                                   f"restore it with `G10 L2 P1 {was.replace(', ', ' ')}`, or re-run `rig calibrate gantry`", "gantry")
         for i, axis in enumerate("XYZ"):
             for key, want, what in ((100 + i, self.gantry.steps_per_mm[i], "steps/mm"), (130 + i, self.gantry.travel[i], "max travel")):
                 got = settings.get(key)

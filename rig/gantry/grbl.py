@@ -58,6 +58,17 @@ class GrblError(RigError):
         super().__init__(f"{port}: GRBL error:{code} ({ERROR_CODES.get(code, 'unknown error')}) in reply to {line!r}")
 
 
+ALARM_HINTS = {
+    1: "a limit switch tripped; reset, then with $21=0 and $X move the carriage off it, set $21=1 and home ($H)",
+    2: "a target outside GRBL's machine space; check the coordinate convention ($23, force-origin) and the calibration",
+    8: "a limit switch stayed pressed after the pull-off: the carriage may sit on a far limit switch (one pin per axis); "
+       "move it off (or $21=0, $X, jog off, $21=1) and home again",
+    9: "homing found no limit switch within 1.5 x $130-$132: check the switches, $23 and $130-$132",
+}
+CRITICAL_ALARMS = (1, 2)
+"""ALARM:1/2 lock the firmware until a reset, which it hears only after ``[MSG:Reset to continue]`` (protocol.c)."""
+
+
 class GrblAlarm(RigError):
     """GRBL raised ``ALARM:N``: motion has stopped and the machine needs a reset."""
 
@@ -65,7 +76,8 @@ class GrblAlarm(RigError):
         self.code = code
         self.name = ALARM_CODES.get(code, "unknown alarm") if code is not None else "alarm state"
         tag = f"ALARM:{code} {self.name}" if code is not None else "Alarm state"
-        super().__init__(f"{port}: {tag}")
+        hint = ALARM_HINTS.get(code)
+        super().__init__(f"{port}: {tag}" + (f" ({hint})" if hint else ""))
 
 
 class GrblTimeout(RigError):
@@ -101,6 +113,7 @@ class GrblStatus:
     overrides: tuple[int, int, int] | None = None   # Ov: feed, rapid, spindle %
     accessories: str = ""                 # A
     raw: str = ""
+    extra: tuple[tuple[str, str], ...] = ()   # fields of GRBL derivatives (grblHAL's WCS, H, MPG, ...), kept as text
 
     @property
     def idle(self) -> bool:
@@ -114,15 +127,27 @@ class GrblStatus:
         return tuple(w + o for w, o in zip(self.wpos or (), off))
 
 
-def parse_status(text: str) -> GrblStatus:
-    """Parse ``<Idle|MPos:1.000,2.000,0.000|FS:0,0|...>``; raises ValueError on anything else."""
+STATES = ("Idle", "Run", "Hold", "Jog", "Alarm", "Door", "Check", "Home", "Sleep")
+DERIVATIVE_STATES = ("Tool",)
+"""grblHAL's extra state (a tool change); a derivative's report is otherwise GRBL 1.1's."""
+
+
+def parse_status(text: str, tolerant: bool = False) -> GrblStatus:
+    """Parse ``<Idle|MPos:1.000,2.000,0.000|FS:0,0|...>``; raises ValueError on anything else.
+
+    ``tolerant`` (a GRBL derivative such as grblHAL): well-formed fields this client does
+    not know (``Key:value``, the key letters only) are kept in ``extra``, and more than
+    three axes are accepted; what the client relies on (state, position) is still checked."""
     if not (text.startswith("<") and text.endswith(">")):
         raise ValueError(f"not a status report: {text!r}")
     parts = text[1:-1].split("|")
     state, _, sub = parts[0].partition(":")
-    if state not in ("Idle", "Run", "Hold", "Jog", "Alarm", "Door", "Check", "Home", "Sleep"):
+    if state not in STATES and not (tolerant and state in DERIVATIVE_STATES):
         raise ValueError(f"unknown state {parts[0]!r} in {text!r}")
+    if sub and not sub.isdigit():
+        raise ValueError(f"bad substate {parts[0]!r} in {text!r}")
     kw: dict = {"state": state, "substate": int(sub) if sub else None, "raw": text}
+    extra: list[tuple[str, str]] = []
 
     def nums(v: str) -> tuple[float, ...]:
         out = tuple(float(x) for x in v.split(","))
@@ -159,9 +184,16 @@ def parse_status(text: str) -> GrblStatus:
             kw["overrides"] = o
         elif key == "A":
             kw["accessories"] = val
+        elif tolerant and key.isalpha() and key[:1].isupper():
+            extra.append((key, val))
         else:
             raise ValueError(f"unknown field {key!r} in {text!r}")
-    return GrblStatus(**kw)
+    if "mpos" not in kw and "wpos" not in kw:
+        raise ValueError(f"no MPos or WPos in {text!r}")
+    pos = kw.get("mpos") or kw.get("wpos")
+    if len(pos) < 2 or (not tolerant and len(pos) > 3):
+        raise ValueError(f"a position of {len(pos)} axes in {text!r}")
+    return GrblStatus(**kw, extra=tuple(extra))
 
 
 # ---------------------------------------------------------------------------- clock, timeouts
@@ -180,15 +212,62 @@ class MonotonicClock:
 
 @dataclass(frozen=True)
 class GrblTimeouts:
-    """Deadlines (s) for each kind of wait, and the polling cadence."""
+    """Deadlines (s) for each kind of wait, and the polling cadence.
+
+    A motion's deadline follows from the move: ``motion_factor`` × its trapezoid time
+    (distance, feed capped by ``$110``/``$111``, acceleration ``$120``/``$121``) +
+    ``motion_slack``; ``motion`` is used only when the move is unknown. Status is polled at
+    ``status_every`` (5 Hz: interface.md, "we recommend querying Grbl for a ? real-time
+    status report at no more than 5Hz"), after sleeping the move's expected time.
+    """
 
     reply: float = 2.0          # an ok / error to one line, a status report
-    reset: float = 3.0          # the banner after a soft reset
-    motion: float = 20.0        # one move to reach Idle
+    reset: float = 3.0          # the banner after a soft reset (an alarm's 0.5 s delay included)
+    motion: float = 20.0        # one move of unknown length to reach Idle
+    motion_factor: float = 1.5  # × the expected time of a known move
+    motion_slack: float = 2.0   # + s
     homing: float = 90.0        # the $H cycle
     stall: float = 1.0          # Run/Jog with the position not changing this long is a stall
     poll: float = 0.002         # sleep between reads
-    status_every: float = 0.01  # '?' cadence while waiting for motion
+    status_every: float = 0.2   # '?' cadence while waiting for motion (5 Hz)
+    lock_message: float = 1.5   # ALARM:1/2 → [MSG:Reset to continue] (the firmware waits 0.5 s)
+
+
+@dataclass(frozen=True)
+class MachineFrame:
+    """The machine's coordinate convention, detected from ``$$`` and ``$I``.
+
+    grbl 1.1h (limits.c, system.c): homing sets each axis to −pull-off (``$23`` bit clear,
+    homing to the positive end) or −travel + pull-off (bit set), so machine space is
+    [−travel, 0]; built with ``HOMING_FORCE_SET_ORIGIN`` (``Z`` in ``[OPT:]``) homing sets 0,
+    and an axis homing to its negative end has [0, travel]. Without homing (``$22=0``)
+    positions count from power-up: [0, travel]. ``low`` is the machine position of the
+    table frame's corner: table = MPos − low, and [0, travel] is machine space in it.
+    """
+
+    force_origin: bool
+    homing_dir_mask: int
+    homing: bool
+    travel: tuple[float, float]
+    pull_off: float = 1.0
+
+    @property
+    def low(self) -> tuple[float, float]:
+        if not self.homing:
+            return (0.0, 0.0)
+        return tuple(0.0 if self.force_origin and self.homing_dir_mask >> i & 1 else -self.travel[i] for i in range(2))
+
+    @property
+    def convention(self) -> str:
+        if not self.homing:
+            return "power-up origin (homing off)"
+        return "force-origin" if self.force_origin else "default (negative space)"
+
+    def describe(self) -> str:
+        lo = self.low
+        axes = ", ".join(f"{a} [{lo[i]:g}, {lo[i] + self.travel[i]:g}] homing to its {'-' if self.homing_dir_mask >> i & 1 else '+'} end"
+                         for i, a in enumerate("XY"))
+        return f"{self.convention}, $23={self.homing_dir_mask}: machine space {axes}"
 
 
 # ---------------------------------------------------------------------------- the client
@@ -215,6 +294,18 @@ class GrblClient:
         self._banner_grace = -float("inf")
         self._wlock = threading.Lock()
         self._closed = False
+        self.settings: dict[int, float] = {}   # the last $$ read
+        self.origin: tuple[float, float] = (0.0, 0.0)
+        """Machine position (mm) of the table frame's corner: ``move_to``, ``jog_to`` and
+        ``table_position`` speak the table frame, the wire machine coordinates (G53)."""
+        self.frame: MachineFrame | None = None
+        self.tolerant = False                  # a GRBL derivative: accept its extra status fields
+        self.lock_pending = False              # ALARM:1/2 seen, [MSG:Reset to continue] not yet
+        self.alarm_code: int | None = None     # the last ALARM:N
+        self.moving = False                    # a motion was sent and Idle not seen since
+        self._self_reset = False               # the firmware resets itself after this alarm (3, 6-9)
+        self._last_target: tuple[float, float] | None = None
+        self._pending_expected: float | None = None
 
     # ------------------------------------------------------------------ the wire
 
@@ -273,6 +364,10 @@ class GrblClient:
             raise GrblError(code, sent.strip(), self.port)
         elif line.startswith("ALARM:"):
             code = _int(line[6:], line, self.port)
+            self.alarm_code = code
+            self.moving = False
+            self.lock_pending = code in CRITICAL_ALARMS
+            self._self_reset = code not in CRITICAL_ALARMS   # 3, 6-9: the firmware resets itself 0.5 s later
             if self._expect_reset:  # a Ctrl-X during motion reports ALARM:3 before the banner: expected
                 log.info("%s: ALARM:%d while resetting", self.port, code)
                 self.messages.append(line)
@@ -280,21 +375,28 @@ class GrblClient:
             raise GrblAlarm(code, self.port)
         elif line.startswith("<"):
             try:
-                st = parse_status(line)
+                st = parse_status(line, self.tolerant)
             except ValueError as e:
                 raise GrblProtocolError(f"{self.port}: garbled status report: {e}") from None
             if st.wco is not None:
                 self.wco = st.wco
+            if st.state in ("Idle", "Alarm"):
+                self.moving = False
             self.last_status = st
             self._statuses += 1
         elif line.startswith("[") and line.endswith("]") or line.startswith("$") and "=" in line or line.startswith(">"):
             self.messages.append(line)
+            if line == "[MSG:Reset to continue]":
+                self.lock_pending = False
             log.debug("%s: %s", self.port, line)
-        elif line.startswith(BANNER_PREFIX) and "['$' for help]" in line:
-            if not self._expect_reset and self.clock.now() > self._banner_grace:
+        elif line.lower().startswith("grbl") and "['$'" in line:   # Grbl 1.1h ['$' for help]; GrblHAL 1.1f ['$' or '$HELP' for help]
+            if not self._expect_reset and not self._self_reset and self.clock.now() > self._banner_grace:
                 raise GrblProtocolError(f"{self.port}: the controller reset itself ({line!r})")
             self.banner = line
+            self.tolerant = not line.startswith(BANNER_PREFIX)
             self._expect_reset = False
+            self._self_reset = False
+            self.moving = False
             self._pending.clear()
             # a board that also rebooted when the port opened prints a second banner
             self._banner_grace = max(self._banner_grace, self.clock.now() + 0.5)
@@ -358,29 +460,60 @@ class GrblClient:
                 if self.clock.now() >= deadline:
                     raise GrblTimeout(f"{self.port}: no status report within {timeout:g} s") from None
 
-    def wait_idle(self, timeout: float | None = None) -> GrblStatus:
-        """Poll status until Idle; an Alarm raises, no progress for ``timeouts.stall`` is a stall."""
-        timeout = self.timeouts.motion if timeout is None else timeout
+    def expected_time(self, start, target, feed: float) -> float | None:
+        """Seconds a rest-to-rest move from ``start`` to ``target`` (mm) at ``feed`` (mm/min)
+        takes under the machine's ``$110``/``$111`` rates and ``$120``/``$121`` accelerations."""
+        if start is None or not self.settings:
+            return None
+        d = [float(t) - float(s) for s, t in zip(start, target)]
+        length = math.hypot(*d)
+        if length < 1e-9:
+            return 0.0
+        u = [abs(v) / length for v in d]
+        rate = min([feed / 60.0] + [self.settings.get(110 + i, math.inf) / 60.0 / u[i] for i in range(2) if u[i] > 1e-12])
+        acc = min(self.settings.get(120 + i, math.inf) / u[i] for i in range(2) if u[i] > 1e-12)
+        if not (rate > 0 and acc > 0 and math.isfinite(rate) and math.isfinite(acc)):
+            return None
+        return 2 * math.sqrt(length / acc) if rate * rate / acc >= length else length / rate + rate / acc
+
+    def motion_deadline(self, expected: float | None) -> float:
+        """The deadline (s) for a move expected to take ``expected`` s (None: unknown)."""
+        t = self.timeouts
+        return t.motion if expected is None else t.motion_factor * expected + t.motion_slack
+
+    def wait_idle(self, timeout: float | None = None, expected: float | None = None) -> GrblStatus:
+        """Poll status until Idle; an Alarm raises, no progress for ``timeouts.stall`` is a stall,
+        a Hold the client did not ask for is reported as a feed hold. ``expected`` (s, the
+        move's time) sets the deadline when ``timeout`` is not given and the first poll's delay."""
+        timeout = self.motion_deadline(expected if expected is not None else self._pending_expected) if timeout is None else timeout
+        first = self._pending_expected if expected is None else expected
+        self._pending_expected = None
         t0 = self.clock.now()
         deadline = t0 + timeout
-        last_pos, last_move = None, t0
+        if first:
+            self._sleep_pumping(min(first, timeout))
+        last_pos, last_move = None, self.clock.now()
         while True:
             st = self.status()
             now = self.clock.now()
             if st.state == "Idle":
+                self.moving = False
                 return st
             if st.state == "Alarm":
-                raise GrblAlarm(None, self.port)
-            if st.state in ("Door", "Sleep", "Check"):
+                raise GrblAlarm(self.alarm_code if self.alarm_code is not None and self.lock_pending else None, self.port)
+            if st.state in ("Door", "Sleep", "Check", "Tool"):
                 raise RigError(f"{self.port}: gantry in state {st.state} while moving")
             pos = st.position(self.wco)
+            if st.state == "Hold" and st.substate == 0:
+                raise RigError(f"{self.port}: gantry in feed hold (Hold:0) at {_xy(self.table_xy(pos))}: someone pressed "
+                               "feed hold or another sender sent '!'; nothing runs until cycle start '~' or a reset")
             if pos != last_pos:
                 last_pos, last_move = pos, now
-            elif st.state in ("Run", "Jog", "Hold") and now - last_move > self.timeouts.stall:
-                raise GrblTimeout(f"{self.port}: gantry stalled at {_xy(pos)} ({st.state}, no progress for {now - last_move:.2f} s)")
+            elif st.state in ("Run", "Jog") and now - last_move > self.timeouts.stall:
+                raise GrblTimeout(f"{self.port}: gantry stalled at {_xy(self.table_xy(pos))} ({st.state}, no progress for {now - last_move:.2f} s)")
             if now >= deadline:
-                raise GrblTimeout(f"{self.port}: gantry did not reach Idle within {timeout:g} s (state {st.state} at {_xy(pos)})")
-            self._sleep_pumping(self.timeouts.status_every)
+                raise GrblTimeout(f"{self.port}: gantry did not reach Idle within {timeout:g} s (state {st.state} at {_xy(self.table_xy(pos))})")
+            self._sleep_pumping(min(self.timeouts.status_every, max(deadline - now, self.timeouts.poll)))
 
     def _sleep_pumping(self, dt: float) -> None:
         end = self.clock.now() + dt
@@ -392,16 +525,40 @@ class GrblClient:
         """Keep reading replies until the client's clock reaches ``t``."""
         self._sleep_pumping(max(0.0, t - self.clock.now()))
 
+    def table_xy(self, pos) -> tuple[float, float]:
+        """A machine position (mm) in the table frame (``origin`` subtracted)."""
+        return (float(pos[0]) - self.origin[0], float(pos[1]) - self.origin[1])
+
+    def table_position(self, st: GrblStatus | None = None) -> tuple[float, float]:
+        """Where the carriage is (table frame, mm), from ``st`` or a fresh status report."""
+        st = st or self.status()
+        return self.table_xy(st.position(self.wco))
+
+    def _machine(self, x: float, y: float) -> tuple[float, float]:
+        return (x + self.origin[0], y + self.origin[1])
+
     def move_to(self, x: float, y: float, feed: float) -> str:
-        """Absolute feed move (G90 G1); returns the line sent. Does not wait for the motion."""
-        line = f"G90 G1 X{x:.3f} Y{y:.3f} F{feed:.0f}"
+        """Feed move to table-frame (x, y) mm, sent in machine coordinates (G53: no work
+        offset applies); returns the line sent. Does not wait for the motion, but notes its
+        expected time for the next ``wait_idle``."""
+        mx, my = self._machine(x, y)
+        start = self._last_target
+        if start is None and self.last_status is not None and self.last_status.state == "Idle":
+            start = self.table_xy(self.last_status.position(self.wco))
+        line = f"G90 G53 G1 X{mx:.3f} Y{my:.3f} F{feed:.0f}"
         self.command(line)
+        self.moving = True
+        self._pending_expected = self.expected_time(start, (x, y), feed)
+        self._last_target = (x, y)
         return line
 
     def jog_to(self, x: float, y: float, feed: float) -> str:
-        """Absolute jog ($J=); queued by character counting, not waited for."""
-        line = f"$J=G90 G21 X{x:.3f} Y{y:.3f} F{max(feed, 1.0):.0f}"
+        """Jog ($J=, machine coordinates) to table-frame (x, y); queued by character counting, not waited for."""
+        mx, my = self._machine(x, y)
+        line = f"$J=G53 G21 X{mx:.3f} Y{my:.3f} F{max(feed, 1.0):.0f}"
         self.send(line)
+        self.moving = True
+        self._last_target = (x, y)
         return line
 
     def feed_hold(self) -> None:
@@ -415,8 +572,21 @@ class GrblClient:
 
     # ------------------------------------------------------------------ session
 
+    def wait_lock_message(self) -> None:
+        """After ALARM:1/2 wait for ``[MSG:Reset to continue]``: the firmware drops a reset sent
+        before it (protocol.c clears EXEC_RESET on entering the critical loop)."""
+        if not self.lock_pending:
+            return
+        try:
+            self._wait(lambda: not self.lock_pending, self.timeouts.lock_message, "[MSG:Reset to continue] after the alarm")
+        except GrblTimeout:
+            log.info("%s: no [MSG:Reset to continue]; resetting anyway", self.port)
+            self.lock_pending = False
+
     def soft_reset(self) -> str:
-        """Ctrl-X and wait for the banner ``Grbl 1.1h ['$' for help]``."""
+        """Ctrl-X and wait for the banner ``Grbl 1.1h ['$' for help]`` (after an ALARM:1/2,
+        first for the firmware's ``[MSG:Reset to continue]``)."""
+        self.wait_lock_message()
         self._drain()
         self._expect_reset = True
         self._write(RESET)
@@ -425,9 +595,43 @@ class GrblClient:
         finally:
             self._expect_reset = False
         self._pending.clear()
+        self.moving = False
+        self._last_target = None
+        self._pending_expected = None
         if not self.banner.startswith("Grbl 1.1"):
             log.warning("%s: %s is not GRBL 1.1; continuing", self.port, self.banner)
         return self.banner
+
+    def stop(self) -> str:
+        """Stop motion the way the firmware keeps its position, and leave it able to run:
+        Run → feed hold, wait for Hold:0, reset (a reset mid-deceleration is ALARM:3);
+        Jog → jog cancel; Hold:0 → reset; Idle/Alarm → nothing (a feed hold while idle
+        would suspend the firmware). Returns what it did."""
+        st = self.status()
+        if st.state == "Jog":
+            self.jog_cancel()
+            self.wait_idle(timeout=self.timeouts.reply + 2.0)
+            return "jog cancelled"
+        if st.state == "Run" or (st.state == "Hold" and st.substate == 1):
+            self.feed_hold()
+            self._wait_hold_complete()
+            self.soft_reset()
+            return "feed hold, then reset"
+        if st.state == "Hold":
+            self.soft_reset()
+            return "reset (was in feed hold)"
+        self.moving = False
+        return "already stopped"
+
+    def _wait_hold_complete(self) -> None:
+        deadline = self.clock.now() + self.timeouts.reply + 2.0
+        while True:
+            st = self.status()
+            if st.state != "Hold" or st.substate == 0:
+                return
+            if self.clock.now() >= deadline:
+                raise GrblTimeout(f"{self.port}: the feed hold did not complete")
+            self._sleep_pumping(0.05)
 
     def _drain(self) -> None:
         """Discard whatever was waiting (a boot banner, replies to a previous session)."""
@@ -440,7 +644,7 @@ class GrblClient:
         self._pending.clear()
 
     def read_settings(self) -> dict[int, float]:
-        """``$$`` parsed into {N: value}."""
+        """``$$`` parsed into {N: value} (kept in ``settings``)."""
         out: dict[int, float] = {}
         for m in self.command("$$"):
             if m.startswith("$") and "=" in m:
@@ -449,23 +653,77 @@ class GrblClient:
                     out[int(k)] = float(v)
                 except ValueError:
                     raise GrblProtocolError(f"{self.port}: garbled setting line {m!r}") from None
+        self.settings = out
         return out
+
+    def build_info(self) -> tuple[str, str]:
+        """``$I``: (version, build options), e.g. ("1.1h.20190825", "VZ"). Options per
+        build_option_codes_en_US.csv (Z: homing force origin)."""
+        ver = opt = ""
+        for m in self.command("$I"):
+            if m.startswith("[VER:"):
+                ver = m[5:-1].split(":")[0]
+            elif m.startswith("[OPT:"):
+                opt = m[5:-1].split(",")[0]
+        return ver, opt
+
+    def read_frame(self, settings: dict[int, float] | None = None) -> MachineFrame:
+        """Detect the coordinate convention (``$22``, ``$23``, ``$27``, ``$130``/``$131``, ``$I``),
+        keep it in ``frame`` and set ``origin`` to its table corner."""
+        s = settings if settings is not None else (self.settings or self.read_settings())
+        _, opt = self.build_info()
+        frame = MachineFrame(force_origin="Z" in opt, homing_dir_mask=int(s.get(23, 0)), homing=bool(s.get(22, 0)),
+                             travel=(float(s[130]), float(s[131])), pull_off=float(s.get(27, 1.0)))
+        self.frame = frame
+        self.origin = frame.low
+        log.info("%s: %s", self.port, frame.describe())
+        return frame
+
+    def read_offsets(self) -> dict[str, tuple[float, ...]]:
+        """``$#`` as {"G54": (x, y, z), ..., "G92": ...}, and the active system from ``$G`` as "active"."""
+        out: dict[str, tuple[float, ...]] = {}
+        for m in self.command("$#"):
+            key, sep, val = m[1:-1].partition(":")
+            if m.startswith("[G") and sep:
+                try:
+                    out[key] = tuple(float(v) for v in val.split(",")[:3])
+                except ValueError:
+                    raise GrblProtocolError(f"{self.port}: garbled offset line {m!r}") from None
+        active = "G54"
+        for m in self.command("$G"):
+            if m.startswith("[GC:"):
+                active = next((w for w in m[4:-1].split() if w in ("G54", "G55", "G56", "G57", "G58", "G59")), active)
+        out["active"] = active  # type: ignore[assignment]
+        return out
+
+    def work_offset(self) -> tuple[float, float, float]:
+        """WCO = the active G54-G59 + G92 (mm), read now."""
+        o = self.read_offsets()
+        g5x, g92 = o.get(o["active"], (0.0, 0.0, 0.0)), o.get("G92", (0.0, 0.0, 0.0))
+        return tuple(float(a) + float(b) for a, b in zip(g5x, g92))
 
     def unlock(self) -> None:
         self.command("$X")
 
     def home(self) -> None:
         self.command("$H", timeout=self.timeouts.homing)
+        self._last_target = None
 
     def connect(self, home: bool) -> dict[int, float]:
-        """Reset, clear the alarm (home or unlock), read and return the settings."""
+        """Reset, clear the alarm (home or unlock), read and return the settings; the
+        coordinate convention is detected (``read_frame``) so the table frame is set."""
         self.soft_reset()
         st = self.status()
+        if st.state == "Hold":          # left suspended by another sender's feed hold: a reset clears it
+            self.soft_reset()
+            st = self.status()
         if st.state == "Alarm":
             self.home() if home else self.unlock()
         elif home:
             self.home()
-        return self.read_settings()
+        settings = self.read_settings()
+        self.read_frame(settings)
+        return settings
 
     def close(self) -> None:
         if self._closed:

@@ -35,9 +35,18 @@ machine) and ``continuous`` (a ``$J=`` jog per step at the control rate, frames 
 while moving; the carriage lags the virtual pose a little).
 
 Every failure — an exception, Ctrl-C, a lost port, a timeout, an ALARM, the watchdog —
-first sends feed hold (and jog cancel when jogging), then raises one RigError naming
-the cause (Ctrl-C stays a KeyboardInterrupt). What was recorded before it stays in
-``log``; the rig then refuses further steps until it is closed.
+first stops motion: feed hold while a move is under way (then, once the hold is
+complete, a reset so the firmware is not left suspended), jog cancel while jogging,
+nothing while idle (a feed hold while idle suspends GRBL: state Hold:0). The stop
+sequence is shielded from a second Ctrl-C. Then it raises one RigError naming the cause
+and how the gantry was left (Ctrl-C stays a KeyboardInterrupt); details go to logging.
+What was recorded before it stays in ``log``; the rig then refuses further steps until
+it is closed, and close() parks only a machine that stopped cleanly.
+
+Coordinates: targets, soft limits and the arena live in the table frame ([0, travel],
+``rig.gantry.calibration``); the client sends them in machine coordinates with G53 (no
+work offset applies) at the calibrated convention's ``machine_low``, and reads positions
+back from MPos (or WPos + WCO).
 """
 
 from __future__ import annotations
@@ -52,10 +61,10 @@ import numpy as np
 
 from rig.gantry.calibration import Calibration
 from rig.gantry.camera import Camera
-from rig.gantry.grbl import GrblClient
+from rig.gantry.grbl import RESET, GrblAlarm, GrblClient, GrblPortError
 from rig.gantry.mirror import Retina, Unwarper, noisy_levels
 from rig.gantry.obstacles import Footprints, nearest_contact
-from rig.gantry.safety import SoftLimits, Watchdog
+from rig.gantry.safety import SoftLimits, Watchdog, absorb_interrupts
 from rig.gantry.touch import TouchBoard, body_clearance, virtual_touch
 from rig.interface import (
     Observation, Optics, RigBase, RigError, RobotParams, as_motor_array, quantise_motors, stack_optics, wheel_kinematics,
@@ -87,7 +96,8 @@ class GantryRig(RigBase):
     def __init__(self, client: GrblClient, camera: Camera, calibration: Calibration, *, touch: TouchBoard | None = None,
                  params: RobotParams | None = None, mode: str = "stepped", motor_noise: float = 0.0,
                  polarity_reversal: bool = False, watchdog_timeout: float = 5.0, panorama: tuple[int, int] = (360, 90),
-                 position_tolerance: float = 0.05, name: str | None = None, seed: int | None = None) -> None:
+                 position_tolerance: float = 0.05, name: str | None = None, seed: int | None = None,
+                 first_step_grace: float = 120.0) -> None:
         if mode not in MODES:
             raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
         if motor_noise < 0:
@@ -116,6 +126,14 @@ class GantryRig(RigBase):
         self._seeds = np.random.SeedSequence(seed)
         self._rng = np.random.default_rng(self._seeds.spawn(1)[0])
         self._camera_checked = False
+        self.first_step_grace = float(first_step_grace)
+        """s the watchdog allows before the first step after a reset (a cold run compiles kernels then)."""
+        low = tuple(calibration.gantry.machine_low)
+        if client.frame is None:
+            client.origin = low
+        elif tuple(client.origin) != low:
+            raise RigError(f"{self.name}: the machine's coordinate convention ({client.frame.describe()}) is not the "
+                           f"calibration's ({calibration.gantry.convention}); re-run `rig calibrate gantry`")
         self.watchdog = Watchdog(watchdog_timeout, self._on_watchdog, self.name)
 
     # ------------------------------------------------------------------ the protocol
@@ -156,7 +174,7 @@ class GantryRig(RigBase):
             self._pose = p[0]
             self._move(p[0], rapid=True)
             obs = self._observe(None)
-        self.watchdog.arm()
+        self.watchdog.arm(self.first_step_grace)
         return obs
 
     def step(self, motors: np.ndarray) -> Observation:
@@ -191,18 +209,23 @@ class GantryRig(RigBase):
         self.watchdog.stop()
         try:
             if self.fault is None:
-                self._stop_motion()
-                park = np.array(self.cal.gantry.park)
-                sent, _ = self.limits.clip(park)
-                self.client.move_to(sent[0], sent[1], self.cal.gantry.feed_rate)
-                self.client.wait_idle()
-                log.info("%s: parked at (%.1f, %.1f)", self.name, sent[0], sent[1])
+                with absorb_interrupts("stopping the gantry before parking"):
+                    how = self.client.stop()
+                log.debug("%s: %s", self.name, how)
+                if self.client.status().state == "Alarm":
+                    log.warning("%s: not parking: GRBL is in alarm", self.name)
+                else:
+                    park = np.array(self.cal.gantry.park)
+                    sent, _ = self.limits.clip(park)
+                    self.client.move_to(sent[0], sent[1], self.cal.gantry.feed_rate)
+                    self.client.wait_idle()
+                    log.info("%s: parked at (%.1f, %.1f)", self.name, sent[0], sent[1])
             else:
-                self._halt()
-                log.warning("%s: not parking after a fault (%s)", self.name, self.fault)
+                log.info("%s: not parking after a fault (%s)", self.name, self.fault)
         except BaseException as e:  # close must finish: stop and let go of the ports
-            log.error("%s: close: %s; feed hold sent, not parked", self.name, e)
-            self._halt()
+            with absorb_interrupts():
+                how = self._halt()
+            log.warning("%s: close: %s; %s, not parked", self.name, e, how)
         finally:
             for part in (self.client, self.camera, self.touch_board):
                 if part is not None:
@@ -219,47 +242,71 @@ class GantryRig(RigBase):
         if self.fault is not None:
             raise RigError(f"{self.name}: the gantry stopped after a fault ({self.fault}); close the rig and reconnect")
 
-    def _halt(self) -> None:
-        """Feed hold, and jog cancel when jogging; never raises (the port may be gone)."""
+    def _halt(self, settle: bool = False) -> str:
+        """Stop motion (module docstring); never raises (the port may be gone). Returns how
+        the gantry was left, for the fault's one line. ``settle``: after a feed hold, wait
+        for the hold to complete and reset, so the firmware is left idle, not suspended."""
+        c = self.client
         try:
-            for _ in range(3):          # idempotent; repeated in case the link loses a byte
-                self.client.feed_hold()
-            if self._jogging or self.mode == "continuous":
-                self.client.jog_cancel()
+            if self._jogging or (self.mode == "continuous" and c.moving):
+                c.jog_cancel()
+                how = "gantry stopped (jog cancel)"
+            elif c.moving:
+                for _ in range(3):          # idempotent; repeated in case the link loses a byte
+                    c.feed_hold()
+                how = "gantry stopped (feed hold)"
+            else:
+                return "gantry idle"
             self._jogging = False
         except Exception as e:
-            log.error("%s: could not send feed hold: %s", self.name, e)
+            log.info("%s: could not send feed hold: %s", self.name, e)
+            return f"could not send feed hold ({e}): the gantry may still be moving; press its stop button"
+        if settle and how.endswith("(feed hold)"):
+            try:
+                c.stop()
+                how = "gantry stopped (feed hold, then reset: position kept)"
+            except Exception as e:      # no word from GRBL: wait out the deceleration, then reset blind
+                log.info("%s: after the feed hold: %s", self.name, e)
+                st = c.settings
+                decel = max((st.get(110 + i, 6000.0) / 60.0) / max(st.get(120 + i, 100.0), 1e-3) for i in range(2))
+                try:
+                    c.clock.sleep(decel + 0.1)
+                    c.realtime(RESET)
+                    how = "gantry stopped (feed hold, then reset)"
+                except Exception as e2:
+                    log.info("%s: reset after the feed hold: %s", self.name, e2)
+        return how
 
     def _on_watchdog(self, message: str) -> None:
-        self._halt()
-        self.fault = message
+        self.fault = message            # first: a step racing the watchdog is refused
+        how = self._halt()
+        log.info("%s: %s; %s", self.name, message, how)
 
     @contextmanager
     def _guard(self, what: str):
         try:
             yield
         except BaseException as e:
-            self._halt()
+            cause = str(e) if isinstance(e, RigError) else f"{type(e).__name__}: {e}"
+            if isinstance(e, KeyboardInterrupt):
+                cause = "interrupted"
+            self.fault = f"{what}: {cause}"           # recorded before anything else can interrupt
+            lost = isinstance(e, GrblPortError)
+            with absorb_interrupts():
+                if lost and self.client.moving:
+                    how = "could not send feed hold: the port is lost; press the gantry's stop button"
+                elif isinstance(e, GrblAlarm):
+                    how = "GRBL stopped the gantry itself (it needs a reset and homing)"
+                else:
+                    how = self._halt(settle=not lost and not isinstance(e, GrblAlarm))
+            log.info("%s: %s; %s", self.name, self.fault, how)
             if isinstance(e, KeyboardInterrupt):
                 self.fault = f"interrupted during {what}"
                 raise
-            cause = str(e) if isinstance(e, RigError) else f"{type(e).__name__}: {e}"
-            self.fault = f"{what}: {cause}"
-            log.error("%s: %s; gantry stopped (feed hold)", self.name, self.fault)
             if isinstance(e, RigError):
+                e.args = (f"{e.args[0] if e.args else cause}; {how}",)
                 raise
-            raise RigError(f"{self.name}: {what} failed ({cause}); gantry stopped") from e
-
-    def _stop_motion(self) -> None:
-        st = self.client.status()
-        if st.state == "Jog":
-            self.client.jog_cancel()
-            self._jogging = False
-            self.client.wait_idle()
-        elif st.state in ("Run", "Hold"):
-            self.client.feed_hold()
-            self.client.soft_reset()
-        self.client.wait_acks()
+            raise RigError(f"{self.name}: {what} failed ({cause}); {how}") from e
 
     # ------------------------------------------------------------------ geometry
 
@@ -387,10 +434,9 @@ class GantryRig(RigBase):
             c.sleep_until(t_next)
             st = c.status()
             if st.state == "Alarm":
-                from rig.gantry.grbl import GrblAlarm
-                raise GrblAlarm(None, c.port)
+                raise GrblAlarm(c.alarm_code if c.lock_pending else None, c.port)
             tol = 3 * self.params.full_speed * self.cal.arena.scale * period + 2.0
-        pos = np.array(st.position(c.wco)[:2])
+        pos = np.array(c.table_position(st))
         err = float(np.hypot(*(pos - sent)))
         if not err <= tol:  # NaN counts as off target
             raise RigError(f"{self.name}: carriage at ({pos[0]:.3f}, {pos[1]:.3f}) is {err:.3f} mm from its target "

@@ -4,15 +4,20 @@
 target actually sent is returned (LeRobot's ``ensure_safe_goal_position``), and a clip
 is logged. ``Watchdog`` runs a thread that calls its ``on_expire`` once if the
 controller stops calling ``step()`` for longer than ``timeout`` seconds (wall-clock:
-it guards against a hung controller, not a slow machine).
+it guards against a hung controller, not a slow machine). ``arm(grace)`` allows a longer
+first wait (the first step after a reset, when a cold run compiles its kernels).
+``absorb_interrupts`` holds off Ctrl-C while a stop sequence runs, so a second Ctrl-C
+cannot cut it short (a reset mid-deceleration is ALARM:3 and loses the position).
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import signal
 import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable
 
@@ -75,10 +80,11 @@ class Watchdog:
         if self.timeout > 0:
             self._thread.start()
 
-    def arm(self) -> None:
-        """Start (or restart) the count: the controller must call again within ``timeout``."""
+    def arm(self, grace: float | None = None) -> None:
+        """Start (or restart) the count: the controller must call again within ``timeout``
+        (or, this once, within ``grace`` s if that is longer)."""
         with self._lock:
-            self._last = time.monotonic()
+            self._last = time.monotonic() + max(0.0, (grace or 0.0) - self.timeout)
             self._armed = True
 
     def disarm(self) -> None:
@@ -100,8 +106,32 @@ class Watchdog:
                     self._armed = False
             if late:
                 self.expired = f"watchdog: the controller did not call step() for {self.timeout:g} s"
-                log.error("%s: %s; stopping the gantry", self.name, self.expired)
+                log.info("%s: %s; stopping the gantry", self.name, self.expired)
                 try:
                     self.on_expire(self.expired)
                 except Exception as e:  # the stop itself failed: nothing more a thread can do
                     log.error("%s: watchdog stop failed: %s", self.name, e)
+
+
+@contextmanager
+def absorb_interrupts(what: str = "stopping the gantry"):
+    """Within the block, Ctrl-C (SIGINT) is logged and ignored (main thread only; elsewhere a no-op).
+    Yields a list that holds one entry per Ctrl-C absorbed."""
+    caught: list[float] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield caught
+        return
+
+    def handler(signum, frame):
+        caught.append(time.monotonic())
+        log.warning("Ctrl-C while %s: ignored until it has finished", what)
+
+    try:
+        old = signal.signal(signal.SIGINT, handler)
+    except (ValueError, OSError):       # no signals here (an embedded interpreter)
+        yield caught
+        return
+    try:
+        yield caught
+    finally:
+        signal.signal(signal.SIGINT, old)

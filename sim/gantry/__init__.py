@@ -127,7 +127,8 @@ def bench_calibration_table(name: str, rig_id: str | None = None) -> dict:
         "gantry": {
             "steps_per_mm": list(m.steps_per_mm), "travel": list(m.travel), "soft_min": lo, "soft_max": hi,
             "park": [min(max(c.arena_origin[i], lo[i]), hi[i]) for i in range(2)], "feed_rate": c.feed_rate,
-            "home_on_connect": m.homing,
+            "home_on_connect": m.homing, "force_origin": m.force_origin, "homing_dir_mask": m.homing_dir_mask,
+            "work_offset": [float(v) for v in b.device.work_offset()],
         },
         "arena": {"origin": list(c.arena_origin), "scale": c.arena_scale, "rotation": c.arena_rotation},
         "brightness": {"dark": g.dark, "bright": g.bright},

@@ -132,6 +132,8 @@ class Planner:
         self.exit = self._exit_limits()
         if not self.queue:
             self.v = 0.0
+            if self.cancel_jog:            # the jog ended while cancelling: the cancel is complete
+                self.hold = self.cancel_jog = False
 
     def _exit_limits(self) -> list[float]:
         """Each queued block's exit speed limit: junction speed and room to stop later (look-ahead)."""

@@ -53,17 +53,19 @@ def test_an_error_reply_names_its_code_and_the_line(client):
 
 def test_a_soft_limit_alarm_is_fatal_and_named(client):
     with pytest.raises(GrblAlarm, match=r"ALARM:2 soft limit") as e:
-        client.command("G90 G1 X900 Y10 F1000")
+        client.command("G90 G1 X10 Y-10 F1000")
     assert e.value.code == 2 and client.bench.device.state == "Alarm"
 
 
 def test_a_jog_beyond_the_travel_is_refused_with_error_15(client):
     with pytest.raises(GrblError, match="error:15"):
-        client.command("$J=G90 G21 X-10 Y10 F1000")
+        client.command("$J=G90 G21 X10 Y-10 F1000")
 
 
 def test_streaming_never_overflows_the_receive_buffer(client):
     dev = client.bench.device
+    client.move_to(10, 10, 6000)
+    client.wait_idle()
     peak = 0
     for i in range(60):
         client.jog_to(10 + i, 10 + (i % 7), 3000)
@@ -71,13 +73,14 @@ def test_streaming_never_overflows_the_receive_buffer(client):
     client.wait_acks(timeout=30)
     client.wait_idle()
     assert dev.overflows == 0 and 64 < peak <= 127      # several lines in flight, never more than the buffer
-    assert client.status().mpos[:2] == (69.0, 13.0)
+    assert client.table_position() == (69.0, 13.0)
 
 
 def test_motion_waits_finish_at_the_target(client):
     client.move_to(120.5, 33.25, 6000)
     st = client.wait_idle()
-    assert st.mpos[:2] == (120.5, 33.25)
+    assert client.table_position(st) == (120.5, 33.25)
+    assert st.mpos[:2] == (120.5 - 600, 33.25 - 600)      # default convention: machine space [-600, 0]
 
 
 def test_a_garbled_reply_is_a_protocol_error(client):
@@ -103,15 +106,15 @@ def test_feed_hold_stops_a_move_and_cycle_start_resumes_it(client):
     client.sleep_until(client.clock.now() + 0.5)
     st = client.status()
     assert st.state == "Hold" and st.substate == 0 and not dev.moving
-    assert 0 < st.mpos[0] < 300
+    assert 300 < client.table_position(st)[0] < 599
     client.cycle_start()
-    assert client.wait_idle().mpos[0] == 300.0
+    assert client.table_position(client.wait_idle())[0] == 300.0
 
 
 def test_jog_cancel_stops_and_flushes_the_jog(client):
-    client.jog_to(500, 0, 6000)
+    client.jog_to(100, 599, 6000)
     client.wait_acks()
     client.sleep_until(client.clock.now() + 0.3)
     client.jog_cancel()
     st = client.wait_idle()
-    assert 0 < st.mpos[0] < 500
+    assert 100 < client.table_position(st)[0] < 590

@@ -12,16 +12,17 @@ import serial
 def test_rig_mock_gantry_prints_a_pty_a_grbl_client_can_use():
     from rig.gantry.grbl import GrblClient
 
-    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "mock-gantry", "--name", "cmdtest"],
+    proc = subprocess.Popen([sys.executable, "-m", "rig.cli", "mock-gantry", "--name", "cmdtest", "--speed", "20"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         path = proc.stdout.readline().strip()
         assert path.startswith("/dev/")
         c = GrblClient(serial.Serial(path, 115200, timeout=0), port=path)
-        settings = c.connect(home=False)
+        settings = c.connect(home=True)
         assert c.banner.startswith("Grbl 1.1h") and settings[130] == 600.0
         c.move_to(5, 5, 12000)
-        assert c.wait_idle(timeout=5).mpos[:2] == (5.0, 5.0)
+        st = c.wait_idle(timeout=5)
+        assert c.table_position(st) == (5.0, 5.0) and st.mpos[:2] == (-595.0, -595.0)
         c.close()
     finally:
         proc.send_signal(signal.SIGINT)

@@ -45,16 +45,16 @@ def test_check_rig_passes_over_a_pty_in_real_time(make_bench, open_rig):
         assert "determinism" in check_rig(rig, steps=4)
     finally:
         server.close()
-    assert any(s.startswith("G90 G1") for _, s in b.device.lines)
+    assert any(s.startswith("G90 G53 G1") for _, s in b.device.lines)
 
 
 def _moves_received(device: GrblDevice) -> np.ndarray:
-    """X, Y of every motion line in the raw bytes the device received."""
+    """X, Y (machine coordinates) of every motion line in the raw bytes the device received."""
     text = bytes(device.received).decode("ascii", errors="replace")
     out = []
     for line in re.split(r"[\r\n]", text):
         line = re.sub(r"[?!~\x18\x85]", "", line).upper()
-        if re.search(r"\bG0?[01]\b|G90G1|\$J=", line.replace(" ", "")) or "$J=" in line:
+        if re.search(r"\bG0?[01]\b|G90G1|G53G1|\$J=", line.replace(" ", "")) or "$J=" in line:
             x = re.search(r"X(-?[\d.]+)", line)
             y = re.search(r"Y(-?[\d.]+)", line)
             assert x and y, f"a motion line without both axes: {line!r}"
@@ -89,9 +89,10 @@ def test_fuzzed_controller_never_sends_a_target_outside_the_soft_limits(make_ben
     rig.close()
     xy = _moves_received(b.device)
     assert len(xy) > steps // 2
-    lo, hi = np.array(cal.gantry.soft_min), np.array(cal.gantry.soft_max)
+    low = np.array(cal.gantry.machine_low)                # the soft limits in machine coordinates
+    lo, hi = np.array(cal.gantry.soft_min) + low, np.array(cal.gantry.soft_max) + low
     assert np.all(xy >= lo - 1e-3) and np.all(xy <= hi + 1e-3)
-    assert np.isclose(xy[:, 0].max(), 400.0, atol=0.5), "the fuzz never reached the cut side of the arena"
+    assert np.isclose(xy[:, 0].max(), 400.0 + low[0], atol=0.5), "the fuzz never reached the cut side of the arena"
     assert b.device.alarm is None and b.device.overflows == 0
 
 
@@ -132,8 +133,8 @@ def test_each_fault_ends_in_a_stopped_gantry_and_one_clear_error(make_bench, ope
     assert t_fault is not None
     b.device.advance(3.0)
     assert not b.device.moving, f"gantry still moving after {kind}"
-    if kind != "disconnect":
-        assert any(t >= t_fault and byte == ord("!") for t, byte in b.device.realtime), "no feed hold sent"
+    if kind not in ("disconnect", "drop-in", "garble-in"):    # (a lossy input link may eat the reset after the hold)
+        assert not b.device.state.startswith("Hold"), "the gantry was left suspended in feed hold"
     assert rig.log[: len(kept)] == kept and len(before) == 5 and all(o.eyes.shape == (1, 2) for o in before + after)
     with pytest.raises(RigError, match="stopped after a fault"):
         rig.step(np.zeros((1, 2)))
@@ -155,14 +156,19 @@ def test_an_alarm_mid_episode_is_reported_by_name_and_stops_the_gantry(make_benc
     assert "ALARM:1 hard limit" in rig.fault
 
 
-def test_the_watchdog_stops_the_gantry_when_the_controller_stops_calling(make_bench, open_rig):
+@pytest.mark.parametrize("mode", ["stepped", "continuous"])
+def test_the_watchdog_stops_the_gantry_when_the_controller_stops_calling(make_bench, open_rig, mode):
+    """Jogging: jog cancel; idle after a stepped move: nothing (a feed hold while idle would suspend GRBL)."""
     b = make_bench()
-    rig = open_rig(b, watchdog_timeout=0.2)
+    rig = open_rig(b, watchdog_timeout=0.2, mode=mode)
     rig.reset(cylinder(), PAIRED, np.array([[0.0, 0.0, 0.0]]), seed=1)
+    rig.step(np.array([[1.0, 1.0]]))
     rig.step(np.array([[1.0, 1.0]]))
     n = len(b.device.realtime)
     time.sleep(0.6)
-    assert any(byte == ord("!") for _, byte in b.device.realtime[n:])
+    sent = [byte for _, byte in b.device.realtime[n:]]
+    assert (0x85 in sent) == (mode == "continuous") and ord("!") not in sent
+    assert not b.device.state.startswith("Hold")
     with pytest.raises(RigError, match="watchdog"):
         rig.step(np.array([[1.0, 1.0]]))
 
