@@ -6,9 +6,16 @@ Functions take a connected ``rig.gantry.grbl.GrblClient`` (and, for the steps ch
 - ``check_settings``: what GRBL reports ($$) that toytown cannot work with (problems) or
   that the user should know (warnings: homing, soft or hard limits off).
 - ``home``: reset, then home (or unlock a machine without homing).
-- ``probe_travel``: with hard limits on, find each far limit switch by stepping towards
-  it with GRBL's soft limits off (the alarm it raises is the measurement), then reset
-  and home again; ``travel_from`` takes the smaller of that and ``$130``/``$131``.
+- ``probe_travel``: with hard limits on, find each far limit switch by crawling towards
+  it with GRBL's soft limits off; the ALARM:1 it raises is the measurement. Recovery
+  follows the firmware: wait for ``[MSG:Reset to continue]`` (a reset before it is
+  dropped), reset (the position is kept), then with ``$21=0`` unlock and back off the
+  switch (it shares its pin with the home switch, so homing from it fails with ALARM:8
+  and releasing it with hard limits on is another ALARM:1), restore ``$21`` and home.
+  ``$20`` and ``$21`` are restored on every way out. ``travel_from`` takes the smaller of
+  the switch's distance and ``$130``/``$131``.
+- Positions here are the table frame (``rig.gantry.grbl.MachineFrame``): [0, travel]
+  whatever the machine's coordinate convention; the client sends machine coordinates.
 - ``soft_limits`` a margin inside the travel; ``verify_reach`` drives to their corners.
 - ``check_steps``: a target of two marks a known distance apart on the floor. The
   carriage views the first mark, moves by the marks' spacing and views the second: if
@@ -29,7 +36,8 @@ import cv2
 import numpy as np
 
 from rig.gantry.calibration import CalibrationError, MirrorCalibration
-from rig.gantry.grbl import GrblAlarm, GrblClient
+from rig.gantry.grbl import GrblAlarm, GrblClient, GrblTimeout
+from rig.gantry.safety import absorb_interrupts
 
 log = logging.getLogger(__name__)
 
@@ -79,68 +87,108 @@ def home(client: GrblClient, *, homing: bool) -> tuple[float, float]:
         client.home()
     elif client.status().state == "Alarm":
         client.unlock()
-    st = client.wait_idle()
-    return st.position(client.wco)[:2]
+    st = client.wait_idle(timeout=client.timeouts.homing)
+    return client.table_position(st)
 
 
 def move(client: GrblClient, x: float, y: float, feed: float) -> tuple[float, float]:
-    """Absolute move, waited for; returns where GRBL says the carriage stopped."""
+    """Absolute move (table frame), waited for; returns where GRBL says the carriage stopped."""
     client.move_to(x, y, feed)
     st = client.wait_idle()
-    return st.position(client.wco)[:2]
+    return client.table_position(st)
 
 
 # ---------------------------------------------------------------------------- travel
 
 
 def probe_travel(client: GrblClient, settings: Mapping[int, float], axis: int, *, feed: float = 600.0,
-                 beyond: float = 0.25, start: float = 0.5) -> float | None:
-    """The position (mm) at which ``axis`` (0 = X, 1 = Y) trips its far limit switch, or None
-    if none trips within ``beyond`` × ``$13x`` past the configured travel.
+                 beyond: float = 0.25, start: float = 0.5, back_off: float = 5.0) -> float | None:
+    """How far (mm) from the homed end of ``axis`` (0 = X, 1 = Y) its far limit switch trips,
+    or None if none trips within ``beyond`` × ``$13x`` past the configured travel.
 
-    The carriage goes quickly to ``start`` × the travel, then slowly (``feed`` mm/min) on
-    past the travel with GRBL's soft limits off; the hard-limit alarm stops it at the
-    switch, and GRBL's position then is the measurement. Leaves the machine reset, homed
-    and with ``$20`` as it was. Needs hard limits ($21=1) and homing ($22=1) on.
+    The carriage goes quickly to ``start`` × the travel from the home end, then crawls at
+    ``feed`` mm/min on past the travel with GRBL's soft limits off; the hard-limit alarm
+    stops it at the switch, and the position GRBL keeps across the reset is the
+    measurement. Recovery as in the module docstring; on every way out (an error, Ctrl-C)
+    the machine is stopped, reset, homed, and ``$20``/``$21`` are as they were. Needs hard
+    limits ($21=1) and homing ($22=1) on, and ``client.frame`` (``read_frame``).
     """
     if not settings.get(21, 0) or not settings.get(22, 0):
         raise CalibrationError("probing the travel needs hard limits ($21=1) and homing ($22=1) on", STEP)
+    frame = client.frame or client.read_frame(dict(settings))
     name = "XY"[axis]
     travel = float(settings[130 + axis])
-    soft = int(settings.get(20, 0))
+    home_end = 0.0 if frame.homing_dir_mask >> axis & 1 else travel     # table coordinate of MPos's home corner
+    away = 1.0 if home_end == 0.0 else -1.0
+    soft, hard = int(settings.get(20, 0)), int(settings.get(21, 0))
     found = None
     try:
         if soft:
             client.command("$20=0")
         for s in (start, 0.0):
-            target = [0.0, 0.0]
-            target[axis] = s * travel
+            here = list(client.table_position())
+            target = list(here)
+            target[axis] = home_end + away * s * travel
             try:
-                move(client, *target, feed=feed * 5)
-            except GrblAlarm:               # the switch comes before ``start``: home, and crawl from the origin
-                client.soft_reset()
-                client.home()
-                continue
-            client.command(f"G90 G1 {name}{travel * (1 + beyond):.3f} F{feed:.0f}")
-            try:
-                client.wait_idle(timeout=60 * travel * (1 + beyond) / feed + 10)
+                if s:
+                    move(client, *target, feed=feed * 5)
+                target[axis] = home_end + away * travel * (1 + beyond)
+                client.move_to(*target, feed)
+                client.wait_idle()
             except GrblAlarm as e:
-                if e.code not in (1, None):
+                if e.code != 1:
                     raise
-                found = float(client.status().position(client.wco)[axis])
-                log.info("%s: %s limit switch at %.2f mm", client.port, name, found)
+                client.soft_reset()                      # after [MSG:Reset to continue]; GRBL keeps the position
+                at = client.table_position()[axis]
+                _off_the_switch(client, axis, away, back_off, hard)
+                if s and abs(at - home_end) < s * travel:   # tripped on the quick approach: crawl from home instead
+                    continue
+                found = abs(at - home_end)
+                log.info("%s: %s far limit switch %.2f mm from the home end", client.port, name, found)
             break
     finally:
-        # stop first, then reset and re-home; GRBL's own soft limits come back on whatever happened
-        try:
-            client.feed_hold()
-            client.soft_reset()
-            client.home()
-            client.wait_idle()
-        finally:
-            if soft:
-                client.command("$20=1")
+        with absorb_interrupts("restoring the machine after the travel probe"):
+            try:
+                _recover(client, axis, away, back_off, hard)
+            finally:
+                for key, want in ((21, hard), (20, soft)):
+                    try:
+                        client.command(f"${key}={want}")
+                    except Exception as e:      # reported, and the caller's error (if any) stays the one raised
+                        log.error("%s: could not restore $%d=%d: %s; set it by hand", client.port, key, want, e)
     return found
+
+
+def _off_the_switch(client: GrblClient, axis: int, away: float, back_off: float, hard: int) -> None:
+    """Carriage on a far switch after ALARM:1 and a reset: with hard limits off, unlock,
+    back off towards home, hard limits back, home (the position is marked lost)."""
+    client.command("$21=0")
+    client.unlock()
+    here = list(client.table_position())
+    here[axis] -= away * back_off
+    client.move_to(*here, 600.0)
+    client.wait_idle()
+    client.command(f"$21={hard}")
+    client.home()
+    client.wait_idle(timeout=client.timeouts.homing)
+
+
+def _recover(client: GrblClient, axis: int, away: float, back_off: float, hard: int) -> None:
+    """Whatever state the probe left: stop, reset, get off a switch, and home."""
+    if client.locked:
+        client.soft_reset()
+    else:
+        try:
+            client.stop()
+        except GrblTimeout:
+            client.soft_reset()
+    st = client.status()
+    if st.state == "Alarm":
+        if "XYZ"[axis] in st.pins:
+            _off_the_switch(client, axis, away, back_off, hard)
+        else:
+            client.home()
+            client.wait_idle(timeout=client.timeouts.homing)
 
 
 @dataclass(frozen=True)
@@ -153,10 +201,17 @@ class Travel:
     def differs(self) -> bool:
         return any(abs(t - c) > 0.5 for t, c in zip(self.travel, self.configured))
 
+    def start(self, frame) -> tuple[float, float]:
+        """Table coordinate (mm) where the usable travel begins: 0 on an axis homing to its
+        negative end; ``$13x`` − travel on one homing to its positive end (the table frame
+        counts from −``$13x``, so a shorter travel starts further in)."""
+        return tuple(0.0 if frame.homing_dir_mask >> i & 1 else self.configured[i] - self.travel[i] for i in range(2))
+
 
 def travel_from(settings: Mapping[int, float], switches=(None, None), pull_off: float | None = None) -> Travel:
     """The usable travel: ``$130``/``$131``, or less where a far switch trips before it
-    (less its homing pull-off ``$27``, so the carriage never reaches the switch)."""
+    (``switches``: mm from the home end; less the homing pull-off ``$27``, so the carriage
+    never reaches the switch)."""
     po = float(settings.get(27, 1.0)) if pull_off is None else pull_off
     conf = (float(settings[130]), float(settings[131]))
     t = tuple(c if sw is None else min(c, math.floor((sw - po) * 10) / 10) for c, sw in zip(conf, switches))
@@ -165,11 +220,12 @@ def travel_from(settings: Mapping[int, float], switches=(None, None), pull_off: 
     return Travel(t, conf, tuple(switches))
 
 
-def soft_limits(travel: tuple[float, float], margin: float) -> tuple[tuple[float, float], tuple[float, float]]:
-    """``margin`` mm inside [0, travel] on each axis: (soft_min, soft_max)."""
+def soft_limits(travel: tuple[float, float], margin: float, start: tuple[float, float] = (0.0, 0.0)
+                ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``margin`` mm inside [start, start + travel] (table frame) on each axis: (soft_min, soft_max)."""
     if margin < 0 or any(2 * margin >= t for t in travel):
         raise CalibrationError(f"a soft-limit margin of {margin:g} mm leaves no room in a travel of {travel}", STEP)
-    return (margin, margin), (travel[0] - margin, travel[1] - margin)
+    return (start[0] + margin, start[1] + margin), (start[0] + travel[0] - margin, start[1] + travel[1] - margin)
 
 
 def verify_reach(client: GrblClient, soft_min, soft_max, feed: float) -> list[tuple[float, float]]:

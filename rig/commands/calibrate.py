@@ -97,6 +97,7 @@ def _gantry(port: str):
     try:
         client.soft_reset()
         settings = client.read_settings()
+        client.read_frame(settings)          # the coordinate convention: positions below are in its table frame
     except BaseException:
         client.close()
         raise
@@ -331,6 +332,8 @@ def gantry(port, camera_src, target, spacing, view_distance, tolerance, margin, 
         if not report.ok:
             raise CalibrationError(f"{port}: " + "; ".join(report.problems), "gantry")
         homing = bool(settings.get(22, 0))
+        click.echo(f"coordinate convention: {client.frame.describe()} (from $22, $23 and $I's [OPT:]); "
+                   f"positions below are table mm, [0, travel]")
         _home(client, settings)
         feed = min(settings[110], settings[111])
         if cam is None and camera_src:
@@ -377,14 +380,23 @@ def gantry(port, camera_src, target, spacing, view_distance, tolerance, margin, 
                 client.command(f"$130={tr.travel[0]:.3f}")
                 client.command(f"$131={tr.travel[1]:.3f}")
                 settings = client.read_settings()
-        soft_min, soft_max = g.soft_limits(tr.travel, margin)
+        client.read_frame(settings)                       # $130/$131 may have changed: the table frame with them
+        tr = g.travel_from(settings, tuple(None if sw is None else sw for sw in switches))
+        soft_min, soft_max = g.soft_limits(tr.travel, margin, tr.start(client.frame))
         click.echo(f"soft limits: X {soft_min[0]:g}..{soft_max[0]:g} mm, Y {soft_min[1]:g}..{soft_max[1]:g} mm; checking the corners ...")
         g.verify_reach(client, soft_min, soft_max, feed)
         o = origin or ((soft_min[0] + soft_max[0]) / 2, (soft_min[1] + soft_max[1]) / 2)
         park = tuple(min(max(o[i], soft_min[i]), soft_max[i]) for i in range(2))
+        client.read_frame(settings)
+        wco = client.work_offset()
+        if any(abs(v) > 1e-6 for v in wco):
+            click.echo(f"work offset (G54 + G92): ({', '.join(f'{v:g}' for v in wco)}) mm; toytown moves in machine "
+                       f"coordinates (G53) and refuses to run if it changes")
         gcal = GantryCalibration(steps_per_mm=(settings[100], settings[101], settings.get(102, 1.0)),
                                  travel=(settings[130], settings[131], settings.get(132, 1.0)), soft_min=soft_min,
-                                 soft_max=soft_max, park=park, feed_rate=feed, home_on_connect=homing)
+                                 soft_max=soft_max, park=park, feed_rate=feed, home_on_connect=homing,
+                                 force_origin=client.frame.force_origin, homing_dir_mask=client.frame.homing_dir_mask,
+                                 work_offset=wco)
         acal = ArenaCalibration(origin=o, scale=arena_scale, rotation=math.radians(arena_rotation))
         room = min(o[0] - soft_min[0], soft_max[0] - o[0], o[1] - soft_min[1], soft_max[1] - o[1]) / arena_scale
         click.echo(f"world origin at machine ({o[0]:g}, {o[1]:g}) mm, {arena_scale:g} mm per m: room for an arena "
@@ -400,11 +412,20 @@ def gantry(port, camera_src, target, spacing, view_distance, tolerance, margin, 
 
 
 def _stop(client) -> None:
-    """Feed hold on every way out of a step that moves the carriage (error, Ctrl-C or done)."""
-    try:
-        client.feed_hold()
-    except Exception:  # the port may be gone already; closing is all that is left
-        pass
+    """Stop motion on every way out of a step that moves the carriage (error, Ctrl-C or done):
+    feed hold and reset while moving, nothing while idle (a feed hold then would suspend GRBL)."""
+    from rig.gantry.safety import absorb_interrupts
+
+    with absorb_interrupts():
+        try:
+            if client.locked or client.moving:
+                client.stop() if not client.locked else client.soft_reset()
+        except Exception:  # the port may be gone already; closing is all that is left
+            try:
+                if client.moving:
+                    client.feed_hold()
+            except Exception:
+                pass
 
 
 @command.command("touch")

@@ -301,6 +301,7 @@ class GrblClient:
         self.frame: MachineFrame | None = None
         self.tolerant = False                  # a GRBL derivative: accept its extra status fields
         self.lock_pending = False              # ALARM:1/2 seen, [MSG:Reset to continue] not yet
+        self.locked = False                    # ALARM:1/2 seen and no reset since: GRBL answers nothing but a reset
         self.alarm_code: int | None = None     # the last ALARM:N
         self.moving = False                    # a motion was sent and Idle not seen since
         self._self_reset = False               # the firmware resets itself after this alarm (3, 6-9)
@@ -367,6 +368,7 @@ class GrblClient:
             self.alarm_code = code
             self.moving = False
             self.lock_pending = code in CRITICAL_ALARMS
+            self.locked = self.locked or code in CRITICAL_ALARMS
             self._self_reset = code not in CRITICAL_ALARMS   # 3, 6-9: the firmware resets itself 0.5 s later
             if self._expect_reset:  # a Ctrl-X during motion reports ALARM:3 before the banner: expected
                 log.info("%s: ALARM:%d while resetting", self.port, code)
@@ -390,12 +392,14 @@ class GrblClient:
                 self.lock_pending = False
             log.debug("%s: %s", self.port, line)
         elif line.lower().startswith("grbl") and "['$'" in line:   # Grbl 1.1h ['$' for help]; GrblHAL 1.1f ['$' or '$HELP' for help]
-            if not self._expect_reset and not self._self_reset and self.clock.now() > self._banner_grace:
+            first = self.banner is None          # a board that reboots as the port opens (Arduino DTR) greets first
+            if not first and not self._expect_reset and not self._self_reset and self.clock.now() > self._banner_grace:
                 raise GrblProtocolError(f"{self.port}: the controller reset itself ({line!r})")
             self.banner = line
             self.tolerant = not line.startswith(BANNER_PREFIX)
             self._expect_reset = False
             self._self_reset = False
+            self.locked = False
             self.moving = False
             self._pending.clear()
             # a board that also rebooted when the port opened prints a second banner

@@ -22,6 +22,7 @@ CORNER = np.array([150.0, 200.0])
 def _connect(bench):
     port = f"mockgrbl://{bench.name}"
     client = GrblClient(open_serial(port, "gantry port"), port=port)
+    client.read_frame(client.read_settings())
     home(client, homing=True)
     return client
 
@@ -73,12 +74,13 @@ def test_the_probe_finds_the_far_switches_and_the_soft_limits_sit_inside_the_tra
     assert client.read_settings()[20] == 1 and b.device.state == "Idle"      # soft limits back on, homed again
     tr = travel_from(settings, switches)
     assert tr.differs and tr.configured == (600.0, 600.0)
-    lo, hi = soft_limits(tr.travel, 5.0)
-    assert lo == (5.0, 5.0) and all(hi[i] <= machine.limit_switches[i] - 5.0 for i in (0, 1))
+    lo, hi = soft_limits(tr.travel, 5.0, tr.start(client.frame))
+    assert hi == (595.0, 595.0)                                          # the home end: table 600 is MPos 0
+    assert all(lo[i] >= 600.0 - machine.limit_switches[i] + 5.0 for i in (0, 1))   # the far switches 560, 590 mm from it
     reached = verify_reach(client, lo, hi, 6000.0)
     assert len(reached) == 4 and b.device.alarm is None
     phys = b.device.physical_position()
-    assert 0 <= phys[0] <= 560.0 and 0 <= phys[1] <= 590.0
+    assert 40.0 <= phys[0] <= 600.0 and 10.0 <= phys[1] <= 600.0
     client.close()
 
 
