@@ -142,3 +142,76 @@ def test_the_installed_command_reports_a_missing_camera_in_one_line(tmp_path):
                         "--calibration", str(tmp_path / "none.toml")], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0
     assert "no [mirror] section yet" in one_line(r.stderr)
+
+
+# ---------------------------------------------------------------------------- stock grbl 1.1h, both conventions
+
+CONVENTIONS = {
+    "default": sg.MachineConfig(),                                     # machine space [-travel, 0], homing to +X +Y
+    "force-origin": sg.MachineConfig(force_origin=True, homing_dir_mask=3),   # [0, travel], homing to -X -Y
+}
+
+
+def _stock_bench(bench, convention: str):
+    """A stock grbl 1.1h bench ($20=1, $22=1) that another sender homed and left a G54 offset on."""
+    b, port, cam = bench(sg.BenchConfig(machine=CONVENTIONS[convention], mirror=sg.MirrorGeometry().sized(160, 120)))
+    assert b.device.settings[20] == 1 and b.device.settings[22] == 1
+    assert b.device.exchange("$X\nG10 L2 P1 X-120.5 Y-80 Z-3\n")[-1] == "ok"    # G54 stays in GRBL's EEPROM
+    return b, port, cam
+
+
+def _optics_sections(b, path) -> None:
+    """The [mirror] and [brightness] sections from the bench's truth (their own steps are tested above)."""
+    from rig.gantry.calibration import dumps_toml
+
+    t = sg.bench_calibration_table(b.name)
+    path.write_text(dumps_toml({k: t[k] for k in ("format", "rig_id", "date", "mirror", "brightness")}))
+
+
+@pytest.mark.parametrize("convention", sorted(CONVENTIONS))
+def test_calibrate_gantry_then_evolve_run_end_to_end_in_each_convention(bench, tmp_path, convention):
+    """Point 1 and 4 of issue 15: on stock grbl 1.1h (soft limits on, homing on, a G54 offset set
+    beforehand) the travel is probed, the convention and offset recorded, and a run goes through."""
+    b, port, cam = _stock_bench(bench, convention)
+    path = tmp_path / "rig.toml"
+    _optics_sections(b, path)
+    code, out, err = rig("calibrate", "gantry", "--port", port, "--probe-travel", "--calibration", path, "--yes")
+    assert code == 0, err
+    want = "force-origin" if convention == "force-origin" else "default (negative space)"
+    assert f"coordinate convention: {want}" in out and "X far switch: " in out
+    cal = load_calibration(path)
+    assert cal.gantry.force_origin == (convention == "force-origin") and cal.gantry.work_offset == (-120.5, -80.0, -3.0)
+    assert b.device.settings[20] == 1 and b.device.settings[21] == 1      # the probe left GRBL's settings as they were
+    n = len(b.device.lines)
+    code, out, err = rig("evolve", "--backend", "gantry", "--port", port, "--camera", cam, "--calibration", path,
+                         "--population", 2, "--generations", 1, "--trials", 1, "--steps", 20, "--out", tmp_path / "run",
+                         "--quiet")
+    assert code == 0, err
+    assert len((tmp_path / "run" / "fitness.csv").read_text().splitlines()) == 2
+    lo, hi = b.device.machine_space()
+    moves = [s for _, s in b.device.lines[n:] if "G53" in s]
+    assert moves and b.device.alarm is None
+    for s in moves:                                   # every target in machine coordinates, inside GRBL's machine space
+        x, y = (float(re.search(rf"{a}(-?[\d.]+)", s).group(1)) for a in "XY")
+        assert lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1], s
+
+    # refused, in one line saying what to do: the offset changed since calibration ...
+    b.device.exchange("G10 L2 P1 X0 Y0 Z0\n")
+    code, out, err = rig("evolve", "--backend", "gantry", "--port", port, "--camera", cam, "--calibration", path,
+                         "--population", 2, "--generations", 1, "--trials", 1, "--steps", 5, "--out", tmp_path / "run2")
+    assert code != 0 and "G10 L2 P1 X-120.5 Y-80 Z-3" in one_line(err)
+    # ... or the machine's convention is not the one calibrated
+    other = "default" if convention == "force-origin" else "force-origin"
+    sg.new_bench(b.name, sg.BenchConfig(machine=CONVENTIONS[other], mirror=sg.MirrorGeometry().sized(160, 120)))
+    sg.bench(b.name).device.exchange("$X\nG10 L2 P1 X-120.5 Y-80 Z-3\n")
+    code, out, err = rig("evolve", "--backend", "gantry", "--port", port, "--camera", cam, "--calibration", path,
+                         "--population", 2, "--generations", 1, "--trials", 1, "--steps", 5, "--out", tmp_path / "run3")
+    assert code != 0 and "coordinate convention" in one_line(err) and "re-run `rig calibrate gantry`" in err
+
+
+def test_calibrate_gantry_refuses_in_one_line_a_carriage_left_on_a_far_switch(bench, tmp_path):
+    """Homing from a far switch (the same pin as the home switch) fails with ALARM:8: the tool says how to get off it."""
+    b, port, cam = bench(sg.BenchConfig(machine=sg.MachineConfig(start_position=(-3.0, 300.0, 50.0))))
+    code, out, err = rig("calibrate", "gantry", "--port", port, "--calibration", tmp_path / "rig.toml", "--yes")
+    assert code != 0 and "ALARM:8" in one_line(err) and "far limit switch" in err
+    assert b.device.settings[20] == 1 and b.device.state == "Alarm"
