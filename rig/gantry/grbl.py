@@ -229,6 +229,7 @@ class GrblTimeouts:
     homing: float = 90.0        # the $H cycle
     stall: float = 1.0          # Run/Jog with the position not changing this long is a stall
     poll: float = 0.002         # sleep between reads
+    motion_poll: float = 0.02   # sleep between reads while a move runs (an alarm is read within it)
     status_every: float = 0.2   # '?' cadence while waiting for motion (5 Hz)
     lock_message: float = 1.5   # ALARM:1/2 → [MSG:Reset to continue] (the firmware waits 0.5 s)
 
@@ -495,7 +496,7 @@ class GrblClient:
         t0 = self.clock.now()
         deadline = t0 + timeout
         if first:
-            self._sleep_pumping(min(first, timeout))
+            self._sleep_pumping(min(first, timeout), self.timeouts.motion_poll)
         last_pos, last_move = None, self.clock.now()
         while True:
             st = self.status()
@@ -517,13 +518,14 @@ class GrblClient:
                 raise GrblTimeout(f"{self.port}: gantry stalled at {_xy(self.table_xy(pos))} ({st.state}, no progress for {now - last_move:.2f} s)")
             if now >= deadline:
                 raise GrblTimeout(f"{self.port}: gantry did not reach Idle within {timeout:g} s (state {st.state} at {_xy(self.table_xy(pos))})")
-            self._sleep_pumping(min(self.timeouts.status_every, max(deadline - now, self.timeouts.poll)))
+            self._sleep_pumping(min(self.timeouts.status_every, max(deadline - now, self.timeouts.poll)), self.timeouts.motion_poll)
 
-    def _sleep_pumping(self, dt: float) -> None:
+    def _sleep_pumping(self, dt: float, step: float | None = None) -> None:
         end = self.clock.now() + dt
+        step = self.timeouts.poll if step is None else step
         while self.clock.now() < end:
             if not self._pump():
-                self.clock.sleep(min(self.timeouts.poll, max(end - self.clock.now(), 0.0)))
+                self.clock.sleep(min(step, max(end - self.clock.now(), 0.0)))
 
     def sleep_until(self, t: float) -> None:
         """Keep reading replies until the client's clock reaches ``t``."""
@@ -547,8 +549,9 @@ class GrblClient:
         expected time for the next ``wait_idle``."""
         mx, my = self._machine(x, y)
         start = self._last_target
-        if start is None and self.last_status is not None and self.last_status.state == "Idle":
-            start = self.table_xy(self.last_status.position(self.wco))
+        if start is None:                        # after a reset or homing: ask where the carriage is
+            st = self.status()
+            start = self.table_xy(st.position(self.wco)) if st.state == "Idle" else None
         line = f"G90 G53 G1 X{mx:.3f} Y{my:.3f} F{feed:.0f}"
         self.command(line)
         self.moving = True

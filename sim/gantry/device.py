@@ -34,8 +34,8 @@ from collections import deque
 
 import numpy as np
 
-from sim.gantry.gcode import Action, GcodeState, strip
-from sim.gantry.homing import engaged, home_cycle
+from sim.gantry.gcode import GcodeState, strip
+from sim.gantry.homing import engaged, home_cycle, switches
 from sim.gantry.machine import (
     ALARM_DELAY, BANNER, PLANNER_BLOCKS, RX_BUFFER, VERSION, DeviceDisconnected, Fault, MachineConfig, RealClock, SimClock,
     build_options, default_settings, format_setting, homed_position, space_low,
@@ -75,7 +75,8 @@ class GrblDevice:
         self._t = self.clock.now()
         self._pos = np.zeros(3)                                       # MPos
         self._offset = np.asarray(c.start_position, float).copy()     # table-frame position − MPos × scale
-        self._pins = engaged(c, self.settings, self._physical())
+        self._switches = switches(c)
+        self._pins = engaged(c, self.settings, self._physical(), self._switches)
         self._rx = bytearray()
         self._state = "Idle"           # Idle | Alarm | Home | Hold | Check | Sleep (Run/Jog follow the planner)
         self._alarm: int | None = None
@@ -402,7 +403,7 @@ class GrblDevice:
                 continue
             horizon = min(now, t_event, t_fault)
             if self.planner.busy and self._state not in ("Alarm", "Home") and not (self.planner.hold and self.planner.v == 0.0 and not self.planner.cancel_jog):
-                dt = min(tick, horizon - self._t)
+                dt = min(max(tick, self._cruise_time()), horizon - self._t)
                 self._t += dt
                 self._pos, done = self.planner.step(self._pos, dt, self._stalled)
                 self._check_pins()
@@ -426,9 +427,27 @@ class GrblDevice:
             self._emit("ok")
             self._process()
 
+    def _cruise_time(self) -> float:
+        """How long the carriage can cruise unchanged: to its braking point, and never across a
+        limit switch (so a switch trips where it is, to the tick)."""
+        if self._stalled:
+            return 0.0
+        d = self.planner.cruise(self._pos)
+        if d <= 0:
+            return 0.0
+        u = self.planner.queue[0].unit * self._scale()
+        phys = self._physical()
+        for i in range(3):
+            if abs(u[i]) < 1e-12:
+                continue
+            for sw in self._switches[i][:2]:
+                if sw is not None and (sw - phys[i]) / u[i] > 0:
+                    d = min(d, max(0.0, (sw - phys[i]) / u[i] - 0.05))
+        return d / self.planner.v
+
     def _check_pins(self) -> None:
         """The limit pin-change interrupt: any change of a pin, a release too, is a hard limit (limits.c ISR)."""
-        now = engaged(self.config, self.settings, self._physical())
+        now = engaged(self.config, self.settings, self._physical(), self._switches)
         if now != self._pins:
             changed = self._pins != now
             self._pins = now

@@ -20,17 +20,20 @@ from sim.gantry.machine import MachineConfig, far_switch, home_switch, homes_neg
 SEARCH_SCALAR = 1.5      # HOMING_AXIS_SEARCH_SCALAR
 
 
-def engaged(c: MachineConfig, settings: dict, phys: np.ndarray) -> str:
+def switches(c: MachineConfig) -> tuple[tuple[float, float | None, bool], ...]:
+    """Per axis (home switch, far switch or None, homes to its negative end) in the table frame."""
+    return tuple((home_switch(c, i), far_switch(c, i), bool(c.homing_dir_mask >> i & 1)) for i in range(3))
+
+
+def engaged(c: MachineConfig, settings: dict, phys: np.ndarray, sw=None) -> str:
     """The axes whose limit pin is active at table-frame position ``phys`` ("XY", ...)."""
     out = ""
-    for i, a in enumerate("XYZ"):
-        h, f = home_switch(c, i), far_switch(c, i)
-        neg = bool(c.homing_dir_mask >> i & 1)
+    for i, (h, f, neg) in enumerate(sw or switches(c)):
         on = phys[i] <= h if neg else phys[i] >= h
         if f is not None:
             on = on or (phys[i] >= f if neg else phys[i] <= f)
         if on:
-            out += a
+            out += "XYZ"[i]
     return out
 
 

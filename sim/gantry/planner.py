@@ -96,6 +96,18 @@ class Planner:
         self.hold = False
         self.cancel_jog = False
 
+    def cruise(self, pos: np.ndarray) -> float:
+        """Distance (mm) the carriage will keep its present speed along the first block
+        (at its feed, not holding, clear of the braking point): it may be covered in one step."""
+        if self.hold or not self.queue or self.queue[0].kind == "dwell" or self.v <= 0:
+            return 0.0
+        b = self.queue[0]
+        if abs(self.v - b.feed) > 1e-9:
+            return 0.0
+        rem = float(np.dot(b.target - pos, b.unit))
+        brake = (self.v ** 2 - self.exit[0] ** 2) / (2 * b.accel)
+        return max(0.0, rem - brake - self.v * 0.01)
+
     def step(self, pos: np.ndarray, dt: float, stalled: bool) -> tuple[np.ndarray, bool]:
         """Advance ``dt``; returns (the new position, whether a block finished)."""
         if not self.queue:
