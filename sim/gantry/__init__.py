@@ -74,7 +74,17 @@ def bench_name(name_or_url: str) -> str:
 
 
 def bench(name: str, *, time: str = "sim", config: BenchConfig | None = None) -> Bench:
-    """The bench called ``name``, made (with ``config`` or defaults) on first use."""
+    """The bench called ``name``, made (with ``config``, or the machine options of a
+    ``mockgrbl://NAME?...`` URL, or defaults) on first use."""
+    if config is None and "?" in name and name.startswith("mockgrbl://"):
+        from sim.gantry.protocol_mockgrbl import Serial
+
+        machine = Serial._parse(name)[2]
+        if machine:
+            import dataclasses
+
+            base = BenchConfig()
+            config = dataclasses.replace(base, machine=dataclasses.replace(base.machine, **machine))
     name = bench_name(name)
     with _LOCK:
         b = _BENCHES.get(name)

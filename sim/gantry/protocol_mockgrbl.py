@@ -1,7 +1,9 @@
-"""pyserial URL handler ``mockgrbl://NAME[?time=sim|real]``: the simulated gantry NAME.
+"""pyserial URL handler ``mockgrbl://NAME[?time=sim|real][&convention=default|force-origin][&dir=MASK]``.
 
 NAME picks a bench from ``sim.gantry`` (made on first use; ``time`` sets its clock then:
-simulated by default). Several opens of one NAME reach the same machine, as a
+simulated by default; ``convention`` and ``dir`` its machine then: grbl 1.1h's default
+negative space or a build with HOMING_FORCE_SET_ORIGIN, and ``$23``, the homing
+direction mask, 0..7, which is also where the home switches are built). Several opens of one NAME reach the same machine, as a
 re-plugged cable does. The port object carries ``clock``, the bench's clock, so a
 client can keep its deadlines in the device's time, and ``calibration_table()``, the
 bench's known-truth calibration. A pulled cable (the disconnect
@@ -36,8 +38,8 @@ class Serial(VirtualSerial):
             raise SerialException("Port must be configured before it can be used.")
         from sim.gantry import bench  # late: the package imports this module's parent
 
-        name, time_mode = self._parse(self._port)
-        self._bench = bench(name, time=time_mode)
+        name, time_mode, _ = self._parse(self._port)      # checks the options; bench() applies them
+        self._bench = bench(self._port, time=time_mode)
         self._device = self._bench.device
         if not self._device.connected:
             raise SerialException(f"{self._port}: device disconnected")
@@ -52,18 +54,29 @@ class Serial(VirtualSerial):
         pass
 
     @staticmethod
-    def _parse(url: str) -> tuple[str, str]:
+    def _parse(url: str) -> tuple[str, str, dict]:
         p = urllib.parse.urlsplit(url)
         if p.scheme != "mockgrbl" or not p.netloc:
-            raise SerialException(f"expected a URL mockgrbl://NAME[?time=sim|real], got {url!r}")
+            raise SerialException(f"expected a URL mockgrbl://NAME[?time=sim|real&convention=default|force-origin&dir=MASK], got {url!r}")
         q = urllib.parse.parse_qs(p.query)
-        unknown = set(q) - {"time"}
+        unknown = set(q) - {"time", "convention", "dir"}
         if unknown:
-            raise SerialException(f"{url}: unknown option(s) {', '.join(sorted(unknown))} (known: time)")
+            raise SerialException(f"{url}: unknown option(s) {', '.join(sorted(unknown))} (known: time, convention, dir)")
         mode = q.get("time", ["sim"])[0]
         if mode not in ("sim", "real"):
             raise SerialException(f"{url}: time must be 'sim' or 'real', got {mode!r}")
-        return p.netloc, mode
+        machine: dict = {}
+        if "convention" in q:
+            conv = q["convention"][0]
+            if conv not in ("default", "force-origin"):
+                raise SerialException(f"{url}: convention must be 'default' or 'force-origin', got {conv!r}")
+            machine["force_origin"] = conv == "force-origin"
+        if "dir" in q:
+            d = q["dir"][0]
+            if not (d.isdigit() and 0 <= int(d) <= 7):
+                raise SerialException(f"{url}: dir must be GRBL's $23 homing direction mask 0..7, got {d!r}")
+            machine["homing_dir_mask"] = int(d)
+        return p.netloc, mode, machine
 
     def calibration_table(self) -> dict:
         """The bench's known-truth calibration file (a TOML table), for runs without a file."""
