@@ -1,29 +1,17 @@
 """A simulated grbl 1.1h gantry: the firmware's serial protocol, its states and timings.
 
-The device is driven through its wire only: ``receive(bytes)`` is what the host writes,
-``transmit()`` what it reads back. Everything is computed lazily from a clock, so the
-same machine runs in simulated time (``SimClock``: a host's ``sleep`` advances time
-instantly) or in real time (``RealClock``, behind a pseudo-terminal). Each behaviour
-follows grbl 1.1h's sources and documentation, and is pinned by a byte-level test in
-``tests/sim/gantry/test_device.py`` that cites them:
-
-- realtime bytes picked out of the stream (``?``, ``!``, ``~``, 0x18, 0x85); a feed hold
-  while idle suspends the firmware (``Hold:0``; no line runs until ``~`` or a reset);
-- a 128-byte receive buffer and a 15-block planner (``sim.gantry.planner``); G-code with
-  offsets, G53, G4 (``ok`` after the dwell) (``sim.gantry.gcode``); the ``$`` system
-  commands with their state checks (``$x=`` refused with error:8 while moving);
-- the coordinate conventions (``$23``, force-origin in ``$I``) and one limit pin per axis
-  shared by the home and far switches, homing with its failures (ALARM:8, 9), hard limits
-  tripping on any pin change, a release included (``sim.gantry.homing``);
-- alarms as the firmware prints them: ``ALARM:N``, then 0.5 s of silence (report.c's
-  ``delay_ms(500)``); for ALARM:1/2 then ``[MSG:Reset to continue]``, a reset sent before
-  it dropped and no ``?`` answered until a reset; a reset while moving is ALARM:3;
-  after a reset the unlock message only in alarm (main.c keeps the state across resets);
-- faults (``Fault``) triggered at a line count or a time: dropped or garbled bytes, a
-  stall, a disconnect, an error reply, slow answers, a spontaneous alarm.
-
-Every byte received is kept in ``received``; ``lines`` and ``realtime`` hold what was
-received with the simulated time, so tests can assert on what the host actually sent.
+Driven through its wire only: ``receive(bytes)`` is what the host writes, ``transmit()``
+what it reads back; everything is computed lazily from a clock (``SimClock``: a host's
+sleep advances it at once; ``RealClock`` behind a pseudo-terminal). Modelled from the
+firmware's sources and docs, each behaviour pinned by a byte-level test in
+``tests/sim/gantry/test_device.py`` citing them: realtime bytes (``?``, ``!``, ``~``,
+0x18, 0x85; a feed hold while idle suspends it, Hold:0); the 128-byte receive buffer and
+15-block planner (``planner``); G-code with offsets, G53 and G4 (``gcode``); the ``$``
+commands and their state checks (``system_commands``); the conventions and one limit pin
+per axis, homing and its failures (``homing``, ``machine``); alarms as printed (ALARM:N,
+0.5 s of silence, then for ALARM:1/2 ``[MSG:Reset to continue]`` and a lock that hears
+only a reset); faults (``faults``). ``received``, ``lines`` and ``realtime`` keep what
+the host sent, with the simulated time.
 """
 
 from __future__ import annotations
@@ -34,23 +22,23 @@ from collections import deque
 
 import numpy as np
 
+from sim.gantry.faults import FaultInjection
 from sim.gantry.gcode import GcodeState, strip
-from sim.gantry.homing import engaged, home_cycle, switches
+from sim.gantry.homing import engaged, switches
 from sim.gantry.machine import (
-    ALARM_DELAY, BANNER, PLANNER_BLOCKS, RX_BUFFER, VERSION, DeviceDisconnected, Fault, MachineConfig, RealClock, SimClock,
-    build_options, default_settings, format_setting, homed_position, space_low,
+    ALARM_DELAY, BANNER, PLANNER_BLOCKS, RX_BUFFER, DeviceDisconnected, Fault, MachineConfig, RealClock, SimClock,
+    default_settings, space_low,
 )
 from sim.gantry.planner import Planner
+from sim.gantry.system_commands import UNLOCK, SystemCommands
 
 __all__ = ["BANNER", "DeviceDisconnected", "Fault", "GrblDevice", "MachineConfig", "RealClock", "SimClock"]
 
 RT_STATUS, RT_HOLD, RT_START, RT_RESET, RT_JOG_CANCEL = ord("?"), ord("!"), ord("~"), 0x18, 0x85
 _REALTIME = {RT_STATUS, RT_HOLD, RT_START, RT_RESET, RT_JOG_CANCEL} | set(range(0x84, 0xA6))
-HELP = "[HLP:$$ $# $G $I $N $x=val $Nx=line $J=line $SLP $C $X $H ~ ! ? ctrl-x]"
-UNLOCK = "[MSG:'$H'|'$X' to unlock]"
 
 
-class GrblDevice:
+class GrblDevice(SystemCommands, FaultInjection):
     """One simulated grbl 1.1h machine (see the module docstring). Thread-safe."""
 
     def __init__(self, config: MachineConfig | None = None, clock=None, name: str = "mock") -> None:
@@ -355,37 +343,6 @@ class GrblDevice:
             self._status_pending = False
             self._emit(self._status())
 
-    # ------------------------------------------------------------------ faults
-
-    def _active(self, kind: str, direction: str | None = None) -> Fault | None:
-        for f in self.faults:
-            if f.kind == kind and f.fired_at is not None and (direction is None or f.direction == direction):
-                return f
-        return None
-
-    def _fire(self) -> None:
-        for f in self.faults:
-            if f.fired_at is not None:
-                continue
-            due = (f.at_line is None and f.at_time is None) or (f.at_line is not None and self._n_lines >= f.at_line) \
-                or (f.at_time is not None and self._t >= f.at_time)
-            if not due:
-                continue
-            f.fired_at = self._t
-            self._rng = np.random.default_rng(f.seed)
-            if f.kind == "stall":
-                self._stalled = True
-            elif f.kind == "disconnect":
-                self.connected = False
-            elif f.kind == "error":
-                self._error_next = f.code
-            elif f.kind == "slow":
-                self._slow = f.delay
-            elif f.kind == "alarm" and not self._busy and not self._critical:
-                if f.code == 1:
-                    self._pins = "X"
-                self._alarm_now(f.code)
-
     # ------------------------------------------------------------------ time
 
     def _update(self) -> None:
@@ -453,34 +410,6 @@ class GrblDevice:
             self._pins = now
             if changed and self.settings[21] and self._state not in ("Alarm", "Home"):
                 self._alarm_now(1)
-
-    # ------------------------------------------------------------------ homing
-
-    def _start_homing(self) -> None:
-        out = home_cycle(self.config, self.settings, self._physical())
-        self._state = "Home"
-        self._homing = out
-        self._after(out.duration, "homed")
-
-    def _homing_done(self) -> None:
-        out = self._homing
-        self._homing = None
-        scale = self._scale()
-        if out.alarm is not None:
-            self._offset = out.phys - self._pos * scale
-            self._pins = engaged(self.config, self.settings, out.phys)
-            self._alarm_now(out.alarm, then="homing")
-            return
-        self._pos = np.array([homed_position(self.config, self.settings, i) for i in range(3)])
-        self._offset = out.phys - self._pos * scale
-        self._pins = engaged(self.config, self.settings, out.phys)
-        self._homed = True
-        self._alarm = None
-        if self._status_pending:                   # mc_homing_cycle runs the realtime check before its ok
-            self._status_pending = False
-            self._emit(self._status())
-        self._state = "Idle"
-        self._emit("ok")
 
     # ------------------------------------------------------------------ lines
 
@@ -565,113 +494,3 @@ class GrblDevice:
             elif kind == "dwell-sync":
                 self._waiting = ("dwell", secs)
                 self._after(secs, "dwell")
-
-    def _system(self, s: str) -> list[str]:
-        """system.c ``system_execute_line``."""
-        state = self._state_text()
-        moving = state.startswith(("Run", "Hold"))
-        if s == "$":
-            return [HELP, "ok"]
-        if s.startswith("$J"):
-            if state not in ("Idle", "Jog"):
-                return ["error:8"]
-            if not s.startswith("$J="):
-                return ["error:3"]
-            return self._gcode(s[3:], jog=True)
-        if s[1] in "$GCX":
-            if len(s) != 2:
-                return ["error:3"]
-            if s == "$$":
-                if moving:
-                    return ["error:8"]
-                return [f"${k}={format_setting(k, v)}" for k, v in sorted(self.settings.items())] + ["ok"]
-            if s == "$G":
-                return [self.gc.modes(), "ok"]
-            if s == "$C":
-                if self._state == "Check":
-                    self._state = "Idle"
-                    out = ["[MSG:Disabled]", "ok"]
-                    for line in out:
-                        self._emit(line)
-                    self._do_reset()
-                    return []
-                if state != "Idle":
-                    return ["error:8"]
-                self._state = "Check"
-                return ["[MSG:Enabled]", "ok"]
-            if s == "$X":
-                if self._state == "Alarm":
-                    self._state = "Idle"
-                    self._alarm = None
-                    return ["[MSG:Caution: Unlocked]", "ok"]
-                return ["ok"]
-        if state not in ("Idle", "Alarm"):
-            return ["error:8"]
-        if s == "$#":
-            return self.gc.parameters() + ["ok"]
-        if s == "$H":
-            if not self.settings[22]:
-                return ["error:5"]
-            self._start_homing()
-            return []
-        if s.startswith("$H"):
-            return ["error:3"]
-        if s == "$SLP":
-            self._state = "Sleep"
-            self.planner.clear()
-            return ["ok", "[MSG:Sleeping]"]
-        if s == "$I":
-            return [VERSION, build_options(self.config), "ok"]
-        if s.startswith("$RST="):
-            what = s[5:]
-            if what not in ("$", "#", "*"):
-                return ["error:3"]
-            if what in ("$", "*"):
-                self.settings.update(default_settings(self.config))
-            if what in ("#", "*"):
-                self.gc.coord_data = [np.zeros(3) for _ in self.gc.coord_data]
-                self.gc.g28, self.gc.g30 = np.zeros(3), np.zeros(3)
-            self._emit("[MSG:Restoring defaults]", "ok")
-            self._do_reset()
-            return []
-        if s == "$N":
-            return [f"$N{i}={line}" for i, line in enumerate(self.startup_lines)] + ["ok"]
-        if s.startswith("$N") and len(s) > 3 and s[2].isdigit() and s[3] == "=":
-            if state != "Idle":
-                return ["error:8"]
-            n = int(s[2])
-            if n >= len(self.startup_lines):
-                return ["error:3"]
-            self.startup_lines[n] = s[4:]
-            return ["ok"]
-        return self._store_setting(s)
-
-    def _store_setting(self, s: str) -> list[str]:
-        """settings.c ``settings_store_global_setting``."""
-        key, sep, val = s[1:].partition("=")
-        if not key.isdigit():
-            return ["error:2"] if not sep else ["error:3"]
-        if not sep:
-            return ["error:3"]
-        try:
-            v = float(val)
-        except ValueError:
-            return ["error:2"]
-        if not math.isfinite(v):
-            return ["error:2"]
-        k = int(key)
-        if v < 0:
-            return ["error:4"]
-        if k not in self.settings:
-            return ["error:3"]
-        if k == 20 and v and not self.settings[22]:
-            return ["error:10"]                    # soft limits need homing
-        if 100 <= k <= 102:
-            if v <= 0:
-                return ["error:4"]
-            i = k - 100                            # GRBL keeps the step count: MPos rescales, the carriage stays
-            self._pos[i] *= self.settings[k] / v
-        if k == 22 and not v:
-            self.settings[20] = 0                  # disabling homing forces soft limits off
-        self.settings[k] = float(int(v)) if k in (0, 1, 2, 3, 4, 5, 6, 10, 13, 20, 21, 22, 23, 30, 31, 32) else v
-        return ["ok"]
