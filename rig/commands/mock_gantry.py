@@ -60,7 +60,11 @@ def gantry_rig_factory(port: str, camera: str, calibration: str | Path | None = 
 @click.command("mock-gantry")
 @click.option("--name", default="bench", show_default=True, help="Bench name (the camera sim://NAME in this process sees it).")
 @click.option("--speed", default=1.0, show_default=True, type=float, help="Run the machine this many times faster than real time.")
-def command(name: str, speed: float) -> None:
+@click.option("--convention", type=click.Choice(["default", "force-origin"]), default="default", show_default=True,
+              help="grbl 1.1h's default negative machine space, or a build with HOMING_FORCE_SET_ORIGIN.")
+@click.option("--homing-dir-mask", type=click.IntRange(0, 7), default=0, show_default=True,
+              help="$23: the axes (bit 0 X, 1 Y, 2 Z) that home to their negative end.")
+def command(name: str, speed: float, convention: str = "default", homing_dir_mask: int = 0) -> None:
     """Serve a simulated GRBL 1.1h gantry on a pty and print the pty's path."""
     import time
 
@@ -70,7 +74,7 @@ def command(name: str, speed: float) -> None:
 
     if not speed > 0:
         raise click.BadParameter("must be positive", param_hint="--speed")
-    bench = sim.gantry.bench(name, time="real")
+    bench = sim.gantry.bench(f"mockgrbl://{name}?convention={convention}&dir={homing_dir_mask}", time="real")
     device = GrblDevice(bench.config.machine, RealClock(speed), name=name) if speed != 1.0 else bench.device
     server = serve_pty(device)
     click.echo(server.path)

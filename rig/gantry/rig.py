@@ -31,8 +31,10 @@ camera's frame source if it has one (the simulated camera ``sim://`` does: it re
 moving objects at ``t``); a real camera has no such method and sees the real table.
 
 Modes: ``stepped`` (move with G1, wait for Idle, grab a frame: time slowed to suit the
-machine) and ``continuous`` (a ``$J=`` jog per step at the control rate, frames taken
-while moving; the carriage lags the virtual pose a little).
+machine; status polled at 5 Hz after the move's expected time) and ``continuous`` (a
+``$J=`` jog per step at the control rate, frames taken while moving, one status report
+per control period: 10 Hz at 0.1 s, interface.md's "10Hz may be possible"; the carriage
+lags the virtual pose a little).
 
 Every failure — an exception, Ctrl-C, a lost port, a timeout, an ALARM, the watchdog —
 first stops motion: feed hold while a move is under way (then, once the hold is
