@@ -202,6 +202,12 @@ def test_7_status_is_polled_at_no_more_than_5_hz_during_a_long_move(make_bench):
     polls = [t for t, byte in b.device.realtime[n:] if byte == ord("?")]
     duration = c.clock.now() - t0
     assert duration > 10.0 and len(polls) <= 5 * duration * 0.5       # asleep for the move's expected time, then 5 Hz
+    n, t0 = len(b.device.realtime), c.clock.now()
+    c.jog_to(590.0, 590.0, 3000.0)                     # a jog: no expected time, polled all the way
+    c.wait_idle()
+    polls = [t for t, byte in b.device.realtime[n:] if byte == ord("?")]
+    duration = c.clock.now() - t0
+    assert duration > 10.0 and len(polls) <= 5 * duration + 2 and min(polls[i + 1] - polls[i] for i in range(len(polls) - 1)) > 0.19
     c.close()
 
 
