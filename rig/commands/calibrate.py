@@ -296,7 +296,7 @@ def _home(client, settings) -> None:
 @command.command("gantry")
 @click.option("--port", required=True, help="The gantry (GRBL) port: /dev/ttyUSB0, socket://..., mockgrbl://NAME.")
 @click.option("--camera", "camera_src", default=None, help="Camera for the steps-per-mm check (needs the [mirror] section).")
-@click.option("--target", default="150,200", show_default=True, help="Machine X,Y (mm) of the target's corner mark.")
+@click.option("--target", default="150,200", show_default=True, help="Table X,Y (mm, [0, travel]) of the target's corner mark.")
 @click.option("--spacing", default="200,200", show_default=True,
               help="Distance (mm) from the corner mark to the mark along +X and to the one along +Y.")
 @click.option("--view-distance", default=100.0, show_default=True, help="How far beside a mark the carriage views it, mm.")
@@ -304,7 +304,7 @@ def _home(client, settings) -> None:
 @click.option("--margin", default=5.0, show_default=True, help="Soft limits this many mm inside the travel.")
 @click.option("--probe-travel/--no-probe-travel", default=True, show_default=True,
               help="Find the far limit switches (needs $21=1 and $22=1); else trust $130/$131.")
-@click.option("--arena-origin", default=None, help="Machine X,Y (mm) of the world origin (default: the soft limits' centre).")
+@click.option("--arena-origin", default=None, help="Table X,Y (mm, [0, travel]) of the world origin (default: the soft limits' centre).")
 @click.option("--arena-scale", default=180.0, show_default=True, help="Machine mm per world metre.")
 @click.option("--arena-rotation", default=0.0, show_default=True, help="Machine angle of world +x, degrees.")
 @common
@@ -399,7 +399,9 @@ def gantry(port, camera_src, target, spacing, view_distance, tolerance, margin, 
                                  work_offset=wco)
         acal = ArenaCalibration(origin=o, scale=arena_scale, rotation=math.radians(arena_rotation))
         room = min(o[0] - soft_min[0], soft_max[0] - o[0], o[1] - soft_min[1], soft_max[1] - o[1]) / arena_scale
-        click.echo(f"world origin at machine ({o[0]:g}, {o[1]:g}) mm, {arena_scale:g} mm per m: room for an arena "
+        lo = client.frame.low
+        click.echo(f"world origin at table ({o[0]:g}, {o[1]:g}) mm (machine {o[0] + lo[0]:g}, {o[1] + lo[1]:g}), "
+                   f"{arena_scale:g} mm per m: room for an arena "
                    f"{room:.2f} m in radius")
         g.move(client, *park, feed=feed)
         path, missing = write_sections(calibration, rig_id, gantry=gcal, arena=acal)
