@@ -167,7 +167,7 @@ def command() -> None:
 @click.option("--azimuth-offset", type=float, default=0.0, show_default=True, help="Cone model: image angle of machine +x, degrees.")
 @click.option("--flipped", is_flag=True, help="Cone model: the image angle runs clockwise with machine azimuth.")
 @click.option("--marker", "markers", multiple=True, metavar="X,Y,HEIGHT",
-              help="Marker map: a dark post of HEIGHT mm at machine X,Y mm (repeat; two heights, one above and one "
+              help="Marker map: a dark post of HEIGHT mm at table X,Y mm (repeat; two heights, one above and one "
                    "below the mirror, fit the map best). Needs --port.")
 @click.option("--marker-radius", type=float, default=10.0, show_default=True, help="The posts' radius, mm.")
 @click.option("--distances", default="90,110,140,180,230,300,380", show_default=True,
