@@ -14,14 +14,19 @@ else the monotonic clock.
 
 from __future__ import annotations
 
-import math
-
 import logging
+import math
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass
 
+from rig.gantry.grbl_frame import MachineFrame
+from rig.gantry.grbl_queries import MachineQueries
+from rig.gantry.grbl_replies import (  # noqa: F401  (re-exported: the client's vocabulary)
+    ALARM_CODES, ALARM_HINTS, CRITICAL_ALARMS, DERIVATIVE_STATES, ERROR_CODES, STATES, GrblAlarm, GrblError, GrblPortError,
+    GrblProtocolError, GrblStatus, GrblTimeout, parse_status,
+)
 from rig.interface import RigError
 
 log = logging.getLogger(__name__)
@@ -29,140 +34,6 @@ log = logging.getLogger(__name__)
 RX_BUFFER = 128
 BANNER_PREFIX = "Grbl "
 STATUS, HOLD, START, RESET, JOG_CANCEL = b"?", b"!", b"~", b"\x18", b"\x85"
-
-ERROR_CODES = {
-    1: "expected command letter", 2: "bad number format", 3: "invalid $ statement", 4: "negative value",
-    5: "homing not enabled", 6: "step pulse too short", 7: "EEPROM read fail", 8: "not idle",
-    9: "G-code locked out during alarm or jog", 10: "soft limits need homing", 11: "line overflow",
-    12: "step rate too high", 13: "safety door open", 14: "startup line too long",
-    15: "jog target exceeds machine travel", 16: "invalid jog command", 17: "laser mode needs PWM",
-    20: "unsupported G-code command", 21: "modal group violation", 22: "feed rate undefined",
-    23: "command needs an integer", 24: "two commands need the same axis", 25: "repeated word",
-    26: "no axis words", 27: "line number out of range", 28: "missing P or L value", 29: "no G59.x",
-    30: "G53 needs G0 or G1", 31: "axis words not used", 32: "G2/G3 need a plane axis",
-    33: "invalid motion target", 34: "arc radius error", 35: "G2/G3 need offsets", 36: "unused words",
-    37: "G43.1 needs one axis", 38: "tool number too large",
-}
-ALARM_CODES = {
-    0: "homing required", 1: "hard limit", 2: "soft limit", 3: "abort during cycle", 4: "probe fail",
-    5: "probe fail", 6: "homing fail: reset", 7: "homing fail: safety door", 8: "homing fail: pull-off",
-    9: "homing fail: no limit switch", 10: "homing fail: dual axis",
-}
-
-
-class GrblError(RigError):
-    """GRBL answered a line with ``error:N``."""
-
-    def __init__(self, code: int, line: str, port: str) -> None:
-        self.code, self.line = code, line
-        super().__init__(f"{port}: GRBL error:{code} ({ERROR_CODES.get(code, 'unknown error')}) in reply to {line!r}")
-
-
-class GrblAlarm(RigError):
-    """GRBL raised ``ALARM:N``: motion has stopped and the machine needs a reset."""
-
-    def __init__(self, code: int | None, port: str) -> None:
-        self.code = code
-        self.name = ALARM_CODES.get(code, "unknown alarm") if code is not None else "alarm state"
-        tag = f"ALARM:{code} {self.name}" if code is not None else "Alarm state"
-        super().__init__(f"{port}: {tag}")
-
-
-class GrblTimeout(RigError):
-    """A reply or a motion did not come before its deadline."""
-
-
-class GrblPortError(RigError):
-    """The serial port failed (unplugged, closed, I/O error)."""
-
-
-class GrblProtocolError(RigError):
-    """A reply that is not GRBL 1.1 (garbled bytes, an unexpected reset)."""
-
-
-# ---------------------------------------------------------------------------- status
-
-
-@dataclass(frozen=True)
-class GrblStatus:
-    """One status report ``<State|MPos:...|...>``, every field GRBL 1.1 may send."""
-
-    state: str
-    substate: int | None = None
-    mpos: tuple[float, ...] | None = None
-    wpos: tuple[float, ...] | None = None
-    wco: tuple[float, ...] | None = None
-    planner_free: int | None = None       # Bf: planner blocks available
-    rx_free: int | None = None            # Bf: receive-buffer bytes available
-    line: int | None = None               # Ln
-    feed: float | None = None             # F or FS
-    spindle: float | None = None          # FS
-    pins: str = ""                        # Pn
-    overrides: tuple[int, int, int] | None = None   # Ov: feed, rapid, spindle %
-    accessories: str = ""                 # A
-    raw: str = ""
-
-    @property
-    def idle(self) -> bool:
-        return self.state == "Idle"
-
-    def position(self, wco: tuple[float, ...] | None = None) -> tuple[float, ...]:
-        """Machine position: MPos, or WPos + WCO (this report's or the last one seen)."""
-        if self.mpos is not None:
-            return self.mpos
-        off = self.wco or wco or (0.0,) * len(self.wpos or ())
-        return tuple(w + o for w, o in zip(self.wpos or (), off))
-
-
-def parse_status(text: str) -> GrblStatus:
-    """Parse ``<Idle|MPos:1.000,2.000,0.000|FS:0,0|...>``; raises ValueError on anything else."""
-    if not (text.startswith("<") and text.endswith(">")):
-        raise ValueError(f"not a status report: {text!r}")
-    parts = text[1:-1].split("|")
-    state, _, sub = parts[0].partition(":")
-    if state not in ("Idle", "Run", "Hold", "Jog", "Alarm", "Door", "Check", "Home", "Sleep"):
-        raise ValueError(f"unknown state {parts[0]!r} in {text!r}")
-    kw: dict = {"state": state, "substate": int(sub) if sub else None, "raw": text}
-
-    def nums(v: str) -> tuple[float, ...]:
-        out = tuple(float(x) for x in v.split(","))
-        if not all(math.isfinite(x) for x in out):  # float() takes "nan" and "inf": a garbled report
-            raise ValueError(f"non-finite position {v!r}")
-        return out
-
-    for p in parts[1:]:
-        key, sep, val = p.partition(":")
-        if not sep:
-            raise ValueError(f"bad field {p!r} in {text!r}")
-        if key == "MPos":
-            kw["mpos"] = nums(val)
-        elif key == "WPos":
-            kw["wpos"] = nums(val)
-        elif key == "WCO":
-            kw["wco"] = nums(val)
-        elif key == "Bf":
-            b, r = val.split(",")
-            kw["planner_free"], kw["rx_free"] = int(b), int(r)
-        elif key == "Ln":
-            kw["line"] = int(val)
-        elif key == "F":
-            kw["feed"] = float(val)
-        elif key == "FS":
-            f, s = val.split(",")
-            kw["feed"], kw["spindle"] = float(f), float(s)
-        elif key == "Pn":
-            kw["pins"] = val
-        elif key == "Ov":
-            o = tuple(int(x) for x in val.split(","))
-            if len(o) != 3:
-                raise ValueError(f"bad Ov field in {text!r}")
-            kw["overrides"] = o
-        elif key == "A":
-            kw["accessories"] = val
-        else:
-            raise ValueError(f"unknown field {key!r} in {text!r}")
-    return GrblStatus(**kw)
-
 
 # ---------------------------------------------------------------------------- clock, timeouts
 
@@ -180,21 +51,32 @@ class MonotonicClock:
 
 @dataclass(frozen=True)
 class GrblTimeouts:
-    """Deadlines (s) for each kind of wait, and the polling cadence."""
+    """Deadlines (s) for each kind of wait, and the polling cadence.
+
+    A motion's deadline follows from the move: ``motion_factor`` × its trapezoid time
+    (distance, feed capped by ``$110``/``$111``, acceleration ``$120``/``$121``) +
+    ``motion_slack``; ``motion`` is used only when the move is unknown. Status is polled at
+    ``status_every`` (5 Hz: interface.md, "we recommend querying Grbl for a ? real-time
+    status report at no more than 5Hz"), after sleeping the move's expected time.
+    """
 
     reply: float = 2.0          # an ok / error to one line, a status report
-    reset: float = 3.0          # the banner after a soft reset
-    motion: float = 20.0        # one move to reach Idle
+    reset: float = 3.0          # the banner after a soft reset (an alarm's 0.5 s delay included)
+    motion: float = 20.0        # one move of unknown length to reach Idle
+    motion_factor: float = 1.5  # × the expected time of a known move
+    motion_slack: float = 2.0   # + s
     homing: float = 90.0        # the $H cycle
     stall: float = 1.0          # Run/Jog with the position not changing this long is a stall
     poll: float = 0.002         # sleep between reads
-    status_every: float = 0.01  # '?' cadence while waiting for motion
+    motion_poll: float = 0.02   # sleep between reads while a move runs (an alarm is read within it)
+    status_every: float = 0.2   # '?' cadence while waiting for motion (5 Hz)
+    lock_message: float = 1.5   # ALARM:1/2 → [MSG:Reset to continue] (the firmware waits 0.5 s)
 
 
 # ---------------------------------------------------------------------------- the client
 
 
-class GrblClient:
+class GrblClient(MachineQueries):
     """Talks GRBL 1.1 over ``transport``; see the module docstring."""
 
     def __init__(self, transport, *, port: str = "gantry", clock=None, timeouts: GrblTimeouts | None = None) -> None:
@@ -215,6 +97,19 @@ class GrblClient:
         self._banner_grace = -float("inf")
         self._wlock = threading.Lock()
         self._closed = False
+        self.settings: dict[int, float] = {}   # the last $$ read
+        self.origin: tuple[float, float] = (0.0, 0.0)
+        """Machine position (mm) of the table frame's corner: ``move_to``, ``jog_to`` and
+        ``table_position`` speak the table frame, the wire machine coordinates (G53)."""
+        self.frame: MachineFrame | None = None
+        self.tolerant = False                  # a GRBL derivative: accept its extra status fields
+        self.lock_pending = False              # ALARM:1/2 seen, [MSG:Reset to continue] not yet
+        self.locked = False                    # ALARM:1/2 seen and no reset since: GRBL answers nothing but a reset
+        self.alarm_code: int | None = None     # the last ALARM:N
+        self.moving = False                    # a motion was sent and Idle not seen since
+        self._self_reset = False               # the firmware resets itself after this alarm (3, 6-9)
+        self._last_target: tuple[float, float] | None = None
+        self._pending_expected: float | None = None
 
     # ------------------------------------------------------------------ the wire
 
@@ -273,6 +168,11 @@ class GrblClient:
             raise GrblError(code, sent.strip(), self.port)
         elif line.startswith("ALARM:"):
             code = _int(line[6:], line, self.port)
+            self.alarm_code = code
+            self.moving = False
+            self.lock_pending = code in CRITICAL_ALARMS
+            self.locked = self.locked or code in CRITICAL_ALARMS
+            self._self_reset = code not in CRITICAL_ALARMS   # 3, 6-9: the firmware resets itself 0.5 s later
             if self._expect_reset:  # a Ctrl-X during motion reports ALARM:3 before the banner: expected
                 log.info("%s: ALARM:%d while resetting", self.port, code)
                 self.messages.append(line)
@@ -280,21 +180,30 @@ class GrblClient:
             raise GrblAlarm(code, self.port)
         elif line.startswith("<"):
             try:
-                st = parse_status(line)
+                st = parse_status(line, self.tolerant)
             except ValueError as e:
                 raise GrblProtocolError(f"{self.port}: garbled status report: {e}") from None
             if st.wco is not None:
                 self.wco = st.wco
+            if st.state in ("Idle", "Alarm"):
+                self.moving = False
             self.last_status = st
             self._statuses += 1
         elif line.startswith("[") and line.endswith("]") or line.startswith("$") and "=" in line or line.startswith(">"):
             self.messages.append(line)
+            if line == "[MSG:Reset to continue]":
+                self.lock_pending = False
             log.debug("%s: %s", self.port, line)
-        elif line.startswith(BANNER_PREFIX) and "['$' for help]" in line:
-            if not self._expect_reset and self.clock.now() > self._banner_grace:
+        elif line.lower().startswith("grbl") and "['$'" in line:   # Grbl 1.1h ['$' for help]; GrblHAL 1.1f ['$' or '$HELP' for help]
+            first = self.banner is None          # a board that reboots as the port opens (Arduino DTR) greets first
+            if not first and not self._expect_reset and not self._self_reset and self.clock.now() > self._banner_grace:
                 raise GrblProtocolError(f"{self.port}: the controller reset itself ({line!r})")
             self.banner = line
+            self.tolerant = not line.startswith(BANNER_PREFIX)
             self._expect_reset = False
+            self._self_reset = False
+            self.locked = False
+            self.moving = False
             self._pending.clear()
             # a board that also rebooted when the port opened prints a second banner
             self._banner_grace = max(self._banner_grace, self.clock.now() + 0.5)
@@ -358,50 +267,107 @@ class GrblClient:
                 if self.clock.now() >= deadline:
                     raise GrblTimeout(f"{self.port}: no status report within {timeout:g} s") from None
 
-    def wait_idle(self, timeout: float | None = None) -> GrblStatus:
-        """Poll status until Idle; an Alarm raises, no progress for ``timeouts.stall`` is a stall."""
-        timeout = self.timeouts.motion if timeout is None else timeout
+    def expected_time(self, start, target, feed: float) -> float | None:
+        """Seconds a rest-to-rest move from ``start`` to ``target`` (mm) at ``feed`` (mm/min)
+        takes under the machine's ``$110``/``$111`` rates and ``$120``/``$121`` accelerations."""
+        if start is None or not self.settings:
+            return None
+        d = [float(t) - float(s) for s, t in zip(start, target)]
+        length = math.hypot(*d)
+        if length < 1e-9:
+            return 0.0
+        u = [abs(v) / length for v in d]
+        rate = min([feed / 60.0] + [self.settings.get(110 + i, math.inf) / 60.0 / u[i] for i in range(2) if u[i] > 1e-12])
+        acc = min(self.settings.get(120 + i, math.inf) / u[i] for i in range(2) if u[i] > 1e-12)
+        if not (rate > 0 and acc > 0 and math.isfinite(rate) and math.isfinite(acc)):
+            return None
+        return 2 * math.sqrt(length / acc) if rate * rate / acc >= length else length / rate + rate / acc
+
+    def motion_deadline(self, expected: float | None) -> float:
+        """The deadline (s) for a move expected to take ``expected`` s (None: unknown)."""
+        t = self.timeouts
+        return t.motion if expected is None else t.motion_factor * expected + t.motion_slack
+
+    def wait_idle(self, timeout: float | None = None, expected: float | None = None) -> GrblStatus:
+        """Poll status until Idle; an Alarm raises, no progress for ``timeouts.stall`` is a stall,
+        a Hold the client did not ask for is reported as a feed hold. ``expected`` (s, the
+        move's time) sets the deadline when ``timeout`` is not given and the first poll's delay."""
+        timeout = self.motion_deadline(expected if expected is not None else self._pending_expected) if timeout is None else timeout
+        first = self._pending_expected if expected is None else expected
+        self._pending_expected = None
         t0 = self.clock.now()
         deadline = t0 + timeout
-        last_pos, last_move = None, t0
+        if first:
+            self._sleep_pumping(min(first, timeout), self.timeouts.motion_poll)
+        last_pos, last_move = None, self.clock.now()
         while True:
             st = self.status()
             now = self.clock.now()
             if st.state == "Idle":
+                self.moving = False
                 return st
             if st.state == "Alarm":
-                raise GrblAlarm(None, self.port)
-            if st.state in ("Door", "Sleep", "Check"):
+                raise GrblAlarm(self.alarm_code if self.alarm_code is not None and self.lock_pending else None, self.port)
+            if st.state in ("Door", "Sleep", "Check", "Tool"):
                 raise RigError(f"{self.port}: gantry in state {st.state} while moving")
             pos = st.position(self.wco)
+            if st.state == "Hold" and st.substate == 0:
+                raise RigError(f"{self.port}: gantry in feed hold (Hold:0) at {_xy(self.table_xy(pos))}: someone pressed "
+                               "feed hold or another sender sent '!'; nothing runs until cycle start '~' or a reset")
             if pos != last_pos:
                 last_pos, last_move = pos, now
-            elif st.state in ("Run", "Jog", "Hold") and now - last_move > self.timeouts.stall:
-                raise GrblTimeout(f"{self.port}: gantry stalled at {_xy(pos)} ({st.state}, no progress for {now - last_move:.2f} s)")
+            elif st.state in ("Run", "Jog") and now - last_move > self.timeouts.stall:
+                raise GrblTimeout(f"{self.port}: gantry stalled at {_xy(self.table_xy(pos))} ({st.state}, no progress for {now - last_move:.2f} s)")
             if now >= deadline:
-                raise GrblTimeout(f"{self.port}: gantry did not reach Idle within {timeout:g} s (state {st.state} at {_xy(pos)})")
-            self._sleep_pumping(self.timeouts.status_every)
+                raise GrblTimeout(f"{self.port}: gantry did not reach Idle within {timeout:g} s (state {st.state} at {_xy(self.table_xy(pos))})")
+            self._sleep_pumping(min(self.timeouts.status_every, max(deadline - now, self.timeouts.poll)), self.timeouts.motion_poll)
 
-    def _sleep_pumping(self, dt: float) -> None:
+    def _sleep_pumping(self, dt: float, step: float | None = None) -> None:
         end = self.clock.now() + dt
+        step = self.timeouts.poll if step is None else step
         while self.clock.now() < end:
             if not self._pump():
-                self.clock.sleep(min(self.timeouts.poll, max(end - self.clock.now(), 0.0)))
+                self.clock.sleep(min(step, max(end - self.clock.now(), 0.0)))
 
     def sleep_until(self, t: float) -> None:
         """Keep reading replies until the client's clock reaches ``t``."""
         self._sleep_pumping(max(0.0, t - self.clock.now()))
 
+    def table_xy(self, pos) -> tuple[float, float]:
+        """A machine position (mm) in the table frame (``origin`` subtracted)."""
+        return (float(pos[0]) - self.origin[0], float(pos[1]) - self.origin[1])
+
+    def table_position(self, st: GrblStatus | None = None) -> tuple[float, float]:
+        """Where the carriage is (table frame, mm), from ``st`` or a fresh status report."""
+        st = st or self.status()
+        return self.table_xy(st.position(self.wco))
+
+    def _machine(self, x: float, y: float) -> tuple[float, float]:
+        return (x + self.origin[0], y + self.origin[1])
+
     def move_to(self, x: float, y: float, feed: float) -> str:
-        """Absolute feed move (G90 G1); returns the line sent. Does not wait for the motion."""
-        line = f"G90 G1 X{x:.3f} Y{y:.3f} F{feed:.0f}"
+        """Feed move to table-frame (x, y) mm, sent in machine coordinates (G53: no work
+        offset applies); returns the line sent. Does not wait for the motion, but notes its
+        expected time for the next ``wait_idle``."""
+        mx, my = self._machine(x, y)
+        start = self._last_target
+        if start is None:                        # after a reset or homing: ask where the carriage is
+            st = self.status()
+            start = self.table_xy(st.position(self.wco)) if st.state == "Idle" else None
+        line = f"G90 G53 G1 X{mx:.3f} Y{my:.3f} F{feed:.0f}"
         self.command(line)
+        self.moving = True
+        self._pending_expected = self.expected_time(start, (x, y), feed)
+        self._last_target = (x, y)
         return line
 
     def jog_to(self, x: float, y: float, feed: float) -> str:
-        """Absolute jog ($J=); queued by character counting, not waited for."""
-        line = f"$J=G90 G21 X{x:.3f} Y{y:.3f} F{max(feed, 1.0):.0f}"
+        """Jog ($J=, machine coordinates) to table-frame (x, y); queued by character counting, not waited for."""
+        mx, my = self._machine(x, y)
+        line = f"$J=G53 G21 X{mx:.3f} Y{my:.3f} F{max(feed, 1.0):.0f}"
         self.send(line)
+        self.moving = True
+        self._last_target = (x, y)
         return line
 
     def feed_hold(self) -> None:
@@ -415,8 +381,21 @@ class GrblClient:
 
     # ------------------------------------------------------------------ session
 
+    def wait_lock_message(self) -> None:
+        """After ALARM:1/2 wait for ``[MSG:Reset to continue]``: the firmware drops a reset sent
+        before it (protocol.c clears EXEC_RESET on entering the critical loop)."""
+        if not self.lock_pending:
+            return
+        try:
+            self._wait(lambda: not self.lock_pending, self.timeouts.lock_message, "[MSG:Reset to continue] after the alarm")
+        except GrblTimeout:
+            log.info("%s: no [MSG:Reset to continue]; resetting anyway", self.port)
+            self.lock_pending = False
+
     def soft_reset(self) -> str:
-        """Ctrl-X and wait for the banner ``Grbl 1.1h ['$' for help]``."""
+        """Ctrl-X and wait for the banner ``Grbl 1.1h ['$' for help]`` (after an ALARM:1/2,
+        first for the firmware's ``[MSG:Reset to continue]``)."""
+        self.wait_lock_message()
         self._drain()
         self._expect_reset = True
         self._write(RESET)
@@ -425,9 +404,43 @@ class GrblClient:
         finally:
             self._expect_reset = False
         self._pending.clear()
+        self.moving = False
+        self._last_target = None
+        self._pending_expected = None
         if not self.banner.startswith("Grbl 1.1"):
             log.warning("%s: %s is not GRBL 1.1; continuing", self.port, self.banner)
         return self.banner
+
+    def stop(self) -> str:
+        """Stop motion the way the firmware keeps its position, and leave it able to run:
+        Run → feed hold, wait for Hold:0, reset (a reset mid-deceleration is ALARM:3);
+        Jog → jog cancel; Hold:0 → reset; Idle/Alarm → nothing (a feed hold while idle
+        would suspend the firmware). Returns what it did."""
+        st = self.status()
+        if st.state == "Jog":
+            self.jog_cancel()
+            self.wait_idle(timeout=self.timeouts.reply + 2.0)
+            return "jog cancelled"
+        if st.state == "Run" or (st.state == "Hold" and st.substate == 1):
+            self.feed_hold()
+            self._wait_hold_complete()
+            self.soft_reset()
+            return "feed hold, then reset"
+        if st.state == "Hold":
+            self.soft_reset()
+            return "reset (was in feed hold)"
+        self.moving = False
+        return "already stopped"
+
+    def _wait_hold_complete(self) -> None:
+        deadline = self.clock.now() + self.timeouts.reply + 2.0
+        while True:
+            st = self.status()
+            if st.state != "Hold" or st.substate == 0:
+                return
+            if self.clock.now() >= deadline:
+                raise GrblTimeout(f"{self.port}: the feed hold did not complete")
+            self._sleep_pumping(0.05)
 
     def _drain(self) -> None:
         """Discard whatever was waiting (a boot banner, replies to a previous session)."""
@@ -439,33 +452,28 @@ class GrblClient:
         self._rx.clear()
         self._pending.clear()
 
-    def read_settings(self) -> dict[int, float]:
-        """``$$`` parsed into {N: value}."""
-        out: dict[int, float] = {}
-        for m in self.command("$$"):
-            if m.startswith("$") and "=" in m:
-                k, v = m[1:].split("=", 1)
-                try:
-                    out[int(k)] = float(v)
-                except ValueError:
-                    raise GrblProtocolError(f"{self.port}: garbled setting line {m!r}") from None
-        return out
-
     def unlock(self) -> None:
         self.command("$X")
 
     def home(self) -> None:
         self.command("$H", timeout=self.timeouts.homing)
+        self._last_target = None
 
     def connect(self, home: bool) -> dict[int, float]:
-        """Reset, clear the alarm (home or unlock), read and return the settings."""
+        """Reset, clear the alarm (home or unlock), read and return the settings; the
+        coordinate convention is detected (``read_frame``) so the table frame is set."""
         self.soft_reset()
         st = self.status()
+        if st.state == "Hold":          # left suspended by another sender's feed hold: a reset clears it
+            self.soft_reset()
+            st = self.status()
         if st.state == "Alarm":
             self.home() if home else self.unlock()
         elif home:
             self.home()
-        return self.read_settings()
+        settings = self.read_settings()
+        self.read_frame(settings)
+        return settings
 
     def close(self) -> None:
         if self._closed:
