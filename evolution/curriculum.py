@@ -97,7 +97,9 @@ class Curriculum:
             task = get_task(st.task)
             exp = self.base.replace(task=st.task, scene=task.scene_name, generations=st.budget)
             if st.done:
-                previous = Evolution.resume(run, task.scene, exp).population
+                done = Evolution.resume(run, task.scene, exp)
+                done.close()  # read only for its population; lets go of its lock
+                previous = done.population
                 continue
             if run.checkpoint.exists():
                 ev = Evolution.resume(run, task.scene, exp)

@@ -40,7 +40,7 @@ from evolution.fitness import worst_of_trials
 from evolution.genotype import genotype_from_json, genotype_to_json, random_genotype
 from evolution.rundir import RunDir, RunError, atomic_write
 from rig.interface import RobotParams
-from rig.record import GenerationWriter
+from rig.record import GenerationWriter, RecordError
 from rig.scene import Scene
 
 log = logging.getLogger(__name__)
@@ -108,9 +108,14 @@ class Evolution:
             self.population = [random_genotype(self.rng, blind=self.exp.blind, genes=self.exp.initial_genes,
                                                genetic_receptors=self.exp.genetic_receptors)
                                for _ in range(self.exp.population)]
-        self.run.create()
-        atomic_write(self.run.config, dump_toml(self.config_tables(), "toytown run: the resolved experiment"))
-        self._checkpoint()
+        self.run.lock()  # one writer per run: a second rig is refused, naming this one
+        try:
+            self.run.create()
+            atomic_write(self.run.config, dump_toml(self.config_tables(), "toytown run: the resolved experiment"))
+            self._checkpoint()
+        except BaseException:
+            self.run.unlock()
+            raise
 
     @classmethod
     def resume(cls, run: RunDir, scene: Scene, requested: Experiment | None = None, *, allow_changes: bool = False,
@@ -119,6 +124,16 @@ class Evolution:
 
         ``generations`` may always grow (continuing a run for longer is the point).
         """
+        run.lock()  # before anything is read or cut back: one writer per run
+        try:
+            return cls._resume(run, scene, requested, allow_changes=allow_changes, **kw)
+        except BaseException:
+            run.unlock()
+            raise
+
+    @classmethod
+    def _resume(cls, run: RunDir, scene: Scene, requested: Experiment | None, *, allow_changes: bool,
+                **kw) -> "Evolution":
         state = run.read_checkpoint()
         stored = experiment_from_dict(state["experiment"], str(run.checkpoint))
         exp = stored
@@ -181,24 +196,31 @@ class Evolution:
             f.result()
 
     def close(self) -> None:
+        """Wait for the queued writes, then let go of the run's lock."""
         try:
             self.flush()
         finally:
             if self._writer is not None:
                 self._writer.shutdown()
                 self._writer = None
+            self.run.unlock()
 
     def _write_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict,
                           partial=None) -> None:
         """The writer thread's job: a generation's episodes, then — only if they are all on
         disk — the checkpoint that follows them (and the partial file is dropped). Failures:
         RecordError, one line."""
-        with GenerationWriter(path, generation, run_info=run_info) as w:
-            for e in episodes:
-                w.write(e)
+        try:
+            with GenerationWriter(path, generation, run_info=run_info) as w:
+                for e in episodes:
+                    w.write(e)
+        except OSError as e:  # a full disk: one line; the checkpoint stays at the last whole generation
+            raise RecordError(f"{path}: cannot write episodes: {e.strerror or e}") from e
         self.run.write_checkpoint(checkpoint)
-        if partial is not None:
-            partial.unlink(missing_ok=True)
+        # the whole generation's file replaces its partial files (this attempt's, and those a
+        # stopped earlier attempt at the same generation left): it holds their episodes again
+        for p in self.run.episodes.glob(f"gen-{generation:04d}.partial-*.mcap"):
+            p.unlink(missing_ok=True)
 
     def _evaluate_keeping_chunks(self, executor, job: Job, progress):
         """Evaluate on a rig that runs episode by episode (the gantry), writing each finished
