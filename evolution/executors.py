@@ -5,16 +5,24 @@ identical fitness; they differ only in how the episodes are split. The in-proces
 executor runs the whole generation as one batch; the pool and Ray split it into one
 contiguous share per worker. A job carries only plain data (genotype JSON, seeds, the
 scene table, constants), so it can cross a process or machine boundary.
+
+A share is a pure function of its job, so a lost worker costs time, never a result: the
+pool re-runs the shares a dead worker took down (``ProcessExecutor.retries`` times, then
+stops in one line), Ray re-runs a lost task on another worker or node (``max_retries``).
+Pool workers die with their parent (Linux ``PR_SET_PDEATHSIG``); a local Ray started
+here listens on loopback only (``evolution.ray_local``).
 """
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import logging
 import os
 import signal
 import sys
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from typing import Any, Callable
@@ -120,65 +128,141 @@ class LocalExecutor:
         pass
 
 
-def _warm() -> None:
-    # Ctrl-C is the parent's to handle: a worker interrupted while it holds the pool's
-    # result-queue lock would leave the others (and the parent's shutdown) waiting forever
+PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+
+
+def die_with_parent(parent_pid: int | None = None) -> bool:
+    """Ask Linux to SIGKILL this process when its parent ends (even by ``kill -9``), and end
+    now if the parent is already gone; False where the system cannot (not Linux)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) != 0:
+            return False
+    except (OSError, AttributeError):
+        return False
+    if parent_pid is not None and os.getppid() != parent_pid:
+        os._exit(1)  # the parent ended before the request was made
+    return True
+
+
+def _warm(parent_pid: int | None = None) -> None:
+    die_with_parent(parent_pid)
+    # Ctrl-C (and a closing terminal) is the parent's to handle: a worker interrupted while it
+    # holds the pool's result-queue lock would leave the others (and the parent's shutdown)
+    # waiting forever; the parent stops its workers itself
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)
     # compile (or load from cache) the kernels once per worker
     import controller  # noqa: F401
     import sim  # noqa: F401
 
 
+def _death(code: int | None) -> str:
+    if code is None:
+        return "stopped"
+    if code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"killed by {name}" + (" (out of memory?)" if -code == signal.SIGKILL else "")
+    return f"exited with status {code}"
+
+
 class ProcessExecutor:
-    """A pool of worker processes on this machine, one share of the generation each."""
+    """A pool of worker processes on this machine, one share of the generation each.
+
+    A worker that dies (killed, out of memory) breaks the whole pool; the shares not yet
+    returned are re-run on a fresh pool, at most ``retries`` times per generation, and then
+    the run stops with one line. Shares are deterministic, so the result is the same."""
 
     name = "process"
 
-    def __init__(self, workers: int | None = None):
+    def __init__(self, workers: int | None = None, retries: int = 2):
         self.workers = workers or os.cpu_count() or 1
-        self.pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"), initializer=_warm)
+        self.retries = retries
+        self.pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"), initializer=_warm,
+                                   initargs=(os.getpid(),))
 
     def evaluate(self, job: Job, progress=None):
-        futures = [self.pool.submit(evaluate_job, j) for j in split_job(job, self.workers)]
-        return _merge(_gather(futures, lambda f: f.result(), progress))
+        shares = split_job(job, self.workers)
+        results: list = [None] * len(shares)
+        for attempt in range(self.retries + 1):
+            futures = {i: self.pool.submit(evaluate_job, sh) for i, sh in enumerate(shares) if results[i] is None}
+            try:
+                for i, f in futures.items():
+                    results[i] = f.result()
+                    if progress is not None:
+                        progress(sum(r is not None for r in results) / len(shares))
+                return _merge(results)
+            except BrokenProcessPool:
+                for i, f in futures.items():  # shares finished before the break are kept
+                    if results[i] is None and f.done() and not f.cancelled() and f.exception() is None:
+                        results[i] = f.result()
+                deaths = self._restart()
+                what = f"a worker process {deaths}" if deaths else "the process pool broke"
+                left = sum(r is None for r in results)
+                if attempt == self.retries:
+                    raise ExecutorError(f"{what} while evaluating generation {job.generation}, "
+                                        f"{self.retries + 1} times; stopped (the checkpoint of the last whole "
+                                        "generation is kept)") from None
+                log.warning("%s during generation %d; re-running its %d unfinished share(s) on a new pool",
+                            what, job.generation, left)
+        raise AssertionError("unreachable")
+
+    def _workers(self) -> list:
+        return list((getattr(self.pool, "_processes", None) or {}).values())
+
+    def _restart(self) -> str:
+        """Replace a broken pool; says how its workers died."""
+        procs = self._workers()
+        dead = [f"(pid {p.pid}) {_death(p.exitcode)}" for p in procs if p.exitcode not in (None, 0)]
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            if p.is_alive():
+                p.kill()
+        for p in procs:
+            p.join(5)
+        self.pool = self._new_pool()
+        return dead[0] if dead else ""
 
     def close(self) -> None:
-        """Stop the workers; after an interrupt the ones still busy are terminated, not awaited."""
+        """Stop the workers; after an interrupt the ones still busy are killed, not awaited."""
         busy = sys.exc_info()[0] is not None
-        workers = list((getattr(self.pool, "_processes", None) or {}).values())
+        workers = self._workers()
         self.pool.shutdown(wait=not busy, cancel_futures=True)
         if busy:
             for p in workers:
-                p.terminate()
+                p.kill()
 
 
 class RayExecutor:
-    """Ray tasks over a cluster (``address``) or a local Ray; one share per worker."""
+    """Ray tasks over a cluster (``address``) or a local Ray; one share per worker.
+
+    A local Ray (no address) listens on loopback only and has no dashboard; an address is
+    checked first, so an unreachable one fails in one line within ``ray_local.CONNECT_TIMEOUT_S``."""
 
     name = "ray"
 
     def __init__(self, workers: int | None = None, address: str | None = None):
-        try:
-            import ray
-        except ImportError:
-            raise ExecutorError("the ray executor needs Ray: pip install -e '.[ray]'") from None
-        self.ray = ray
-        if not ray.is_initialized():
-            try:
-                if address:
-                    ray.init(address=address, log_to_driver=False)
-                else:
-                    # a local Ray listens on loopback only (its GCS, raylet and object store)
-                    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
-                             _node_ip_address="127.0.0.1")
-            except (ConnectionError, RuntimeError, ValueError) as e:
-                raise ExecutorError(f"cannot start or reach Ray{' at ' + address if address else ''}: {e}") from None
-        self.workers = workers or int(ray.cluster_resources().get("CPU", 1))
-        self.remote = ray.remote(evaluate_job)
+        from evolution import ray_local
+        self.ray = ray_local.connect(address, workers)
+        # a task lost with its worker process or node is re-run elsewhere (it is pure)
+        self.remote = self.ray.remote(max_retries=3, retry_exceptions=False)(evaluate_job)
+        self.workers = workers or max(1, int(self.ray.cluster_resources().get("CPU", 1)))
 
     def evaluate(self, job: Job, progress=None):
         refs = [self.remote.remote(j) for j in split_job(job, self.workers)]
-        return _merge(_gather(refs, self.ray.get, progress))
+        try:
+            return _merge(_gather(refs, self.ray.get, progress))
+        except self.ray.exceptions.RayError as e:
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise ExecutorError(f"Ray could not evaluate generation {job.generation}: {first}") from e
 
     def close(self) -> None:
         pass

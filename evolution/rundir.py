@@ -106,13 +106,8 @@ class RunDir:
     def create(self) -> None:
         """Make a new run's directory and CSV headers: in a new or empty directory, or one
         whose start never got past generation 0 (``start_leftovers``), whose files it replaces."""
-        if self.root.exists() and any(p.name != LOCK_NAME for p in self.root.iterdir()):
-            leftovers = self.start_leftovers()
-            if leftovers is None:
-                if self.checkpoint.exists():
-                    raise RunError(f"{self.root}: run directory exists and is not empty: it holds a run "
-                                   f"(use --resume {self.root} to continue it)")
-                raise RunError(f"{self.root}: run directory exists and is not empty (it holds files of its own)")
+        leftovers = self.check_can_create()
+        if leftovers:
             for p in leftovers:
                 shutil.rmtree(p) if p.is_dir() else p.unlink(missing_ok=True)
             log.info("%s: replaced the files of a start that never finished generation 0", self.root)
@@ -126,6 +121,22 @@ class RunDir:
             raise RunError(f"{self.root}: cannot create run directory: {e.strerror or e}") from e
         for path, header in ((self.fitness_csv, FITNESS_HEADER), (self.population_csv, POPULATION_HEADER)):
             atomic_write(path, ",".join(header) + "\n")
+
+    def check_can_create(self) -> list[Path]:
+        """Refuse (RunError) a directory ``create`` would refuse; else the files it would replace."""
+        if not self.root.exists():
+            return []
+        if not self.root.is_dir():
+            raise RunError(f"{self.root}: exists and is not a directory")
+        if not any(p.name != LOCK_NAME for p in self.root.iterdir()):
+            return []
+        leftovers = self.start_leftovers()
+        if leftovers is None:
+            if self.checkpoint.exists():
+                raise RunError(f"{self.root}: run directory exists and is not empty: it holds a run "
+                               f"(use --resume {self.root} to continue it)")
+            raise RunError(f"{self.root}: run directory exists and is not empty (it holds files of its own)")
+        return leftovers
 
     START_FILES = ("config.toml", "fitness.csv", "population.csv", "checkpoint.json", "best.json", "episodes",
                    "rig.log")
@@ -171,7 +182,10 @@ class RunDir:
         """Take the run's lock (creating the directory), or refuse naming its holder; then
         remove the temporary files a killed writer left. Each ``lock`` wants an ``unlock``."""
         try:
+            made = not self.root.exists()
             self.root.mkdir(parents=True, exist_ok=True)
+            if made:
+                fsync_dir(self.root.parent)
         except OSError as e:
             raise RunError(f"{self.root}: cannot create run directory: {e.strerror or e}") from e
         if runlock.hold(self.root, command):

@@ -60,7 +60,6 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
     """Evolve networks and eyes with SAGA (the paper's E3 sighted experiment by default)."""
     from evolution.config import Experiment, load_experiment
     from evolution.executors import make_executor
-    from evolution.loop import Evolution
     from evolution.rundir import RunDir
     from rig.scene import load_scene
 
@@ -69,22 +68,59 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
         raise click.UsageError("give either --out (a new run) or --resume (an existing run), not both")
     if resume is not None:
         run = RunDir(resume)
-        state = run.read_checkpoint()
-        from evolution.config import experiment_from_dict
-        stored = experiment_from_dict(state["experiment"], str(run.checkpoint))
-        base = load_experiment(config_file) if config_file else stored
-        requested = base.replace(**flags) if flags or config_file else None
-        exp = requested or stored
+        run.read_checkpoint()  # not a run: refused before anything is written into it
+        _lock(run)  # one writer: a second rig on this run stops here, naming the first
     else:
         base = load_experiment(config_file) if config_file else Experiment()
         exp = base.replace(**flags)
         run = RunDir(out or default_run_dir(exp.fitness, exp.blind))
+        run.check_can_create()
+    made = resume is None and not run.root.exists()
+    try:
+        requested = None
+        if resume is not None:
+            state = run.read_checkpoint()
+            from evolution.config import experiment_from_dict
+            stored = experiment_from_dict(state["experiment"], str(run.checkpoint))
+            base = load_experiment(config_file) if config_file else stored
+            requested = base.replace(**flags) if flags or config_file else None
+            exp = requested or stored
+        scene, task_opts = _scene_for(exp, load_scene)
+        if exp.task and resume is None:
+            exp = exp.replace(scene=scene.name)  # the resolved config names the scene the task runs in
+        if exp.backend == "gantry" and executor != "local":
+            raise click.UsageError(f"--executor {executor} runs only on the sim; the gantry drives one robot "
+                                   "(use --executor local)")
+        if resume is None:
+            _lock(run)
+        try:
+            _evolve(run, exp, resume, requested, allow_config_change, executor, workers, ray_address, rerun_mode,
+                    port, camera, calibration, touch_port, quiet, scene, task_opts, make_executor)
+        except (KeyboardInterrupt, SystemExit):
+            raise
+        except BaseException:
+            if resume is None and run.discard_start():
+                from rig.cli import add_error_note
+                add_error_note(f"; the start was undone (--out {run.root} starts it again)")
+            raise
+    finally:
+        run.unlock()
+        if made and run.root.is_dir() and not any(run.root.iterdir()):
+            run.root.rmdir()
 
-    scene, task_opts = _scene_for(exp, load_scene)
-    if exp.task and resume is None:
-        exp = exp.replace(scene=scene.name)  # the resolved config names the scene the task runs in
-    if exp.backend == "gantry" and executor != "local":
-        raise click.UsageError(f"--executor {executor} runs only on the sim; the gantry drives one robot (use --executor local)")
+
+def _lock(run) -> None:
+    """Take the run's lock and send the log to RUN/rig.log."""
+    from rig.cli import attach_run_log
+    run.lock()
+    attach_run_log(run.root / "rig.log")
+
+
+def _evolve(run, exp, resume, requested, allow_config_change, executor, workers, ray_address, rerun_mode, port,
+            camera, calibration, touch_port, quiet, scene, task_opts, make_executor):
+    from evolution.loop import Evolution
+    from rig.cli import run_log_summary
+
     streamer = _streamer(rerun_mode)  # before anything is written: a viewer that cannot start stops here
     rig = None
     if exp.backend == "gantry":
@@ -92,8 +128,7 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
     try:
         ex = make_executor(executor, workers=workers, address=ray_address, rig=rig)
         if resume is not None:
-            ev = Evolution.resume(run, scene, exp if requested is not None else None,
-                                  allow_changes=allow_config_change, backend_options=task_opts)
+            ev = Evolution.resume(run, scene, requested, allow_changes=allow_config_change, backend_options=task_opts)
             click.echo(f"resuming {run.root} at generation {ev.generation} of {ev.exp.generations}")
         else:
             ev = Evolution(exp, run, scene, backend_options=task_opts)
@@ -112,10 +147,14 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
                            f"hidden {s['hidden']} links {s['links']}  ({rep.wall_time:.2f} s)")
                 if streamer is not None and rep.best_episode is not None:
                     streamer.log_best(rep.best_episode, rep.generation)
-        except KeyboardInterrupt:
-            click.echo(f"\ninterrupted: generation {ev.generation} was not finished; the checkpoint of the last whole "
-                       f"generation is kept. Continue with: rig evolve --resume {run.root}", err=True)
-            sys.exit(130)
+        except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM / SIGHUP (rig.cli.Interrupted)
+            how = f"stopped by {e.signal_name}" if getattr(e, "signal_name", None) else "interrupted"
+            try:
+                click.echo(f"\n{how}: generation {ev.generation} was not finished; the checkpoint of the last whole "
+                           f"generation is kept. Continue with: rig evolve --resume {run.root}", err=True)
+            except OSError:
+                pass  # no terminal any more (SIGHUP)
+            sys.exit(getattr(e, "exit_code", 130))
         finally:
             ev.close()  # the queued episode files and checkpoint reach the disk on every way out
             ex.close()
@@ -125,7 +164,8 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
         if rig is not None:
             rig.close()
     click.echo(f"done: {ev.generation} generations in {run.root}  (fitness.csv, best.json, episodes/; "
-               f"`rig plot {run.root}` draws the figures, `rig replay {run.root}/episodes/gen-{ev.generation - 1:04d}.mcap --best` replays)")
+               f"`rig plot {run.root}` draws the figures, `rig replay {run.root}/episodes/gen-{ev.generation - 1:04d}.mcap --best` replays)"
+               f"{run_log_summary()}")
 
 
 def _one_generation(ev, ex, quiet):

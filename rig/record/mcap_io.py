@@ -195,15 +195,26 @@ class GenerationWriter:
             return
         try:
             self._w.finish()
+            self._file.flush()
+            os.fsync(self._file.fileno())  # a finished episode file survives a power cut,
         finally:
             self._file.close()
             self._file = None
+        _fsync_dir(self.path.parent)  # and so does its name
 
     def __enter__(self) -> "GenerationWriter":
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 # ---------------------------------------------------------------------------- reading
