@@ -83,6 +83,28 @@ def start_guardian(ray) -> bool:
     return True
 
 
+class RayUnavailable(ExecutorError):
+    """Ray is not installed, or no cluster answers at the address."""
+
+
+def _host_port(address: str) -> tuple[str, int]:
+    rest = address.split("://", 1)[-1]
+    host, sep, port = rest.rpartition(":")
+    if not sep or not port.isdigit() or not host:
+        raise RayUnavailable(f"--ray-address {address!r}: expected HOST:PORT (the head's GCS, e.g. 10.0.0.5:6379), "
+                             "ray://HOST:PORT or auto")
+    return host.strip("[]"), int(port)
+
+
+def is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
 @contextlib.contextmanager
 def _env(name: str, value: str | None):
     old = os.environ.get(name)

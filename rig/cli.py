@@ -58,7 +58,7 @@ class _RunLog(logging.FileHandler):
     failure; counts the warnings. A log that cannot be written (a full disk) goes quiet."""
 
     def __init__(self, path) -> None:
-        super().__init__(path, encoding="utf-8", delay=True)
+        super().__init__(path, encoding="utf-8")
         self.setLevel(logging.INFO)
         self.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
         self.warnings = 0
@@ -66,7 +66,10 @@ class _RunLog(logging.FileHandler):
     def emit(self, record: logging.LogRecord) -> None:
         if record.levelno >= logging.WARNING:
             self.warnings += 1
-        super().emit(record)
+        try:
+            super().emit(record)
+        except Exception:
+            self.handleError(record)
 
     def handleError(self, record: logging.LogRecord) -> None:
         self.setLevel(logging.CRITICAL + 1)
@@ -79,7 +82,10 @@ def attach_run_log(path) -> None:
     """Send the log to ``path`` (a run's rig.log) from now on; without -v, warnings go only
     there, so that a failure ends in one line on stderr (which names the file)."""
     detach_run_log()
-    handler = _RunLog(path)
+    try:
+        handler = _RunLog(path)
+    except OSError:  # no log then (a full disk, a read-only directory): errors stay one line all the same
+        return
     root = logging.getLogger()
     root.addHandler(handler)
     root.setLevel(min(root.level or logging.WARNING, logging.INFO))
@@ -134,6 +140,7 @@ def cli(verbose: int) -> None:
         handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
         root.addHandler(handler)
         _STATE["stderr"] = handler
+    _STATE["stderr"].stream = sys.stderr  # (not setStream: the old one may be closed)
     _STATE["stderr"].setLevel(level)
     _STATE["verbose"] = verbose
     root.setLevel(level)

@@ -35,6 +35,14 @@ def command(genotype, backend, fitness, trials, steps, seed, scene, record_path,
 
     from rig.commands.evolve import _open_gantry
 
+    if record_path is not None:  # before the trials run: a path that cannot be written stops here
+        try:
+            record_path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            blocker = next((p for p in record_path.parents if p.exists() and not p.is_dir()), None)
+            why = f"{blocker} is a file, not a directory" if blocker else e.strerror or str(e)
+            raise click.BadParameter(f"{record_path}: cannot make its directory ({why})",
+                                     param_hint="--record") from None
     g = load_genotype(genotype)
     Experiment(fitness=fitness, blind=g.blind)  # refuses E2 for a blind genotype, in one line
     sc = load_scene(scene)
@@ -59,7 +67,6 @@ def command(genotype, backend, fitness, trials, steps, seed, scene, record_path,
     click.echo(f"  worst: {float(worst_of_trials(res.scores[None, :])[0]):.6g}")
     if record_path is not None:
         from rig.record import GenerationWriter
-        record_path.parent.mkdir(parents=True, exist_ok=True)
         with GenerationWriter(record_path, 0) as w:
             for e in res.episodes:
                 e.meta.fitness = float(worst_of_trials(res.scores[None, :])[0])
