@@ -11,7 +11,8 @@ cluster address on loopback (a test cluster on this machine) is reached the same
 Ray's own processes die with a driver that started them, except its agents (the
 dashboard and runtime-env agents poll for minutes); so a local Ray gets a guardian: a
 small process that waits for this one to end (however: ``kill -9`` too) and then kills
-the node's processes and every process their raylet started (``RAY_RAYLET_PID``).
+the node's processes and every process they started (it watches their children while
+Ray runs, since the agents are orphaned, not killed, when the raylet goes).
 
 An address is checked before ``ray.init`` (which otherwise retries for many minutes): a
 GCS must answer a gRPC call within ``CONNECT_TIMEOUT_S``, or the run stops in one line.
@@ -32,30 +33,43 @@ CONNECT_TIMEOUT_S = 15.0
 LOCAL_ONLY_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 
 _GUARDIAN = r"""
-import os, signal, sys, time
-def start(pid):
+import os, select, signal, sys, time
+def stat(pid):
     try:
         with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[19]
-    except OSError:
+            rest = f.read().rsplit(")", 1)[1].split()
+        return int(rest[1]), rest[19]  # ppid, start time
+    except (OSError, ValueError, IndexError):
         return None
-known = {}
-for line in sys.stdin:  # "PID" per process of the node; EOF when the driver has ended
-    if line.strip().isdigit():
-        known[int(line)] = start(int(line))
+known = {}  # pid -> start time: the node's processes and all they started
+def adopt():
+    for p in os.listdir("/proc"):
+        if p.isdigit() and int(p) not in known:
+            s = stat(int(p))
+            if s is not None and s[0] in known:
+                known[int(p)] = s[1]
+buf = b""
+while True:  # until EOF: the driver has ended, however it ended
+    if select.select([sys.stdin], [], [], 2.0)[0]:
+        data = os.read(sys.stdin.fileno(), 4096)
+        if not data:
+            break
+        buf += data
+        *lines, buf = buf.split(b"\n")
+        for ln in lines:
+            s = stat(int(ln)) if ln.strip().isdigit() else None
+            if s is not None:
+                known[int(ln)] = s[1]
+    adopt()
+adopt()
 time.sleep(1.0)  # a clean ray.shutdown() has stopped them already
-marks = [f"RAY_RAYLET_PID={p}".encode() for p in known]
-for pid in [int(p) for p in os.listdir("/proc") if p.isdigit()]:
-    try:
-        if pid in known and start(pid) == known[pid]:
+for pid, start in known.items():
+    s = stat(pid)
+    if s is not None and s[1] == start:
+        try:
             os.kill(pid, signal.SIGKILL)
-            continue
-        with open(f"/proc/{pid}/environ", "rb") as f:
-            env = f.read().split(b"\0")
-        if any(m in env for m in marks):  # the raylet's children: agents and workers
-            os.kill(pid, signal.SIGKILL)
-    except OSError:
-        pass
+        except OSError:
+            pass
 """
 
 _GUARDIANS: list = []
@@ -154,6 +168,8 @@ def check_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
             gcs_service_pb2_grpc.NodeInfoGcsServiceStub(ch).GetClusterId(gcs_service_pb2.GetClusterIdRequest(),
                                                                          timeout=timeout)
         except grpc.RpcError as e:
+            if e.code() in (grpc.StatusCode.UNAUTHENTICATED, grpc.StatusCode.PERMISSION_DENIED):
+                return  # a GCS with token authentication: ray.init brings the token
             raise RayUnavailable(f"{where}: something listens there but it is not a Ray head's GCS "
                                  f"({e.code().name} within {timeout:g} s)") from None
 

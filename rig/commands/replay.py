@@ -30,9 +30,16 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
         raise click.UsageError("give --episode or --best, not both")
     if save is not None and serve:
         raise click.UsageError("give --save or --serve, not both")
+    if serve:
+        _check_port_free(port)
     if recover:
         out = mcap_file.with_name(mcap_file.stem + ".recovered.mcap")
-        kept = salvage(mcap_file, out)
+        try:
+            kept = salvage(mcap_file, out)
+        except OSError as e:  # a read-only directory, a full disk: one line, no temporary file left
+            out.with_name(out.name + ".tmp").unlink(missing_ok=True)
+            raise RecordError(f"{mcap_file}: cannot write the salvaged copy {out.name} beside it "
+                              f"({e.strerror or e}); copy the file to a writable directory and recover it there") from None
         click.echo(f"salvaged {kept} episode(s) from {mcap_file} into {out}")
         mcap_file = out
     if best:
@@ -78,3 +85,17 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
             rec.disconnect()
     else:
         click.echo(f"replayed {what} from {mcap_file} in the Rerun viewer")
+
+
+def _check_port_free(port: int, host: str = "127.0.0.1") -> None:
+    """Refuse a busy port in one line (Rerun's server would only fail later, in its own thread)."""
+    import errno
+    import socket
+    with socket.socket() as s:
+        try:
+            s.bind((host, port))
+        except OSError as e:
+            if e.errno == errno.EADDRINUSE:
+                raise click.BadParameter(f"port {port} on {host} is in use (another viewer or server?); "
+                                         "choose another one", param_hint="--port") from None
+            raise click.BadParameter(f"cannot serve on {host}:{port}: {e.strerror or e}", param_hint="--port") from None

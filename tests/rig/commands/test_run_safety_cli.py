@@ -155,3 +155,43 @@ def test_record_under_an_existing_file_is_one_line(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert r.returncode != 0 and len(lines) == 1 and "afile" in lines[0] and "Traceback" not in r.stderr, r.stderr
     assert (tmp_path / "afile").read_text() == "x"
+
+
+def a_generation_file(path):
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "record"))
+    from conftest import make_generation
+    from rig.record import GenerationWriter
+    with GenerationWriter(path, 0) as w:
+        for e in make_generation(0, 2, 1, 20):
+            w.write(e)
+    return path
+
+
+def test_replay_serve_on_a_busy_port_is_one_line(tmp_path):
+    import socket
+    f = a_generation_file(tmp_path / "gen-0000.mcap")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        r = rig("replay", f, "--serve", "--port", s.getsockname()[1], timeout=60)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "is in use" in lines[0], r.stderr
+
+
+def test_replay_recover_in_a_read_only_directory_is_one_line_and_leaves_no_temporary_file(tmp_path, capsys,
+                                                                                          monkeypatch):
+    import builtins
+    f = a_generation_file(tmp_path / "gen-0000.mcap")
+    f.write_bytes(f.read_bytes()[:-40])  # cut: the footer is gone
+    real = builtins.open
+
+    def read_only(path, mode="r", *a, **k):  # as a read-only directory (or file system) answers
+        if "w" in mode and str(path).startswith(str(tmp_path)):
+            raise PermissionError(errno.EROFS, "Read-only file system", str(path))
+        return real(path, mode, *a, **k)
+
+    monkeypatch.setattr(builtins, "open", read_only)
+    code, _, err = in_process(capsys, "replay", f, "--recover", "--save", tmp_path / "x.rrd")
+    lines = err.strip().splitlines()
+    assert code == 1 and len(lines) == 1 and "cannot write the salvaged copy" in lines[0], err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gen-0000.mcap"]
