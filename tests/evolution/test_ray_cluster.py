@@ -1,0 +1,109 @@
+"""Scaling past one machine, shown on this one: a Ray cluster of a head and a worker node,
+each with its own resources and raylet, on loopback only, started and stopped here
+(``ray.cluster_utils.Cluster``, Ray's own multi-node test harness)."""
+
+import os
+import signal
+import sys
+import threading
+import time
+
+import pytest
+
+ray = pytest.importorskip("ray", reason="the Ray executor is an optional extra: pip install -e '.[ray]'")
+if not sys.platform.startswith("linux"):
+    pytest.skip("reads /proc", allow_module_level=True)
+
+from evolution.config import Experiment  # noqa: E402
+from evolution.executors import LocalExecutor, RayExecutor  # noqa: E402
+from evolution.loop import Evolution  # noqa: E402
+from evolution.ray_local import local_only  # noqa: E402
+from evolution.rundir import RunDir  # noqa: E402
+from rig.record import read_episodes  # noqa: E402
+from rig.scene import cylinder  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(__file__))
+import procs  # noqa: E402
+
+EXP = Experiment(fitness="e3", population=8, generations=1, trials=2, steps=150, seed=11, initial_genes=24,
+                 record="all")
+
+
+def raylet_of(node):
+    return node.all_processes["raylet"][0].process.pid
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from ray.cluster_utils import Cluster
+    with local_only():  # every server of both nodes on 127.0.0.1
+        c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False,
+                                                          "node_ip_address": "127.0.0.1"})
+        worker = c.add_node(num_cpus=1, node_ip_address="127.0.0.1")
+    ex = RayExecutor(workers=2, address=c.address)
+    mine = procs.descendants(os.getpid())
+    try:
+        yield c, worker, ex
+    finally:
+        ray.shutdown()
+        c.shutdown()
+        mine |= procs.descendants(os.getpid())
+        deadline = time.monotonic() + 10
+        while any(procs.alive(p) for p in mine) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        procs.kill_all(mine)  # nothing of the cluster outlives the tests, even when one fails
+
+
+def generation(root, executor):
+    ev = Evolution(EXP, RunDir(root), cylinder())
+    ev.start()
+    rep = ev.step(executor)
+    ev.close()
+    return ev, rep
+
+
+def episodes(path):
+    return [(e.meta.episode_id, e.meta.fitness, e.time.tobytes(), e.poses.tobytes(), e.eyes.tobytes(),
+             e.touch.tobytes(), e.motors.tobytes()) for e in read_episodes(path)]
+
+
+def test_a_two_node_cluster_gives_the_in_process_fitness_and_its_episodes_reach_the_run(tmp_path, cluster):
+    c, worker, ex = cluster
+    nodes = [n for n in ray.nodes() if n["Alive"]]
+    assert len(nodes) == 2 and all(n["NodeManagerAddress"] == "127.0.0.1" for n in nodes)
+    local, _ = generation(tmp_path / "local", LocalExecutor())
+    remote, _ = generation(tmp_path / "ray", ex)
+    assert remote.run.population_csv.read_text() == local.run.population_csv.read_text()
+    assert remote.run.checkpoint.read_text() == local.run.checkpoint.read_text()
+    got = episodes(remote.run.episode_file(0))
+    assert len(got) == EXP.population * EXP.trials and got == episodes(local.run.episode_file(0))
+
+
+def test_a_worker_node_killed_mid_generation_has_its_episodes_re_run_and_the_result_is_unchanged(tmp_path, cluster):
+    c, worker, ex = cluster
+    local, _ = generation(tmp_path / "local", LocalExecutor())
+    raylet = raylet_of(worker)
+    killed = {}
+
+    def kill_when_busy():
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            busy = [p for p in procs.descendants(raylet)
+                    if open(f"/proc/{p}/cmdline", "rb").read().startswith(b"ray::evaluate_job")]
+            if busy:
+                time.sleep(0.3)  # well inside its share
+                killed["pid"] = busy[0]
+                os.kill(busy[0], signal.SIGKILL)  # the worker process, and then its whole node
+                c.remove_node(worker, allow_graceful=False)
+                return
+            time.sleep(0.02)
+
+    t = threading.Thread(target=kill_when_busy, daemon=True)
+    t.start()
+    remote, _ = generation(tmp_path / "ray", ex)
+    t.join(10)
+    assert killed, "the worker node never ran a share"
+    assert not procs.alive(raylet) and not procs.alive(killed["pid"])
+    assert remote.run.population_csv.read_text() == local.run.population_csv.read_text()
+    assert remote.run.checkpoint.read_text() == local.run.checkpoint.read_text()
+    assert episodes(remote.run.episode_file(0)) == episodes(local.run.episode_file(0))
