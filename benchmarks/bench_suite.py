@@ -41,12 +41,13 @@ class Settings:
     vision_steps: int = 20
     gantry_frames: int = 100
     gantry_steps: int = 50
+    ray: bool = True  # the executor group times a local Ray beside the pool (it starts in ~10 s)
 
     @classmethod
     def make(cls, quick: bool = False, repeats: int | None = None) -> "Settings":
         if quick:
             return cls(repeats=repeats or 3, steps=100, quick=True, reference_robots=2, reference_steps=5,
-                       vision_steps=5, gantry_frames=20, gantry_steps=10)
+                       vision_steps=5, gantry_frames=20, gantry_steps=10, ray=False)
         return cls(repeats=repeats or 5)
 
 
@@ -138,12 +139,23 @@ def executor_figures(f: Figures, s: Settings) -> None:
     job = bg.default_job(s.steps, record=True)
     busy0, own0, t0 = busy_seconds(), own_seconds(), time.perf_counter()
     one, two = bg.ProcessExecutor(1), bg.ProcessExecutor(2)
+    ray2, why = _local_ray(2) if s.ray else (None, "not asked for (--quick)")  # beside the pool, in the same alternation: the same load for all three
     try:
-        t1, t2 = bg.alternate_times([one, two], job, 2 * s.repeats + 1)
+        t1, t2, *tr = bg.alternate_times([one, two] + ([ray2] if ray2 else []), job, 2 * s.repeats + 1)
     finally:
         one.close()
         two.close()
+        if ray2 is not None:
+            ray2.close()
+            ray2.ray.shutdown()
     others = others_busy(busy0, own0, t0)
+    if tr:
+        r = f.add("executor.ray_2", tr[0], "s", "RayExecutor(2) on a local Ray (loopback only), the same job, timed in "
+                  "alternation with the pool", others_busy_cores=others)
+        f.derived("executor.ray_speedup_2", statistics.median(t1) / r, "x",
+                  "executor.process_1 / executor.ray_2 (medians): Ray's 2-core speed-up over one pool worker")
+    else:
+        f.skip("executor.ray_2", why)
     a = f.add("executor.process_1", t1, "s", "ProcessExecutor(1).evaluate of one default generation (record all)",
               others_busy_cores=others)
     b = f.add("executor.process_2", t2, "s", "ProcessExecutor(2).evaluate of the same job, timed in alternation",
@@ -151,6 +163,20 @@ def executor_figures(f: Figures, s: Settings) -> None:
     f.derived("executor.speedup_2", a / b, "x", "executor.process_1 / executor.process_2 (medians)")
     f.derived("executor.speedup_2_best", min(t1) / min(t2), "x",
               "fastest run of 1 worker / fastest of 2: the least disturbed runs (not the target's figure)")
+
+
+def _local_ray(workers: int):
+    """A RayExecutor on a fresh local Ray, or (None, why not)."""
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        return None, "Ray is not installed (pip install -e '.[ray]')"
+    from evolution.executors import RayExecutor
+    from rig.interface import ToytownError
+    try:
+        return RayExecutor(workers), ""
+    except ToytownError as e:
+        return None, str(e)
 
 
 def vision_figures(f: Figures, s: Settings) -> None:

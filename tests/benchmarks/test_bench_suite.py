@@ -18,7 +18,7 @@ from controller import decode_network  # noqa: E402
 from bench_network import typical_networks  # noqa: E402
 
 TINY = bench_suite.Settings(repeats=1, steps=3, reference_robots=1, reference_steps=1, vision_steps=1,
-                            gantry_frames=1, gantry_steps=1)
+                            gantry_frames=1, gantry_steps=1, ray=False)  # no local Ray start in the test
 
 
 def test_every_figure_group_runs_on_tiny_sizes_and_gives_a_json_document():
@@ -63,3 +63,4 @@ def test_the_typical_population_decodes_to_the_typical_networks():
         got = g.decode()[0]
         assert got.n_eyes == 2 and got.n_links == net.n_links
         assert got == decode_network(bench_generation.encode_network(net), 2)
+

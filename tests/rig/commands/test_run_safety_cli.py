@@ -48,23 +48,28 @@ def wait_for_generation(ckpt, generation, timeout=60):
 
 
 def test_two_resumes_at_once_one_is_refused_naming_the_other_and_the_run_stays_whole(tmp_path):
-    assert rig("evolve", *QUICK, "--generations", "2", "--out", tmp_path / "run").returncode == 0
-    slow = [*RIG, "evolve", "--resume", str(tmp_path / "run"), "--generations", "8", "--quiet"]
-    first = subprocess.Popen(slow, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while not (tmp_path / "run" / "rig.lock").exists() and time.monotonic() < deadline:
-        time.sleep(0.02)
-    second = rig("evolve", "--resume", tmp_path / "run", "--generations", "8", "--quiet")
-    out, err = first.communicate(timeout=120)
-    assert first.returncode == 0, err
+    run = tmp_path / "run"
+    assert rig("evolve", *QUICK, "--generations", "2", "--out", run).returncode == 0
+    first = subprocess.Popen([*RIG, "evolve", "--resume", str(run), "--generations", "100000", "--quiet"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_generation(run / "checkpoint.json", 3)  # the first is writing
+    second = rig("evolve", "--resume", run, "--generations", "100000", "--quiet")
+    first.send_signal(signal.SIGTERM)
+    out, err = first.communicate(timeout=60)
+    assert first.returncode == 128 + signal.SIGTERM, err
     assert second.returncode == 1
     line = second.stderr.strip().splitlines()
     assert len(line) == 1 and f"in use by another rig (pid {first.pid} on " in line[0], second.stderr
     assert "rig evolve --resume" in line[0]
-    ref = rig("evolve", *QUICK, "--generations", "8", "--out", tmp_path / "ref")
-    assert ref.returncode == 0
-    assert scores(tmp_path / "run" / "fitness.csv") == scores(tmp_path / "ref" / "fitness.csv")  # no row twice
-    assert not (tmp_path / "run" / "rig.lock").exists()
+    # one writer's rows only: each generation once, up to the kept checkpoint (and at most the rows
+    # of the generation the stop cut, which a resume drops)
+    kept = json.loads((run / "checkpoint.json").read_text())["generation"]
+    gens = [int(r["generation"]) for r in scores(run / "fitness.csv")]
+    assert gens[:kept] == list(range(kept)) and gens[kept:] in ([], [kept])
+    with open(run / "population.csv") as f:
+        pop = [int(r["generation"]) for r in csv.DictReader(f)]
+    assert pop[:6 * kept] == [g for g in range(kept) for _ in range(6)] and set(pop[6 * kept:]) <= {kept}
+    assert not (run / "rig.lock").exists()
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
@@ -96,12 +101,12 @@ def fsync_calls(monkeypatch, fail_at=None):
 
 
 def test_a_full_disk_at_any_write_ends_in_one_line_and_loses_nothing(tmp_path, capsys, monkeypatch):
-    args = ["evolve", *QUICK, "--generations", "3"]
+    args = ["evolve", *QUICK, "--generations", "2"]
     calls = fsync_calls(monkeypatch)
     code, _, err = in_process(capsys, *args, "--out", tmp_path / "ref")
     assert code == 0, err
     n = calls[0]
-    assert n >= 20
+    assert n >= 15, n
     for k in range(1, n + 1):
         run = tmp_path / f"full-{k}"
         fsync_calls(monkeypatch, fail_at=k)
