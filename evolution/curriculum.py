@@ -60,7 +60,7 @@ class Curriculum:
             raise RunError(f"{len(levels)} levels for {len(tasks)} tasks")
         stages = [Stage(t, levels[i] if levels else get_task(t).level, budget) for i, t in enumerate(tasks)]
         root = Path(root)
-        if root.exists() and any(root.iterdir()):
+        if root.exists() and any(p.name not in ("rig.lock", "rig.log") for p in root.iterdir()):
             raise RunError(f"{root}: curriculum directory exists and is not empty (use --resume {root})")
         root.mkdir(parents=True, exist_ok=True)
         c = cls(root, stages, base)

@@ -32,11 +32,34 @@ import click
 def command(task_list, levels, budget, backend, blind, population, trials, steps, seed, record, out, resume, executor,
             workers, ray_address, port, camera, calibration, touch_port):
     """Evolve task after task, each task's population seeded from the last one's."""
+    from evolution.curriculum import Curriculum
+    from evolution.rundir import RunDir
+    from rig.cli import attach_run_log
+    from rig.commands.evolve import default_run_dir
+
+    root_dir = RunDir(resume if resume is not None else out or default_run_dir("curriculum", blind))
+    if resume is not None:
+        Curriculum.load(resume)  # not a curriculum: refused before anything is written into it
+    root_dir.lock()  # one writer: a second rig on this curriculum (or --out on it) is refused, naming the first
+    try:
+        if resume is None and any(p.name != "rig.lock" for p in root_dir.root.iterdir()):
+            raise click.UsageError(f"{root_dir.root}: exists and is not empty (use --resume {root_dir.root})")
+        attach_run_log(root_dir.root / "rig.log")
+        _curriculum(root_dir.root, resume, task_list, levels, budget, backend, blind, population, trials, steps,
+                    seed, record, executor, workers, ray_address, port, camera, calibration, touch_port)
+    finally:
+        root_dir.unlock()
+        if resume is None and root_dir.root.is_dir() and not any(root_dir.root.iterdir()):
+            root_dir.root.rmdir()
+
+
+def _curriculum(root, resume, task_list, levels, budget, backend, blind, population, trials, steps, seed, record,
+                executor, workers, ray_address, port, camera, calibration, touch_port):
     from evolution.config import Experiment
     from evolution.curriculum import Curriculum
     from evolution.executors import make_executor
 
-    from rig.commands.evolve import _open_gantry, default_run_dir
+    from rig.commands.evolve import _open_gantry
 
     if resume is not None:
         cur = Curriculum.load(resume)
@@ -50,7 +73,6 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
             raise click.BadParameter(f"--levels must be numbers, got {levels!r}") from None
         base = Experiment(backend=backend, blind=blind, population=population, trials=trials, steps=steps,
                           seed=seed, record=record)
-        root = out or default_run_dir("curriculum", blind)
         cur = Curriculum.plan(root, tasks, base, budget=budget, levels=lv)
     if cur.base.backend == "gantry" and executor != "local":
         raise click.UsageError("the gantry drives one robot: use --executor local")
@@ -71,9 +93,13 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
 
     try:
         cur.run(ex, gen, stage)
-    except KeyboardInterrupt:
-        click.echo(f"\ninterrupted; continue with: rig curriculum --resume {cur.root}", err=True)
-        sys.exit(130)
+    except KeyboardInterrupt as e:  # Ctrl-C, or SIGTERM / SIGHUP (rig.cli.Interrupted)
+        how = f"stopped by {e.signal_name}" if getattr(e, "signal_name", None) else "interrupted"
+        try:
+            click.echo(f"\n{how}; continue with: rig curriculum --resume {cur.root}", err=True)
+        except OSError:
+            pass
+        sys.exit(getattr(e, "exit_code", 130))
     finally:
         ex.close()
         if rig is not None:

@@ -200,3 +200,29 @@ def test_replay_recover_in_a_read_only_directory_is_one_line_and_leaves_no_tempo
     lines = err.strip().splitlines()
     assert code == 1 and len(lines) == 1 and "cannot write the salvaged copy" in lines[0], err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["gen-0000.mcap"]
+
+
+HOLDER = """
+import sys, time
+from evolution.runlock import RunLock
+RunLock(sys.argv[1], "rig evolve --out THERE").acquire()
+print("held", flush=True)
+time.sleep(60)
+"""
+
+
+@pytest.mark.parametrize("command", [["evolve", "--out"], ["curriculum", "--tasks", "wander", "--out"]])
+def test_out_or_curriculum_on_a_directory_being_written_is_refused_naming_the_writer(tmp_path, command):
+    (tmp_path / "run").mkdir()
+    holder = subprocess.Popen([sys.executable, "-c", HOLDER, str(tmp_path / "run")], stdout=subprocess.PIPE,
+                              text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        r = rig(*command, tmp_path / "run", "--population", "4", "--steps", "5")
+    finally:
+        holder.kill()
+        holder.wait()
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and len(lines) == 1, r.stderr
+    assert f"in use by another rig (pid {holder.pid} on " in lines[0] and "rig evolve --out THERE" in lines[0]
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["rig.lock"]  # the holder's, untouched
