@@ -60,15 +60,26 @@ def test_a_second_writer_is_refused_naming_the_holder_and_a_dead_holders_lock_is
     assert not (root / LOCK_NAME).exists()
 
 
-def test_a_lock_released_between_open_and_flock_is_not_mistaken_for_a_held_one(tmp_path):
+def test_a_lock_released_between_open_and_flock_is_not_mistaken_for_a_held_one(tmp_path, monkeypatch):
+    from evolution import runlock
     root = tmp_path / "run"
     root.mkdir()
     a = RunLock(root, "a")
     a.acquire()
-    a.release()  # removes the file: a fresh lock is made, never a stale inode
+    real, calls = runlock.fcntl.flock, []
+
+    def flock(fd, op):  # b has opened a's lock file; a lets go (and removes it) just before b's flock
+        calls.append(fd)
+        if len(calls) == 1:
+            a.release()
+        return real(fd, op)
+
+    monkeypatch.setattr(runlock.fcntl, "flock", flock)
     b = RunLock(root, "b")
     b.acquire()
-    assert json.loads((root / LOCK_NAME).read_text())["command"] == "b"
+    assert json.loads((root / LOCK_NAME).read_text())["command"] == "b"  # b holds the file on the path
+    with pytest.raises(RunLocked, match="in use by another rig.*: b"):
+        RunLock(root, "c").acquire()
     b.release()
 
 
