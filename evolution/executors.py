@@ -194,6 +194,7 @@ class ProcessExecutor:
         results: list = [None] * len(shares)
         for attempt in range(self.retries + 1):
             futures = {i: self.pool.submit(evaluate_job, sh) for i, sh in enumerate(shares) if results[i] is None}
+            procs = self._workers()  # now, before a break empties the pool's own list
             try:
                 for i, f in futures.items():
                     results[i] = f.result()
@@ -204,7 +205,7 @@ class ProcessExecutor:
                 for i, f in futures.items():  # shares finished before the break are kept
                     if results[i] is None and f.done() and not f.cancelled() and f.exception() is None:
                         results[i] = f.result()
-                deaths = self._restart()
+                deaths = self._restart(procs)
                 what = f"a worker process {deaths}" if deaths else "the process pool broke"
                 left = sum(r is None for r in results)
                 if attempt == self.retries:
@@ -218,16 +219,21 @@ class ProcessExecutor:
     def _workers(self) -> list:
         return list((getattr(self.pool, "_processes", None) or {}).values())
 
-    def _restart(self) -> str:
-        """Replace a broken pool; says how its workers died."""
-        procs = self._workers()
-        dead = [f"(pid {p.pid}) {_death(p.exitcode)}" for p in procs if p.exitcode not in (None, 0)]
+    def _restart(self, procs: list) -> str:
+        """Replace a broken pool; says how the first of its workers died (the pool itself
+        terminates the others once one is gone, and the rest are killed here)."""
+        procs = procs + [p for p in self._workers() if p not in procs]
         self.pool.shutdown(wait=False, cancel_futures=True)
-        for p in procs:
+        for p in procs:  # the survivors get SIGTERM, as the pool gives them: told apart from the dead
             if p.is_alive():
-                p.kill()
+                p.terminate()
         for p in procs:
-            p.join(5)
+            p.join(5)  # (another thread may be reaping it: only a join sees its exit code for sure)
+            if p.exitcode is None:
+                p.kill()
+                p.join(5)
+        log.debug("broken pool's workers: %s", [(p.pid, p.exitcode) for p in procs])
+        dead = [f"(pid {p.pid}) {_death(p.exitcode)}" for p in procs if p.exitcode not in (None, 0, -signal.SIGTERM)]
         self.pool = self._new_pool()
         return dead[0] if dead else ""
 
