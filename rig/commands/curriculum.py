@@ -40,6 +40,11 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
     root_dir = RunDir(resume if resume is not None else out or default_run_dir("curriculum", blind))
     if resume is not None:
         Curriculum.load(resume)  # not a curriculum: refused before anything is written into it
+    elif task_list:
+        from evolution.tasks import get_task
+        for t in task_list.split(","):  # an unknown task: refused before anything is written
+            if t.strip():
+                get_task(t.strip())
     root_dir.lock()  # one writer: a second rig on this curriculum (or --out on it) is refused, naming the first
     try:
         if resume is None and any(p.name != "rig.lock" for p in root_dir.root.iterdir()):

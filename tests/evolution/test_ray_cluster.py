@@ -36,18 +36,19 @@ def raylet_of(node):
 @pytest.fixture(scope="module")
 def cluster():
     from ray.cluster_utils import Cluster
+    before = procs.descendants(os.getpid())  # not the cluster's (e.g. this session's resource tracker)
     with local_only():  # every server of both nodes on 127.0.0.1
         c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False,
                                                           "node_ip_address": "127.0.0.1"})
         worker = c.add_node(num_cpus=1, node_ip_address="127.0.0.1")
     ex = RayExecutor(workers=2, address=c.address)
-    mine = procs.descendants(os.getpid())
+    mine = procs.descendants(os.getpid()) - before
     try:
         yield c, worker, ex
     finally:
         ray.shutdown()
         c.shutdown()
-        mine |= procs.descendants(os.getpid())
+        mine |= procs.descendants(os.getpid()) - before
         deadline = time.monotonic() + 10
         while any(procs.alive(p) for p in mine) and time.monotonic() < deadline:
             time.sleep(0.2)
