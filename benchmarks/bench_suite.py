@@ -132,14 +132,16 @@ def generation_figures(f: Figures, s: Settings) -> None:
 
 def executor_figures(f: Figures, s: Settings) -> None:
     """The process executor on 2 workers against 1 on a default generation (recording on),
-    the two timed in alternation, 2·repeats + 1 times each, so that both see the same
-    background load and a busy moment of the shared machine moves the medians little."""
+    and Ray on 2 workers beside them, timed in alternation, 2·repeats + 1 times each, so
+    that all see the same background load and a busy moment of the shared machine moves
+    the medians little; the load other processes put on the machine is reported with them."""
     import bench_generation as bg
 
     job = bg.default_job(s.steps, record=True)
     busy0, own0, t0 = busy_seconds(), own_seconds(), time.perf_counter()
     one, two = bg.ProcessExecutor(1), bg.ProcessExecutor(2)
-    ray2, why = _local_ray(2) if s.ray else (None, "not asked for (--quick)")  # beside the pool, in the same alternation: the same load for all three
+    # a local Ray beside the pool, in the same alternation: the same load for all three
+    ray2, why = _local_ray(2) if s.ray else (None, "not asked for (--quick)")
     try:
         t1, t2, *tr = bg.alternate_times([one, two] + ([ray2] if ray2 else []), job, 2 * s.repeats + 1)
     finally:
@@ -149,13 +151,6 @@ def executor_figures(f: Figures, s: Settings) -> None:
             ray2.close()
             ray2.ray.shutdown()
     others = others_busy(busy0, own0, t0)
-    if tr:
-        r = f.add("executor.ray_2", tr[0], "s", "RayExecutor(2) on a local Ray (loopback only), the same job, timed in "
-                  "alternation with the pool", others_busy_cores=others)
-        f.derived("executor.ray_speedup_2", statistics.median(t1) / r, "x",
-                  "executor.process_1 / executor.ray_2 (medians): Ray's 2-core speed-up over one pool worker")
-    else:
-        f.skip("executor.ray_2", why)
     a = f.add("executor.process_1", t1, "s", "ProcessExecutor(1).evaluate of one default generation (record all)",
               others_busy_cores=others)
     b = f.add("executor.process_2", t2, "s", "ProcessExecutor(2).evaluate of the same job, timed in alternation",
@@ -163,6 +158,13 @@ def executor_figures(f: Figures, s: Settings) -> None:
     f.derived("executor.speedup_2", a / b, "x", "executor.process_1 / executor.process_2 (medians)")
     f.derived("executor.speedup_2_best", min(t1) / min(t2), "x",
               "fastest run of 1 worker / fastest of 2: the least disturbed runs (not the target's figure)")
+    if tr:
+        r = f.add("executor.ray_2", tr[0], "s", "RayExecutor(2) on a local Ray (loopback only), the same job, timed in "
+                  "alternation with the pool", others_busy_cores=others)
+        f.derived("executor.ray_speedup_2", a / r, "x",
+                  "executor.process_1 / executor.ray_2 (medians): Ray's 2-core speed-up over one pool worker")
+    else:
+        f.skip("executor.ray_2", why)
 
 
 def _local_ray(workers: int):
