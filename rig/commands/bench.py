@@ -60,7 +60,7 @@ def _fmt(v: float) -> str:
 def command(quick: bool, json_path: Path | None, repeats: int | None, only: str | None) -> None:
     """Measure robot-steps per second of the paper's setting (one core and all cores), the
     scalar reference and neat-python's network in the same run, one default generation
-    with recording on and off, the process executor on 2 cores against 1, vision among
+    with recording on and off, the process executor on 2 cores against 1 (and Ray beside it), vision among
     10 to 1,000 objects and the gantry path; each figure the median of repeated runs."""
     suite = _suite()
     settings = suite.Settings.make(quick, repeats)
