@@ -34,10 +34,14 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
         _check_port_free(port)
     if recover:
         out = mcap_file.with_name(mcap_file.stem + ".recovered.mcap")
+        tmp = out.with_name(out.name + ".tmp")
         try:
             kept = salvage(mcap_file, out)
+        except KeyboardInterrupt:
+            tmp.unlink(missing_ok=True)
+            raise
         except OSError as e:  # a read-only directory, a full disk: one line, no temporary file left
-            out.with_name(out.name + ".tmp").unlink(missing_ok=True)
+            tmp.unlink(missing_ok=True)
             raise RecordError(f"{mcap_file}: cannot write the salvaged copy {out.name} beside it "
                               f"({e.strerror or e}); copy the file to a writable directory and recover it there") from None
         click.echo(f"salvaged {kept} episode(s) from {mcap_file} into {out}")
