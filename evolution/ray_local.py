@@ -149,8 +149,10 @@ def local_only():
 def check_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
     """Refuse, in one line and within ``timeout`` s, an address where no Ray answers."""
     import socket
+    import time
     host, port = _host_port(address)
     where = f"--ray-address {address}"
+    t0 = time.monotonic()
     try:
         socket.create_connection((host, port), timeout=timeout).close()
     except OSError as e:
@@ -165,8 +167,9 @@ def check_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
         return
     with grpc.insecure_channel(f"{host}:{port}", options=[("grpc.enable_http_proxy", 0)]) as ch:
         try:
+            left = max(1.0, timeout - (time.monotonic() - t0))  # one deadline for both checks
             gcs_service_pb2_grpc.NodeInfoGcsServiceStub(ch).GetClusterId(gcs_service_pb2.GetClusterIdRequest(),
-                                                                         timeout=timeout)
+                                                                         timeout=left)
         except grpc.RpcError as e:
             if e.code() in (grpc.StatusCode.UNAUTHENTICATED, grpc.StatusCode.PERMISSION_DENIED):
                 return  # a GCS with token authentication: ray.init brings the token
