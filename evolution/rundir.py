@@ -168,9 +168,9 @@ class RunDir:
 
     def discard_start(self) -> bool:
         """After a start that failed before its first whole generation: remove its files
-        (the log stays, naming why), so that the same ``--out`` starts afresh. True if done."""
+        (the log stays, naming why), so that the same ``--out`` starts afresh. True if any."""
         leftovers = self.start_leftovers()
-        if leftovers is None:
+        if not leftovers:
             return False
         for p in leftovers:
             shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
