@@ -60,7 +60,7 @@ class Curriculum:
             raise RunError(f"{len(levels)} levels for {len(tasks)} tasks")
         stages = [Stage(t, levels[i] if levels else get_task(t).level, budget) for i, t in enumerate(tasks)]
         root = Path(root)
-        if root.exists() and any(root.iterdir()):
+        if root.exists() and any(p.name not in ("rig.lock", "rig.log") for p in root.iterdir()):
             raise RunError(f"{root}: curriculum directory exists and is not empty (use --resume {root})")
         root.mkdir(parents=True, exist_ok=True)
         c = cls(root, stages, base)
@@ -97,7 +97,9 @@ class Curriculum:
             task = get_task(st.task)
             exp = self.base.replace(task=st.task, scene=task.scene_name, generations=st.budget)
             if st.done:
-                previous = Evolution.resume(run, task.scene, exp).population
+                done = Evolution.resume(run, task.scene, exp)
+                done.close()  # read only for its population; lets go of its lock
+                previous = done.population
                 continue
             if run.checkpoint.exists():
                 ev = Evolution.resume(run, task.scene, exp)
