@@ -188,7 +188,7 @@ def test_a_failed_episode_write_names_the_file_in_one_line(tmp_path, monkeypatch
     def full(self, *a, **k):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(mcap_io.GenerationWriter, "write", full)
+    monkeypatch.setattr(mcap_io.GenerationWriter, "_write", full)  # every episode goes through it
     ev.step(LocalExecutor())
     with pytest.raises(RecordError, match=r"gen-0000.mcap: cannot write episodes: No space left on device"):
         ev.close()

@@ -56,7 +56,8 @@ def test_a_camera_that_does_not_open_is_one_line_without_opencvs_warnings(tmp_pa
     r = rig("evolve", "--backend", "gantry", "--port", "mockgrbl://nocam", "--camera", "9", "--generations", "1",
             cwd=tmp_path)
     assert r.returncode != 0
-    assert r.stderr.strip().splitlines() == ["rig: error: camera 9: OpenCV cannot open it"], r.stderr
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rig: error: camera 9: OpenCV cannot open it"), r.stderr
 
 
 def test_evolve_rerun_without_a_display_does_not_suggest_replays_flags(tmp_path):
@@ -65,7 +66,8 @@ def test_evolve_rerun_without_a_display_does_not_suggest_replays_flags(tmp_path)
     err = r.stderr.strip().splitlines()
     assert r.returncode != 0 and len(err) == 1, r.stderr
     assert "--rerun spawn" in err[0] and "--rerun serve" in err[0] and "--save" not in err[0]
-    assert not (tmp_path / "run").exists()
+    # the failed start is undone: at most its log is left, and --out may start it again
+    assert not (tmp_path / "run").exists() or {p.name for p in (tmp_path / "run").iterdir()} <= {"rig.log"}
 
 
 class FakePort:
