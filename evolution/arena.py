@@ -12,7 +12,12 @@ import math
 
 import numpy as np
 
+from rig.interface import ToytownError
 from rig.scene import Scene, SceneObject
+
+
+class StartPoseError(ToytownError, ValueError):
+    """A scene where no robot of the given radius can start (refused before a run begins)."""
 
 
 def arena_clearance(scene: Scene, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -84,4 +89,16 @@ def random_free_pose(rng: np.random.Generator, scene: Scene, radius: float, regi
         x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
         if solid_clearance(scene, np.array([x]), np.array([y]))[0] >= radius + margin:
             return np.array([x, y, rng.uniform(-math.pi, math.pi)])
-    raise ValueError(f"scene {scene.name}: no free start pose for a robot of radius {radius} in region {region}")
+    raise StartPoseError(f"scene {scene.name}: no free start pose for a robot of radius {radius} in region {region}")
+
+
+def check_start_room(scene: Scene, radius: float, margin: float = 0.02) -> None:
+    """Refuse, in one line, a scene in which a robot of ``radius`` has nowhere to start:
+    an arena narrower than the body, or a floor so full that the sampler finds no free spot."""
+    a = scene.arena
+    if a.inscribed() < radius + margin:
+        size = f"radius {a.radius:g} m" if a.shape == "circle" else f"{a.width:g} m x {a.depth:g} m"
+        raise StartPoseError(f"scene {scene.name}: the arena ({a.shape}, {size}) has no room for a robot of "
+                             f"radius {radius:g} m (it needs at least {2 * (radius + margin):g} m across)")
+    if any(o.kind != "mark" for o in scene.objects):
+        random_free_pose(np.random.default_rng(0), scene, radius, margin=margin)

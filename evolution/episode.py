@@ -39,10 +39,16 @@ class EpisodeSpec:
 def start_pose(seed: int, scene: Scene, robot: RobotParams) -> np.ndarray:
     """A random start: position uniform over the floor the body can stand on, any heading.
 
-    Circular arenas sample the disc; rectangles their inner rectangle. Drawn from the
-    episode's own seed (its first stream), so a trial starts where it always starts.
+    Circular arenas sample the disc; rectangles their inner rectangle; a scene with solid
+    objects (not only floor marks) rejects the points whose body would touch one, as the
+    tasks do. Drawn from the episode's own seed (its first stream), so a trial starts where
+    it always starts.
     """
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
+    if any(o.kind != "mark" for o in scene.objects):
+        # solid objects: the tasks' sampler, uniform over the floor clear of walls and objects
+        from evolution.arena import random_free_pose
+        return random_free_pose(rng, scene, robot.radius, margin=START_MARGIN)
     a = scene.arena
     clear = robot.radius + START_MARGIN
     if a.shape == "circle":

@@ -81,6 +81,10 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
         run = RunDir(out or default_run_dir(exp.fitness, exp.blind))
 
     scene, task_opts = _scene_for(exp, load_scene)
+    if not exp.task:  # a bare --scene: refuse a room with no place to start before anything is written
+        from evolution.arena import check_start_room
+        from rig.interface import RobotParams
+        check_start_room(scene, RobotParams().radius)
     if exp.task and resume is None:
         exp = exp.replace(scene=scene.name)  # the resolved config names the scene the task runs in
     if exp.backend == "gantry" and executor != "local":

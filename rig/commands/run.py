@@ -38,6 +38,8 @@ def command(genotype, backend, fitness, trials, steps, seed, scene, record_path,
     g = load_genotype(genotype)
     Experiment(fitness=fitness, blind=g.blind)  # refuses E2 for a blind genotype, in one line
     sc = load_scene(scene)
+    from evolution.arena import check_start_room
+    check_start_room(sc, RobotParams().radius)
     robot, network = RobotParams(), NetworkParams()
     seeds = np.random.default_rng(seed).integers(0, 2**63 - 1, size=trials)
     specs = [EpisodeSpec(0, t, int(s)) for t, s in enumerate(seeds)]
