@@ -14,11 +14,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from rig import safeio
 from rig.interface import ToytownError
 
 
@@ -75,6 +75,7 @@ class Experiment:
         need(self.initial_genes >= 1, f"initial_genes must be at least 1, got {self.initial_genes}")
         need(self.record in RECORD_MODES, f"record must be one of {', '.join(RECORD_MODES)}, got {self.record!r}")
         need(self.link_cost >= 0, f"link_cost must be >= 0, got {self.link_cost}")
+        _check_round_trip(self)
 
     def replace(self, **changes: Any) -> "Experiment":
         return dataclasses.replace(self, **changes)
@@ -83,8 +84,31 @@ class Experiment:
         return dataclasses.asdict(self)
 
 
+MAX_INT = 2**63 - 1
+"""Every whole number of a config fits TOML's and the checkpoint's 64-bit integers."""
+MAX_MUTATION = 1e6
+
+
+def _check_round_trip(exp: Experiment) -> None:
+    """Every value must survive TOML (config.toml) and JSON (checkpoint.json) and come back
+    equal: finite floats (``inf`` would be written as ``Infinity`` and never read back),
+    64-bit integers, plain strings."""
+    for f in fields(exp):
+        v = getattr(exp, f.name)
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ConfigError(f"{f.name} must be finite, got {v!r}")
+        if isinstance(v, int) and not isinstance(v, bool) and not -MAX_INT - 1 <= v <= MAX_INT:
+            raise ConfigError(f"{f.name} must fit a 64-bit integer, got a number of {len(str(abs(v)))} digits")
+        if isinstance(v, str) and (len(v) > 4096 or "\x00" in v):
+            raise ConfigError(f"{f.name} must be a short string without NUL characters")
+    if exp.mutation > MAX_MUTATION:
+        raise ConfigError(f"mutation must be at most {MAX_MUTATION:g} bits per genotype, got {exp.mutation!r}")
+
+
 def experiment_from_dict(d: dict[str, Any], source: str) -> Experiment:
     """Validate a parsed ``[experiment]`` table: unknown keys and wrong types refused."""
+    if not isinstance(d, dict):
+        raise ConfigError(f"{source}: the experiment must be a table, got {type(d).__name__}")
     known = {f.name: f for f in fields(Experiment)}
     extra = sorted(set(d) - set(known))
     if extra:
@@ -94,6 +118,8 @@ def experiment_from_dict(d: dict[str, Any], source: str) -> Experiment:
     for k, v in d.items():
         want = type(getattr(defaults, k))
         if want is float and isinstance(v, int) and not isinstance(v, bool):
+            if abs(v) > 2**1000:
+                raise ConfigError(f"{source}: '{k}' is too large")
             v = float(v)
         if type(v) is not want:
             raise ConfigError(f"{source}: '{k}' must be {want.__name__}, got {type(v).__name__} {v!r}")
@@ -106,16 +132,12 @@ def experiment_from_dict(d: dict[str, Any], source: str) -> Experiment:
         raise ConfigError(f"{source}: {e}") from None
 
 
+MAX_CONFIG_BYTES = 1 << 20
+
+
 def load_experiment(path: Path) -> Experiment:
     """Read an experiment TOML (an ``[experiment]`` table; other tables are ignored)."""
-    try:
-        d = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such config file") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML: {e}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read: {e}") from None
+    d = safeio.load_toml(path, limit=MAX_CONFIG_BYTES, error=ConfigError, what="config file")
     if "experiment" not in d or not isinstance(d["experiment"], dict):
         raise ConfigError(f"{path}: missing the [experiment] table")
     return experiment_from_dict(d["experiment"], str(path))

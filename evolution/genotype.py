@@ -42,6 +42,7 @@ import numpy as np
 
 from controller.encoding import MAX_EYES, Network, decode_network, random_network_bits
 from evolution.rundir import atomic_write
+from rig import safeio
 from rig.interface import Optics, ToytownError
 
 GENOTYPE_FORMAT = "toytown-genotype/1"
@@ -163,6 +164,9 @@ def genotype_from_dict(d: object, source: str = "<genotype>") -> Genotype:
     extra = sorted(d.keys() - _KEYS - {"info"})
     if extra:
         raise GenotypeError(f"{source}: unknown key(s) {', '.join(extra)}")
+    if isinstance(d["network"], str) and len(d["network"]) > MAX_NETWORK_BITS:
+        raise GenotypeError(f"{source}: 'network' has {len(d['network'])} bits, more than {MAX_NETWORK_BITS} "
+                            f"({MAX_NETWORK_BITS // 12} genes)")
     try:
         g = Genotype(d["network"], d["optics"], d["blind"])
     except GenotypeError as e:
@@ -177,23 +181,21 @@ def genotype_to_json(g: Genotype, info: dict | None = None) -> str:
 
 
 def genotype_from_json(text: str, source: str = "<string>") -> Genotype:
-    try:
-        d = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise GenotypeError(f"{source}: not valid JSON ({e.msg} at line {e.lineno} column {e.colno})") from None
-    return genotype_from_dict(d, source)
+    if not isinstance(text, (str, bytes)):
+        raise GenotypeError(f"{source}: a genotype must be JSON text, got {type(text).__name__}")
+    if len(text) > MAX_GENOTYPE_BYTES:
+        raise GenotypeError(f"{source}: {len(text)} characters, more than the {MAX_GENOTYPE_BYTES} a genotype may be")
+    return genotype_from_dict(safeio.parse_json(text, source, error=GenotypeError), source)
+
+
+MAX_NETWORK_BITS = 12 * 100_000
+"""A network chromosome of more than 100,000 genes is refused (SAGA grows a run's by a gene or so a generation)."""
+MAX_GENOTYPE_BYTES = 4 * MAX_NETWORK_BITS
 
 
 def load_genotype(path: str | os.PathLike) -> Genotype:
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise GenotypeError(f"{path}: no such genotype file") from None
-    except UnicodeDecodeError:
-        raise GenotypeError(f"{path}: not a text (UTF-8) file") from None
-    except OSError as e:
-        raise GenotypeError(f"{path}: cannot read ({e.strerror})") from None
+    text = safeio.read_text(path, limit=MAX_GENOTYPE_BYTES, error=GenotypeError, what="genotype file")
     return genotype_from_json(text, str(path))
 
 

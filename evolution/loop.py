@@ -269,7 +269,7 @@ class Evolution:
             summary=summaries[best_i], wall_time=0.0, episodes_file=str(path) if path else None,
             best_episode=best_episode,
         )
-        if self.best is None or report.best > self.best["fitness"]:
+        if self.best is None or not self.best["fitness"] >= report.best:  # a NaN best (never stored) cannot freeze it
             self.best = {"fitness": report.best, "generation": g, "individual": best_i,
                          "genotype": genotype_to_json(self.population[best_i])}
             atomic_write(self.run.best, genotype_to_json(self.population[best_i]) + "\n")

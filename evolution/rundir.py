@@ -91,6 +91,9 @@ class RunDir:
 
     def truncate_from(self, generation: int) -> None:
         """Drop what a crashed generation ≥ ``generation`` left behind (rows, episodes)."""
+        from evolution.runcheck import check_rows
+        for path in (self.fitness_csv, self.population_csv):
+            check_rows(path, generation)  # refuses, before anything is dropped, rows the checkpoint cannot explain
         for path in (self.fitness_csv, self.population_csv):
             try:
                 lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
@@ -110,15 +113,14 @@ class RunDir:
         atomic_write(self.checkpoint, json.dumps({"format": CHECKPOINT_FORMAT, **state}, indent=1))
 
     def read_checkpoint(self) -> dict[str, Any]:
-        try:
-            d = json.loads(self.checkpoint.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise RunError(f"{self.root}: no checkpoint.json (not a run directory, or it never finished a generation)") from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as e:
-            raise RunError(f"{self.checkpoint}: unreadable checkpoint: {e}") from None
+        from evolution.runcheck import check_checkpoint, check_run_files, read_checkpoint_json
+        if not self.checkpoint.exists() and not self.checkpoint.is_symlink():
+            raise RunError(f"{self.root}: no checkpoint.json (not a run directory, or it never finished a generation)")
+        check_run_files(self.root)
+        d = read_checkpoint_json(self.checkpoint)
         if not isinstance(d, dict) or d.get("format") != CHECKPOINT_FORMAT:
             raise RunError(f"{self.checkpoint}: not a toytown checkpoint (format tag {CHECKPOINT_FORMAT!r} expected)")
         for key, kind in CHECKPOINT_KEYS.items():
             if not isinstance(d.get(key), kind) or isinstance(d.get(key), bool):
                 raise RunError(f"{self.checkpoint}: damaged checkpoint: '{key}' missing or not a {kind.__name__}")
-        return d
+        return check_checkpoint(d, self.checkpoint)

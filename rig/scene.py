@@ -35,10 +35,11 @@ file and the problem. The paper's room (§3.2.1) is the built-in scene ``cylinde
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from rig import safeio
 
 
 class SceneError(ValueError):
@@ -229,15 +230,21 @@ _NUM_FIELDS = {"x", "y", "radius", "width", "depth", "angle", "x2", "y2", "thick
 
 def _num(where: str, key: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise SceneError(f"{where}: '{key}' must be a number, got {type(v).__name__} {v!r}")
-    if not math.isfinite(v):
+        raise SceneError(f"{where}: '{key}' must be a number, got {type(v).__name__} {safeio._short(v)}")
+    try:
+        f = float(v)
+    except OverflowError:
+        raise SceneError(f"{where}: '{key}' is too large, got {safeio._short(v)}") from None
+    if not math.isfinite(f):
         raise SceneError(f"{where}: '{key}' must be finite, got {v!r}")
-    return float(v)
+    return f
 
 
 def _int(where: str, key: str, v: Any) -> int:
     if isinstance(v, bool) or not isinstance(v, int):
-        raise SceneError(f"{where}: '{key}' must be a whole number, got {v!r}")
+        raise SceneError(f"{where}: '{key}' must be a whole number, got {safeio._short(v)}")
+    if not 0 <= v <= MAX_STRIPES:
+        raise SceneError(f"{where}: '{key}' must be in [0, {MAX_STRIPES}], got {safeio._short(v)}")
     return v
 
 
@@ -297,8 +304,12 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
             objects.append(SceneObject(kind=str(od["kind"]), **okw))
         except ValueError as e:
             raise SceneError(f"{where}: {e}") from None
+    if len(raw_objs) > MAX_OBJECTS:
+        raise SceneError(f"{source}: {len(raw_objs)} objects, more than the {MAX_OBJECTS} a scene may hold")
+    if len(name) > 200:
+        raise SceneError(f"{source}: 'name' is {len(name)} characters long, more than 200")
     try:
-        return Scene(
+        return check_scene_bounds(Scene(
             name=name,
             arena=Arena(shape=shape, **kw),
             wall_height=_num(source, "wall_height", d["wall_height"]),
@@ -308,7 +319,7 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
             wall_stripes=_int(source, "wall_stripes", d.get("wall_stripes", 0)),
             wall_stripe_brightness=_num(source, "wall_stripe_brightness", d.get("wall_stripe_brightness", 1.0)),
             objects=tuple(objects),
-        )
+        ), source)
     except ValueError as e:
         if isinstance(e, SceneError):
             raise
@@ -329,13 +340,66 @@ def load_scene(name_or_path: str | Path) -> Scene:
         p = BUILTIN_DIR / f"{p.name}.toml"
     if not p.exists():
         raise SceneError(f"{name_or_path}: no such scene file or built-in scene (built-in: {', '.join(builtin_scenes())})")
-    try:
-        d = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as e:
-        raise SceneError(f"{p}: not valid TOML: {e}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise SceneError(f"{p}: cannot read: {e}") from None
+    d = safeio.load_toml(p, limit=MAX_SCENE_BYTES, error=SceneError, what="scene file")
     return scene_from_dict(d, str(p))
+
+
+# ------------------------------------------------------------------ bounds of a loaded scene
+
+MAX_SCENE_BYTES = 1 << 20
+MAX_OBJECTS = 10_000
+MAX_LENGTH = 1000.0
+"""m: no arena, wall or object may be larger (a typo, not a room)."""
+MAX_STRIPES = 1000
+MAX_SPEED = 100.0
+"""m/s, a moving object (the robot's full speed is 0.2 m/s)."""
+MAX_WAYPOINTS = 1000
+MAX_ANGLE = 1000.0
+"""rad, a box's angle (larger values lose precision)."""
+
+
+def check_scene_bounds(scene: Scene, source: str = "<scene>") -> Scene:
+    """Refuse a scene that parses but is nonsense: a room over a kilometre, objects larger
+    than the room or outside it, a path leaving the room; each error names the field."""
+    a = scene.arena
+    for k in ("radius",) if a.shape == "circle" else ("width", "depth"):
+        if getattr(a, k) > MAX_LENGTH:
+            raise SceneError(f"{source} [arena]: '{k}' {getattr(a, k):g} m is more than {MAX_LENGTH:g} m")
+    if scene.wall_height > MAX_LENGTH:
+        raise SceneError(f"{source}: 'wall_height' {scene.wall_height:g} m is more than {MAX_LENGTH:g} m")
+    span = 2 * a.half_extent
+    for i, o in enumerate(scene.objects):
+        where = f"{source} objects[{i}] ({o.kind})"
+        for k in ("radius", "width", "depth", "thickness"):
+            if getattr(o, k) > span:
+                raise SceneError(f"{where}: '{k}' {getattr(o, k):g} m is larger than the arena ({span:g} m across)")
+        if o.height > scene.wall_height:
+            raise SceneError(f"{where}: 'height' {o.height:g} m is taller than the room ({scene.wall_height:g} m)")
+        if o.stripes > MAX_STRIPES:
+            raise SceneError(f"{where}: 'stripes' {o.stripes} is more than {MAX_STRIPES}")
+        if o.speed > MAX_SPEED:
+            raise SceneError(f"{where}: 'speed' {o.speed:g} m/s is more than {MAX_SPEED:g} m/s")
+        if abs(o.angle) > MAX_ANGLE:
+            raise SceneError(f"{where}: 'angle' {o.angle:g} rad is beyond +-{MAX_ANGLE:g}")
+        if len(o.path) > MAX_WAYPOINTS:
+            raise SceneError(f"{where}: 'path' has {len(o.path)} waypoints, more than {MAX_WAYPOINTS}")
+        grace = o.thickness / 2 + 1e-9 if o.kind == "wall" else 1e-9
+        points = [("x, y", (o.x, o.y))] + ([("x2, y2", (o.x2, o.y2))] if o.kind == "wall" else [])
+        points += [(f"path[{j}]", p) for j, p in enumerate(o.path)]
+        for what, (px, py) in points:
+            if _outside(a, px, py) > grace:
+                raise SceneError(f"{where}: '{what}' ({px:g}, {py:g}) lies outside the arena "
+                                 f"({a.shape} {a.radius:g} m)" if a.shape == "circle" else
+                                 f"{where}: '{what}' ({px:g}, {py:g}) lies outside the arena "
+                                 f"({a.width:g} m x {a.depth:g} m)")
+    return scene
+
+
+def _outside(a: Arena, x: float, y: float) -> float:
+    """How far (x, y) lies outside the arena (<= 0 inside)."""
+    if a.shape == "circle":
+        return math.hypot(x, y) - a.radius
+    return max(abs(x) - a.width / 2, abs(y) - a.depth / 2)
 
 
 def cylinder() -> Scene:

@@ -1,0 +1,121 @@
+"""A damaged run directory is refused in one line, and nothing in it changes (issue 14)."""
+
+import hashlib
+import io
+import json
+import shutil
+from contextlib import redirect_stderr, redirect_stdout
+
+import pytest
+
+from rig.cli import main
+
+
+def rig(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        try:
+            main([str(a) for a in argv])
+            code = 0
+        except SystemExit as e:
+            code = e.code
+    return code, out.getvalue(), err.getvalue()
+
+
+def snapshot(root):
+    return {p.relative_to(root): (hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "dir")
+            for p in sorted(root.rglob("*"))}
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("run") / "r"
+    code, _, err = rig("evolve", "--population", "4", "--trials", "1", "--steps", "5", "--generations", "3",
+                       "--out", run, "--quiet", "--record", "none")
+    assert code == 0, err
+    return run
+
+
+@pytest.fixture
+def run(finished_run, tmp_path):
+    dst = tmp_path / "r"
+    shutil.copytree(finished_run, dst)
+    return dst
+
+
+def damage(run, **changes):
+    p = run / "checkpoint.json"
+    d = json.loads(p.read_text())
+    for path, value in changes.items():
+        node, *keys = path.split("__")
+        target = d
+        for k in [node] + keys[:-1]:
+            target = target[int(k)] if isinstance(target, list) else target[k]
+        last = (keys or [node])[-1]
+        if keys:
+            target[int(last) if isinstance(target, list) else last] = value
+        else:
+            d[node] = value
+    p.write_text(json.dumps(d))
+
+
+CASES = [
+    ({"generation": -1}, "generation"),
+    ({"generation": 10**30}, "generation"),
+    ({"generation": 1, "best__generation": 0}, "rows of generation 2"),       # older than the CSVs: would drop a finished generation
+    ({"best__fitness": float("nan")}, "best"),
+    ({"best__fitness": float("inf")}, "best"),
+    ({"best": "a string"}, "best"),
+    ({"best": {}}, "best"),
+    ({"best": []}, "best"),
+    ({"best__generation": 7}, "best.generation"),
+    ({"best__genotype": "{}"}, "best.genotype"),
+    ({"population__0": {"format": "toytown-genotype/1"}}, "population[0]"),
+    ({"population__1": None}, "population[1]"),
+    ({"population": []}, "individuals"),
+    ({"rng__state__state": -5}, "rng.state.state"),
+    ({"rng__state__inc": 2**200}, "rng.state.inc"),
+    ({"rng__bit_generator": "MT19937"}, "bit_generator"),
+    ({"rng": "x"}, "rng"),
+    ({"experiment__link_cost": float("inf")}, "link_cost"),
+    ({"experiment__population": "4"}, "population"),
+    ({"scene": [1]}, "scene"),
+]
+
+
+@pytest.mark.parametrize("changes, field", CASES, ids=[next(iter(c)) + "=" + repr(next(iter(c.values())))[:12]
+                                                       for c, _ in CASES])
+def test_a_damaged_checkpoint_is_refused_naming_the_field_and_nothing_changes(run, changes, field):
+    damage(run, **changes)
+    before = snapshot(run)
+    code, out, err = rig("evolve", "--resume", run, "--generations", "5", "--quiet")
+    assert code != 0
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    assert field in lines[0] and "checkpoint.json" in lines[0], lines[0]
+    assert snapshot(run) == before
+
+
+@pytest.mark.parametrize("name", ["checkpoint.json", "best.json", "fitness.csv"])
+def test_a_run_file_that_is_a_directory_is_refused_in_one_line(run, name):
+    (run / name).unlink()
+    (run / name).mkdir()
+    before = snapshot(run)
+    code, out, err = rig("evolve", "--resume", run, "--generations", "5", "--quiet")
+    assert code != 0 and len(err.strip().splitlines()) == 1, err
+    assert name in err and "directory" in err
+    assert snapshot(run) == before
+
+
+@pytest.mark.parametrize("text", ["[" * 5000 + "]" * 5000, "{\"a\":" * 5000 + "1" + "}" * 5000])
+def test_a_checkpoint_nested_thousands_deep_is_refused_in_one_line(run, text):
+    (run / "checkpoint.json").write_text(text)
+    code, out, err = rig("evolve", "--resume", run, "--quiet")
+    assert code != 0 and len(err.strip().splitlines()) == 1 and "nested" in err, err
+
+
+def test_a_sound_run_still_resumes_and_grows(run):
+    code, out, err = rig("evolve", "--resume", run, "--generations", "4", "--quiet")
+    assert code == 0, err
+    rows = (run / "fitness.csv").read_text().splitlines()
+    assert [r.split(",")[0] for r in rows[1:]] == ["0", "1", "2", "3"]
