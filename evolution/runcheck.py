@@ -88,7 +88,7 @@ def check_checkpoint(d: Any, path: Path) -> dict:
     exp = experiment_from_dict(d["experiment"], f"{src} experiment")
     gen = safeio.integer(d["generation"], f"{src}: generation", lo=0, hi=exp.generations, error=error)
     _population(d["population"], f"{src}: population", error, exp.population)
-    _rng(d["rng"], f"{src}: rng", error)
+    _rng(d["rng"], f"{src}: bad RNG state: rng", error)
     _best(d.get("best"), f"{src}: best", error, gen, exp.population)
     if d.get("best") is not None:
         genotype_from_json(d["best"]["genotype"], f"{src} best.genotype")
