@@ -87,6 +87,8 @@ class Experiment:
 MAX_INT = 2**63 - 1
 """Every whole number of a config fits TOML's and the checkpoint's 64-bit integers."""
 MAX_MUTATION = 1e6
+MAX_INITIAL_GENES = 100_000
+"""= evolution.genotype.MAX_NETWORK_BITS / 12: a longer chromosome could not be read back."""
 
 
 def _check_round_trip(exp: Experiment) -> None:
@@ -101,6 +103,9 @@ def _check_round_trip(exp: Experiment) -> None:
             raise ConfigError(f"{f.name} must fit a 64-bit integer, got a number of {len(str(abs(v)))} digits")
         if isinstance(v, str) and (len(v) > 4096 or "\x00" in v):
             raise ConfigError(f"{f.name} must be a short string without NUL characters")
+    if exp.initial_genes > MAX_INITIAL_GENES:
+        raise ConfigError(f"initial_genes must be at most {MAX_INITIAL_GENES} (the most a genotype file holds), "
+                          f"got {exp.initial_genes}")
     if exp.mutation > MAX_MUTATION:
         raise ConfigError(f"mutation must be at most {MAX_MUTATION:g} bits per genotype, got {exp.mutation!r}")
 

@@ -70,16 +70,33 @@ class Curriculum:
     @classmethod
     def load(cls, root: Path) -> "Curriculum":
         path = Path(root) / "curriculum.json"
-        try:
-            d = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise RunError(f"{root}: no curriculum.json (not a curriculum directory)") from None
-        except json.JSONDecodeError as e:
-            raise RunError(f"{path}: unreadable: {e}") from None
-        if d.get("format") != PLAN_FORMAT:
+        if not path.exists():
+            raise RunError(f"{root}: no curriculum.json (not a curriculum directory)")
+        from rig import safeio
+        d = safeio.load_json(path, limit=16 << 20, error=RunError, what="curriculum file")
+        if not isinstance(d, dict) or d.get("format") != PLAN_FORMAT:
             raise RunError(f"{path}: not a toytown curriculum ({PLAN_FORMAT!r} expected)")
         from evolution.config import experiment_from_dict
-        return cls(root, [Stage(**s) for s in d["stages"]], experiment_from_dict(d["experiment"], str(path)))
+        stages = d.get("stages")
+        if not isinstance(stages, list) or not stages:
+            raise RunError(f"{path}: 'stages' must be a non-empty list")
+        try:
+            plan = [Stage(**s) for s in stages]
+        except TypeError as e:
+            raise RunError(f"{path}: damaged stage in 'stages': {e}") from None
+        for i, st in enumerate(plan):
+            w = f"{path}: stages[{i}]"
+            safeio.text(st.task, f"{w}.task", error=RunError)
+            safeio.number(st.level, f"{w}.level", error=RunError)
+            safeio.integer(st.budget, f"{w}.budget", lo=1, error=RunError)
+            safeio.integer(st.generations, f"{w}.generations", lo=0, error=RunError)
+            if st.reached_at is not None:
+                safeio.integer(st.reached_at, f"{w}.reached_at", lo=0, error=RunError)
+            if isinstance(st.best, bool) or not isinstance(st.best, (int, float)) or st.best != st.best:
+                raise RunError(f"{w}.best must be a number, got {safeio._short(st.best)}")
+            if not isinstance(st.done, bool):
+                raise RunError(f"{w}.done must be true or false")
+        return cls(root, plan, experiment_from_dict(d.get("experiment"), f"{path} experiment"))
 
     def save(self) -> None:
         atomic_write(self.root / "curriculum.json", json.dumps(

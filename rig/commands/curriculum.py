@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -48,12 +49,17 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
             lv = [float(x) for x in levels.split(",")] if levels else None
         except ValueError:
             raise click.BadParameter(f"--levels must be numbers, got {levels!r}") from None
+        if lv is not None and not all(math.isfinite(x) for x in lv):
+            raise click.BadParameter(f"--levels must be finite numbers, got {levels!r}")
         base = Experiment(backend=backend, blind=blind, population=population, trials=trials, steps=steps,
                           seed=seed, record=record)
         root = out or default_run_dir("curriculum", blind)
         cur = Curriculum.plan(root, tasks, base, budget=budget, levels=lv)
     if cur.base.backend == "gantry" and executor != "local":
         raise click.UsageError("the gantry drives one robot: use --executor local")
+    from evolution.resources import check_experiment_fits, check_workers_fit
+    check_experiment_fits(cur.base)
+    check_workers_fit(executor, workers, local=ray_address is None)
     rig = None
     if cur.base.backend == "gantry":
         from evolution.tasks import get_task

@@ -89,6 +89,9 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
         exp = exp.replace(scene=scene.name)  # the resolved config names the scene the task runs in
     if exp.backend == "gantry" and executor != "local":
         raise click.UsageError(f"--executor {executor} runs only on the sim; the gantry drives one robot (use --executor local)")
+    from evolution.resources import check_experiment_fits, check_workers_fit
+    check_experiment_fits(exp)  # refused at once, with the estimate, rather than swapping later
+    check_workers_fit(executor, workers, local=ray_address is None)
     streamer = _streamer(rerun_mode)  # before anything is written: a viewer that cannot start stops here
     rig = None
     if exp.backend == "gantry":

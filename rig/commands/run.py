@@ -36,6 +36,8 @@ def command(genotype, backend, fitness, trials, steps, seed, scene, record_path,
     from rig.commands.evolve import _open_gantry
 
     g = load_genotype(genotype)
+    from evolution.resources import check_run_fits
+    check_run_fits(1, trials, steps, len(g.network) // 12 + 1)
     Experiment(fitness=fitness, blind=g.blind)  # refuses E2 for a blind genotype, in one line
     sc = load_scene(scene)
     from evolution.arena import check_start_room
