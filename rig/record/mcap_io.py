@@ -51,6 +51,7 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap.writer import CompressionType, Writer
 
 from rig.record import schemas
+from rig.record.bounds import ChunkBoundsError, bounded_chunk
 from rig.record.episode import Episode, EpisodeMeta, RecordError
 
 log = logging.getLogger(__name__)
@@ -219,6 +220,8 @@ class ScanResult:
 
 
 def _open(path: Path) -> IO[bytes]:
+    if Path(path).exists() and not Path(path).is_file():  # a directory, FIFO or device: never open it
+        raise RecordError(f"{path}: not a regular file, so not an episode file")
     try:
         f = open(path, "rb")
     except FileNotFoundError:
@@ -248,17 +251,21 @@ def _tail_ok(f: IO[bytes]) -> bool:
 def _scan(f: IO[bytes], result: ScanResult) -> Iterator[tuple[str, object]]:
     """Yield ("chunk", [records]) per whole chunk and ("record", r) for records outside chunks,
     stopping quietly (``result.error`` set) at the first record that cannot be read."""
-    reader = StreamReader(f, emit_chunks=True, validate_crcs=True, record_size_limit=1 << 31)
+    source = str(getattr(f, "name", "<episode file>"))
+    size = os.fstat(f.fileno()).st_size if hasattr(f, "fileno") else 1 << 31
+    reader = StreamReader(f, emit_chunks=True, validate_crcs=True, record_size_limit=min(size, 1 << 31))
     try:
         for rec in reader.records:
             if isinstance(rec, Chunk):
-                yield "chunk", breakup_chunk(rec, validate_crc=True)
+                yield "chunk", breakup_chunk(bounded_chunk(rec, source), validate_crc=True)
             elif isinstance(rec, Metadata):
                 result.metadata[rec.name] = dict(rec.metadata)
             elif isinstance(rec, Footer):
                 result.complete = True
             else:
                 yield "record", rec
+    except ChunkBoundsError:
+        raise  # not damage to read past: a chunk no reader should decompress
     except Exception as e:  # a cut or damaged file stops here: EndOfFile, struct, CRC, lz4 ...
         result.error = f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
 
