@@ -9,12 +9,12 @@ missing; ``read_sections`` reads such a partial file here, validating what it ha
 from __future__ import annotations
 
 import datetime as _dt
-import tomllib
 from pathlib import Path
 from typing import Any
 
 from rig.gantry.calibration import (
     FORMAT_VERSION, STEPS, Calibration, CalibrationError, calibration_from_table, calibration_to_table, dumps_toml,
+    read_calibration_table,
 )
 
 SECTIONS = ("mirror", "gantry", "arena", "brightness", "touch")
@@ -27,12 +27,7 @@ def read_sections(path: str | Path) -> tuple[str | None, dict[str, Any]]:
     p = Path(path)
     if not p.exists():
         return None, {}
-    try:
-        d = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as e:
-        raise CalibrationError(f"{p}: not valid TOML ({e}); fix it or write to a new file with --calibration", STEPS[0]) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise CalibrationError(f"{p}: cannot read ({e})", STEPS[0]) from None
+    d = read_calibration_table(p)
     if d.get("format") != FORMAT_VERSION:
         raise CalibrationError(f"{p}: calibration format {d.get('format')!r} is not {FORMAT_VERSION} (stale or foreign); "
                                f"move it away and calibrate afresh from `rig calibrate {STEPS[0]}`", STEPS[0])

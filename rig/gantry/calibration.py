@@ -52,13 +52,13 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
-import tomllib
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
+from rig import safeio
 from rig.interface import ToytownError
 
 FORMAT_VERSION = 1
@@ -108,6 +108,7 @@ class MirrorCalibration:
             raise ValueError("centre must be [x, y]")
         if not 0 <= self.inner_radius < self.outer_radius:
             raise ValueError(f"need 0 <= inner_radius < outer_radius, got {self.inner_radius}, {self.outer_radius}")
+        _check_mirror_in_image(self)
         if self.model == "cone":
             if not 0 < self.half_angle < math.pi / 2:
                 raise ValueError(f"half_angle must be in (0, pi/2), got {self.half_angle}")
@@ -183,6 +184,7 @@ class GantryCalibration:
                 raise ValueError(f"park {axis}={self.park[i]} is outside the soft limits")
         if not self.feed_rate > 0:
             raise ValueError("feed_rate must be positive")
+        _check_machine_ranges(self)
 
 
 @dataclass(frozen=True)
@@ -199,6 +201,8 @@ class ArenaCalibration:
             raise ValueError("origin must be [x, y]")
         if not self.scale > 0:
             raise ValueError(f"scale must be positive, got {self.scale}")
+        if self.scale > MAX_ARENA_SCALE:
+            raise ValueError(f"scale {self.scale:g} mm per world metre is more than {MAX_ARENA_SCALE:g}")
 
     def to_machine(self, xy: np.ndarray) -> np.ndarray:
         """World positions (..., 2) in metres → machine positions (..., 2) in mm."""
@@ -243,6 +247,10 @@ class TouchChannel:
             raise ValueError(f"channel must be >= 0, got {self.channel}")
         if self.kind not in ("bumper", "whisker"):
             raise ValueError(f"touch kind must be 'bumper' or 'whisker', got {self.kind!r}")
+        if self.channel > MAX_TOUCH_CHANNEL:
+            raise ValueError(f"channel must be at most {MAX_TOUCH_CHANNEL}, got {self.channel}")
+        if not 0 <= self.threshold <= TOUCH_FULL_SCALE:
+            raise ValueError(f"threshold must be in [0, {TOUCH_FULL_SCALE}] (the board's raw range), got {self.threshold}")
 
 
 @dataclass(frozen=True)
@@ -254,6 +262,48 @@ class TouchCalibration:
         idx = [c.channel for c in self.channels]
         if len(set(idx)) != len(idx):
             raise ValueError(f"touch channels repeat: {sorted(idx)}")
+
+
+# ---------------------------------------------------------------------------- ranges
+# Values that parse but cannot describe a real rig; each check names the field.
+
+MAX_IMAGE_SIDE = 16384
+"""px: a larger frame is a typo (and its unwarp maps would not fit in memory)."""
+MAX_STEPS_PER_MM = 10_000.0
+MAX_TRAVEL_MM = 10_000.0
+MAX_FEED_RATE = 1e6
+"""mm/min"""
+MAX_ARENA_SCALE = 1e5
+"""mm per world metre"""
+MAX_TOUCH_CHANNEL = 63
+TOUCH_FULL_SCALE = 1023
+"""The touch board's raw readings are 0..1023 (README: touch board line protocol)."""
+
+
+def _check_mirror_in_image(m: "MirrorCalibration") -> None:
+    w, h = m.image_size
+    if max(w, h) > MAX_IMAGE_SIDE:
+        raise ValueError(f"image_size {w}x{h} is larger than {MAX_IMAGE_SIDE} px a side")
+    cx, cy = m.centre
+    if not (0 <= cx < w and 0 <= cy < h):
+        raise ValueError(f"centre ({cx:g}, {cy:g}) is off the {w}x{h} image")
+    slack = 2.0 + 0.005 * 2 * m.outer_radius  # px: a rim detected a hair past the frame's edge
+    if min(cx, cy, w - cx, h - cy) + slack < m.outer_radius:
+        raise ValueError(f"the rim (outer_radius {m.outer_radius:g} px round ({cx:g}, {cy:g})) runs off the "
+                         f"{w}x{h} image, where the unwarp could only repeat the edge")
+    if m.model == "cone" and m.focal_px > 1e6:
+        raise ValueError(f"focal_px {m.focal_px:g} is more than 1e6 px")
+    if len(m.radii) > 10_000:
+        raise ValueError(f"the table model holds {len(m.radii)} radii, more than 10000")
+
+
+def _check_machine_ranges(g: "GantryCalibration") -> None:
+    for name, hi in (("steps_per_mm", MAX_STEPS_PER_MM), ("travel", MAX_TRAVEL_MM)):
+        v = getattr(g, name)
+        if max(v) > hi:
+            raise ValueError(f"{name} {list(v)} holds a value above {hi:g}")
+    if g.feed_rate > MAX_FEED_RATE:
+        raise ValueError(f"feed_rate {g.feed_rate:g} mm/min is more than {MAX_FEED_RATE:g}")
 
 
 @dataclass(frozen=True)
@@ -268,6 +318,13 @@ class Calibration:
     brightness: BrightnessCalibration = field(default_factory=BrightnessCalibration)
     touch: TouchCalibration = field(default_factory=TouchCalibration)
     format: int = FORMAT_VERSION
+
+    def __post_init__(self) -> None:
+        ox, oy = self.arena.origin
+        tx, ty = self.gantry.travel[:2]
+        if not (0 <= ox <= tx and 0 <= oy <= ty):
+            raise CalibrationError(f"[arena] origin ({ox:g}, {oy:g}) mm lies outside the machine's travel "
+                                   f"[0, {tx:g}] x [0, {ty:g}] mm", "gantry")
 
     def check_device(self, settings: Mapping[int, float], source: str = "the gantry") -> None:
         """Raise if GRBL's settings ($100–$102 steps/mm, $130–$132 travel) no longer match."""
@@ -322,7 +379,12 @@ def calibration_from_table(d: Mapping[str, Any], source: str = "<calibration>") 
             raise CalibrationError(f"{source}: no [{name}] section", step)
         sections[name] = _section(cls, d[name], f"{source} [{name}]", step)
     sections["touch"] = _touch(d.get("touch", {}), f"{source} [touch]")
-    return Calibration(rig_id=rig_id, date=date, **sections)
+    if len(rig_id) > 200:
+        raise CalibrationError(f"{source}: 'rig_id' is {len(rig_id)} characters long, more than 200", STEPS[0])
+    try:
+        return Calibration(rig_id=rig_id, date=date, **sections)
+    except CalibrationError as e:  # a check across sections (the arena inside the travel)
+        raise CalibrationError(f"{source}: {e}", e.step) from None
 
 
 def _section(cls, table: Any, where: str, step: str):
@@ -359,9 +421,8 @@ def _value(v: Any, default: Any, where: str, step: str) -> Any:
 
 
 def _number(v: Any, where: str, step: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise CalibrationError(f"{where} must be a finite number, got {v!r}", step)
-    return v
+    f = safeio.number(v, where, error=lambda m: CalibrationError(m, step))  # finite; a huge int too
+    return v if isinstance(v, int) else f
 
 
 def _touch(table: Any, where: str) -> TouchCalibration:
@@ -403,18 +464,21 @@ def calibration_to_table(cal: Calibration) -> dict[str, Any]:
     return d
 
 
+MAX_CALIBRATION_BYTES = 1 << 20
+
+
+def read_calibration_table(p: Path) -> dict:
+    """The parsed TOML of a calibration file, read with bounds (size, nesting; regular files only)."""
+    return safeio.load_toml(p, limit=MAX_CALIBRATION_BYTES, error=lambda m: CalibrationError(m, STEPS[0]),
+                            what="calibration file")
+
+
 def load_calibration(path: str | Path) -> Calibration:
     """Read a calibration file; a missing or unreadable one names the first step to run."""
     p = Path(path)
     if not p.exists():
         raise CalibrationError(f"{p}: no calibration file; run `rig calibrate {STEPS[0]}` (then {', '.join(STEPS[1:])}) to make one", STEPS[0])
-    try:
-        d = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as e:
-        raise CalibrationError(f"{p}: not valid TOML ({e})", STEPS[0]) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise CalibrationError(f"{p}: cannot read ({e})", STEPS[0]) from None
-    return calibration_from_table(d, str(p))
+    return calibration_from_table(read_calibration_table(p), str(p))
 
 
 def save_calibration(cal: Calibration, path: str | Path) -> Path:

@@ -104,7 +104,9 @@ def test_a_camera_of_another_size_makes_the_mirror_calibration_stale():
 
     enable_simulated_gantry()
     t = _table("stale2")
-    t["mirror"]["image_size"] = [320, 240]
+    m = t["mirror"]
+    m["image_size"], m["centre"] = [320, 240], [c / 2 for c in m["centre"]]  # a mirror calibrated at half size
+    m["inner_radius"], m["outer_radius"] = m["inner_radius"] / 2, m["outer_radius"] / 2
     with pytest.raises(CalibrationError, match=r"gives 640x480 frames.*re-run `rig calibrate mirror`"):
         open_gantry_rig("mockgrbl://stale2", "sim://stale2", calibration_from_table(t))
 
