@@ -14,7 +14,7 @@ from __future__ import annotations
 import csv
 import logging
 import math
-import tomllib
+import io
 from pathlib import Path
 from typing import Sequence
 
@@ -24,6 +24,7 @@ from matplotlib.patches import Circle, FancyArrowPatch
 from matplotlib.path import Path as MPath
 from matplotlib.ticker import MaxNLocator
 
+from rig import safeio
 from rig.record.episode import Episode, RecordError
 from rig.record.geometry import extent, outlines, scene_of
 from rig.record.mcap_io import best_episode
@@ -43,12 +44,19 @@ UNIT_FILL = {"input": "#f0e0a0", "touch": "#f0e0a0", "eye": "#a0d0f0", "output":
 # ---------------------------------------------------------------------------- run files
 
 
-def _read_csv(path: Path) -> list[dict[str, float]]:
+MAX_CSV_BYTES = 2 << 30
+
+
+def _read_csv(path: Path, need: Sequence[str] = ("generation",)) -> list[dict[str, float]]:
+    text = safeio.read_text(path, limit=MAX_CSV_BYTES, error=RecordError, what="CSV file")
     try:
-        with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        raise RecordError(f"{path}: cannot read: {e.strerror or e}") from None
+        reader = csv.DictReader(io.StringIO(text, newline=""))
+        missing = [c for c in need if c not in (reader.fieldnames or ())]
+        rows = list(reader)
+    except csv.Error as e:
+        raise RecordError(f"{path}: not a readable CSV: {e}") from None
+    if missing:
+        raise RecordError(f"{path}: no column(s) {', '.join(missing)} in its header")
     out = []
     for i, r in enumerate(rows):
         try:
@@ -63,10 +71,8 @@ def run_config(run: Path) -> dict:
     p = run / "config.toml"
     if not p.exists():
         return {}
-    try:
-        return tomllib.loads(p.read_text(encoding="utf-8")).get("experiment", {})
-    except (tomllib.TOMLDecodeError, OSError) as e:
-        raise RecordError(f"{p}: cannot read: {e}") from None
+    d = safeio.load_toml(p, limit=1 << 20, error=RecordError, what="run config").get("experiment", {})
+    return d if isinstance(d, dict) else {}
 
 
 def run_label(run: Path) -> str:
@@ -89,7 +95,7 @@ def plot_fitness(runs: Sequence[Path], out: Path) -> Path:
     fig = Figure(figsize=(8, 5), dpi=100)
     ax = fig.add_subplot()
     for i, run in enumerate(runs):
-        rows = _read_csv(run / "fitness.csv")
+        rows = _read_csv(run / "fitness.csv", ("generation", "best", "median", "worst"))
         if not rows:
             raise RecordError(f"{run / 'fitness.csv'}: no generations yet")
         g = np.array([r["generation"] for r in rows])
@@ -257,7 +263,7 @@ def plot_network(network: dict, out: Path, title: str = "Evolved network") -> Pa
 
 def plot_optics(run: Path, out: Path) -> Path:
     """α (acceptance) and β (eccentricity) of every individual per generation, with medians."""
-    rows = _read_csv(run / "population.csv")
+    rows = _read_csv(run / "population.csv", ("generation", "acceptance", "eccentricity"))
     if not rows:
         raise RecordError(f"{run / 'population.csv'}: no individuals yet")
     g = np.array([r["generation"] for r in rows])
