@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import signal
 import time
 from pathlib import Path
@@ -35,12 +37,15 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
         kept = salvage(mcap_file, out)
         click.echo(f"salvaged {kept} episode(s) from {mcap_file} into {out}")
         mcap_file = out
-    if best:
-        episodes = [best_episode(mcap_file)]
-    else:
-        episodes = list(read_episodes(mcap_file, episode=episode_id))
-    if not episodes:
-        raise RecordError(f"{mcap_file}: holds no complete episode")
+    with _held_warnings("rig.record") as notes:
+        if best:
+            episodes = [best_episode(mcap_file)]
+        else:
+            episodes = list(read_episodes(mcap_file, episode=episode_id))
+        if not episodes:  # one line: why the file holds nothing, not the reader's warnings and then this
+            why = f" ({notes[0].getMessage().removeprefix(f'{mcap_file}: ').split(';')[0]})" if notes else ""
+            notes.clear()
+            raise RecordError(f"{mcap_file}: holds no complete episode{why}")
 
     from rig.record.rerun_log import log_episode, log_room, open_recording, replay_blueprint, server_url
 
@@ -78,3 +83,26 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
             rec.disconnect()
     else:
         click.echo(f"replayed {what} from {mcap_file} in the Rerun viewer")
+
+
+@contextlib.contextmanager
+def _held_warnings(logger: str):
+    """Hold the records ``logger`` emits; on the way out, emit those still held (a failure that
+    folds them into its one line clears them first)."""
+    held: list[logging.LogRecord] = []
+
+    class Hold(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            held.append(record)
+
+    lg = logging.getLogger(logger)
+    h, propagate = Hold(), lg.propagate
+    lg.addHandler(h)
+    lg.propagate = False
+    try:
+        yield held
+    finally:
+        lg.removeHandler(h)
+        lg.propagate = propagate
+        for r in held:
+            lg.handle(r)

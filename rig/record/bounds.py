@@ -25,7 +25,9 @@ MAX_RATIO = {"lz4": 300.0, "zstd": 1000.0, "": 1.0}
 
 
 class ChunkBoundsError(RecordError):
-    """A chunk that declares more than a reader may decompress, or decompresses to other than it declared."""
+    """A chunk that declares more than a reader may decompress, or decompresses to more than it
+    declared: the whole file is refused. (Damaged compressed data is only damage: ValueError,
+    and the reader keeps the episodes before it.)"""
 
 
 def bounded_chunk(chunk: Chunk, source: str, *, limit: int = MAX_CHUNK_BYTES) -> Chunk:
@@ -44,17 +46,17 @@ def bounded_chunk(chunk: Chunk, source: str, *, limit: int = MAX_CHUNK_BYTES) ->
         try:
             data = _read_up_to(zstandard.ZstdDecompressor().stream_reader(io.BytesIO(chunk.data)), declared + 1)
         except zstandard.ZstdError as e:
-            raise ChunkBoundsError(f"{source}: damaged zstd chunk ({e})") from None
+            raise ValueError(f"damaged zstd chunk ({e})") from None  # damage: the reader keeps what came before
     else:
         import lz4.frame
         try:
             data = lz4.frame.LZ4FrameDecompressor().decompress(chunk.data, max_length=declared + 1)
         except RuntimeError as e:
-            raise ChunkBoundsError(f"{source}: damaged lz4 chunk ({e})") from None
-    if len(data) != declared:
-        raise ChunkBoundsError(f"{source}: a {comp or 'plain'} chunk holds "
-                               f"{'more than' if len(data) > declared else len(data)} bytes, "
-                               f"not the {declared} it declares")
+            raise ValueError(f"damaged lz4 chunk ({e})") from None
+    if len(data) > declared:
+        raise ChunkBoundsError(f"{source}: a {comp or 'plain'} chunk holds more than the {declared} bytes it declares")
+    if len(data) < declared:
+        raise ValueError(f"a {comp or 'plain'} chunk holds {len(data)} bytes, not the {declared} it declares")
     return Chunk(compression="", data=bytes(data), message_end_time=chunk.message_end_time,
                  message_start_time=chunk.message_start_time, uncompressed_crc=chunk.uncompressed_crc,
                  uncompressed_size=declared)

@@ -72,7 +72,7 @@ def test_a_chunk_that_lies_about_its_size_is_stopped_at_the_declared_size():
         bounded_chunk(lying, "f.mcap")
 
 
-@pytest.mark.parametrize("compression, declared", [("lz4", 10**12), ("brotli", 10), ("", 99)])
+@pytest.mark.parametrize("compression, declared", [("lz4", 10**12), ("brotli", 10), ("", 10**6)])
 def test_other_impossible_chunks_are_refused(tmp_path, compression, declared):
     raw = b"\x00" * 50
     p = tmp_path / "f.mcap"
