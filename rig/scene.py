@@ -370,6 +370,9 @@ def check_scene_bounds(scene: Scene, source: str = "<scene>") -> Scene:
     span = 2 * a.half_extent
     for i, o in enumerate(scene.objects):
         where = f"{source} objects[{i}] ({o.kind})"
+        for k in ("radius", "width", "depth", "thickness", "height", "speed"):
+            if getattr(o, k) < 0:
+                raise SceneError(f"{where}: '{k}' must be >= 0, got {getattr(o, k):g}")
         for k in ("radius", "width", "depth", "thickness"):
             if getattr(o, k) > span:
                 raise SceneError(f"{where}: '{k}' {getattr(o, k):g} m is larger than the arena ({span:g} m across)")

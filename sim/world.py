@@ -182,5 +182,5 @@ def world_for(scene: Scene) -> World:
     if hit is not None and hit[0]() is scene:
         return hit[1]
     world = World(scene)
-    _WORLDS[key] = (weakref.ref(scene, lambda _r, k=key: _WORLDS.pop(k, None)), world)
+    _WORLDS[key] = (weakref.ref(scene, lambda _r, k=key, cache=_WORLDS: cache.pop(k, None)), world)  # safe at exit
     return world

@@ -53,6 +53,8 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
             raise click.BadParameter(f"--levels must be finite numbers, got {levels!r}")
         base = Experiment(backend=backend, blind=blind, population=population, trials=trials, steps=steps,
                           seed=seed, record=record)
+        from evolution.resources import check_experiment_fits
+        check_experiment_fits(base)  # before the directory is made
         root = out or default_run_dir("curriculum", blind)
         cur = Curriculum.plan(root, tasks, base, budget=budget, levels=lv)
     if cur.base.backend == "gantry" and executor != "local":

@@ -38,14 +38,17 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
         click.echo(f"salvaged {kept} episode(s) from {mcap_file} into {out}")
         mcap_file = out
     with _held_warnings("rig.record") as notes:
-        if best:
-            episodes = [best_episode(mcap_file)]
-        else:
-            episodes = list(read_episodes(mcap_file, episode=episode_id))
-        if not episodes:  # one line: why the file holds nothing, not the reader's warnings and then this
+        try:
+            if best:
+                episodes = [best_episode(mcap_file)]
+            else:
+                episodes = list(read_episodes(mcap_file, episode=episode_id))
+            if not episodes:
+                raise RecordError(f"{mcap_file}: holds no complete episode")
+        except RecordError as e:  # one line: the failure and why, not the reader's warnings and then it
             why = f" ({notes[0].getMessage().removeprefix(f'{mcap_file}: ').split(';')[0]})" if notes else ""
             notes.clear()
-            raise RecordError(f"{mcap_file}: holds no complete episode{why}")
+            raise RecordError(f"{e}{why}") from None
 
     from rig.record.rerun_log import log_episode, log_room, open_recording, replay_blueprint, server_url
 

@@ -98,6 +98,8 @@ class MirrorCalibration:
     flipped: bool = False
 
     def __post_init__(self) -> None:
+        if not all(isinstance(v, (int, float)) and float(v).is_integer() for v in self.image_size):
+            raise ValueError(f"image_size must be whole pixels, got {list(self.image_size)}")
         object.__setattr__(self, "image_size", tuple(int(v) for v in self.image_size))
         object.__setattr__(self, "centre", tuple(float(v) for v in self.centre))
         object.__setattr__(self, "radii", tuple(float(v) for v in self.radii))
@@ -349,7 +351,7 @@ def calibration_from_table(d: Mapping[str, Any], source: str = "<calibration>") 
     if not isinstance(d, Mapping):
         raise CalibrationError(f"{source}: not a calibration table", STEPS[0])
     fmt = d.get("format")
-    if fmt != FORMAT_VERSION:
+    if fmt != FORMAT_VERSION or type(fmt) is not int:  # 1.0 or true is not the format tag 1
         if isinstance(fmt, int) and not isinstance(fmt, bool) and fmt < FORMAT_VERSION:
             raise CalibrationError(f"{source}: calibration format {fmt} is stale (this toytown reads format {FORMAT_VERSION}); "
                                    f"re-run `rig calibrate {STEPS[0]}` and the steps after it", STEPS[0])
