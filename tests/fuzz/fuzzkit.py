@@ -148,9 +148,16 @@ class Judge:
         return code, err
 
 
+_last_scratch: list[Path] = []
+
+
 def scratch(base: Path) -> Path:
-    """A fresh directory for one example."""
-    return Path(tempfile.mkdtemp(dir=base))
+    """A fresh directory for one example; the previous example's is removed (examples run one at a time)."""
+    while _last_scratch:
+        shutil.rmtree(_last_scratch.pop(), ignore_errors=True)
+    d = Path(tempfile.mkdtemp(dir=base))
+    _last_scratch.append(d)
+    return d
 
 
 # ---------------------------------------------------------------------------- writing TOML with anything in it
