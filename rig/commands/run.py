@@ -36,6 +36,11 @@ def command(genotype, backend, fitness, trials, steps, seed, scene, record_path,
     from rig.commands.evolve import _open_gantry
 
     g = load_genotype(genotype)
+    if record_path is not None:  # before the trials run: a place that cannot hold the file ends here, in one line
+        try:
+            record_path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise click.UsageError(f"--record {record_path}: cannot make its directory ({e.strerror or e})") from None
     from evolution.resources import check_run_fits
     check_run_fits(1, trials, steps, len(g.network) // 12 + 1)
     Experiment(fitness=fitness, blind=g.blind)  # refuses E2 for a blind genotype, in one line

@@ -398,7 +398,12 @@ def salvage(path: Path, out: Path | None = None) -> int:
     tmp = out.with_name(out.name + ".tmp")
     kept, metas = 0, set()
     result = ScanResult()
-    with _open(path) as f, open(tmp, "wb") as g:
+    _open(path).close()  # the input first: no stray temporary for a file that cannot be read
+    try:
+        g_file = open(tmp, "wb")
+    except OSError as e:
+        raise RecordError(f"{out}: cannot write the salvaged copy here ({e.strerror or e})") from None
+    with _open(path) as f, g_file as g:
         w = Writer(g, chunk_size=64 << 20, compression=CompressionType.LZ4)
         w.start(profile="", library="toytown rig.record salvage")
         sid: dict[int, int] = {}

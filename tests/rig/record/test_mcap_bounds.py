@@ -86,3 +86,19 @@ def test_other_impossible_chunks_are_refused(tmp_path, compression, declared):
 def test_a_device_or_a_directory_is_not_an_episode_file(path):
     code, out, err = rig("replay", path, "--save", "/nonexistent/x.rrd")
     assert code != 0 and len(err.strip().splitlines()) == 1, err
+
+
+def test_a_salvaged_copy_that_cannot_be_written_is_one_line(tmp_path):
+    src = tmp_path / "cut.mcap"
+    src.write_bytes(MAGIC + b"\x01")
+    (tmp_path / "cut.recovered.mcap.tmp").mkdir()  # where the copy would be written
+    code, out, err = rig("replay", src, "--recover", "--save", tmp_path / "x.rrd")
+    assert code == 1 and len(err.strip().splitlines()) == 1 and "cannot write the salvaged copy" in err, err
+
+
+def test_record_under_an_existing_file_is_refused_before_the_trials(tmp_path):
+    g = tmp_path / "g.json"
+    g.write_text('{"format": "toytown-genotype/1", "network": "011000010110", "optics": "01100101", "blind": false}')
+    (tmp_path / "afile").write_text("x")
+    code, out, err = rig("run", g, "--trials", "1", "--steps", "2", "--record", tmp_path / "afile" / "x.mcap")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "--record" in err and "trial" not in out, err
