@@ -31,6 +31,8 @@ NONSENSE = [
     ({**copy.deepcopy(GOOD), "touch": {"channels": [{"channel": 0, "angle": 0.0, "threshold": 5000}]}}, "threshold"),
     ({**copy.deepcopy(GOOD), "touch": {"channels": [{"channel": 10**6, "angle": 0.0}]}}, "channel"),
     (with_("mirror", inner_radius=10**400), "too large"),
+    (with_("mirror", image_size=[640.5, 480]), "whole pixels"),        # found by tests/fuzz
+    ({**copy.deepcopy(GOOD), "format": 1.0}, "format"),                 # found by tests/fuzz
 ]
 
 
