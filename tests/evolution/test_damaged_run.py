@@ -119,3 +119,20 @@ def test_a_sound_run_still_resumes_and_grows(run):
     assert code == 0, err
     rows = (run / "fitness.csv").read_text().splitlines()
     assert [r.split(",")[0] for r in rows[1:]] == ["0", "1", "2", "3"]
+
+
+def test_a_nan_best_in_memory_is_replaced_by_the_next_generation_best(tmp_path):
+    # belt and braces behind the checkpoint check: NaN compares false with everything
+    from evolution.config import Experiment
+    from evolution.executors import LocalExecutor
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from rig.scene import cylinder
+
+    ev = Evolution(Experiment(population=3, trials=1, steps=3, generations=2, record="none"), RunDir(tmp_path / "r"),
+                   cylinder())
+    ev.start()
+    ev.best = {"fitness": float("nan"), "generation": 0, "individual": 0, "genotype": "{}"}
+    ev.step(LocalExecutor())
+    ev.close()
+    assert ev.best["fitness"] == ev.best["fitness"] and (tmp_path / "r" / "best.json").exists()
