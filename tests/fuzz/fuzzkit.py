@@ -136,6 +136,7 @@ class Judge:
             problems.append("files changed")
         c = self.counts[cls]
         c["inputs tried"] += 1
+        c["slowest example (ms)"] = max(c["slowest example (ms)"], round(dt * 1000))
         c["refused"] += code != 0 and crash is None
         c["accepted"] += code == 0 and crash is None
         for p in problems:
