@@ -296,7 +296,8 @@ class Evolution:
             summary=summaries[best_i], wall_time=0.0, episodes_file=str(path) if path else None,
             best_episode=best_episode,
         )
-        improved = self.best is None or report.best > self.best["fitness"]
+        # a NaN best (never stored) cannot freeze it
+        improved = self.best is None or not self.best["fitness"] >= report.best
         if improved:
             self.best = {"fitness": report.best, "generation": g, "individual": best_i,
                          "genotype": genotype_to_json(self.population[best_i])}

@@ -93,6 +93,13 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
         if exp.backend == "gantry" and executor != "local":
             raise click.UsageError(f"--executor {executor} runs only on the sim; the gantry drives one robot "
                                    "(use --executor local)")
+        if not exp.task:  # a bare --scene: refuse a room with no place to start before anything is written
+            from evolution.arena import check_start_room
+            from rig.interface import RobotParams
+            check_start_room(scene, RobotParams().radius)
+        from evolution.resources import check_experiment_fits, check_workers_fit
+        check_experiment_fits(exp)  # refused at once, with the estimate, rather than swapping later
+        check_workers_fit(executor, workers, local=ray_address is None)
         if resume is None:
             _lock(run)
         try:

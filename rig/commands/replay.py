@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import signal
 import time
 from pathlib import Path
@@ -46,12 +48,18 @@ def command(mcap_file: Path, episode_id: str | None, best: bool, save: Path | No
                               f"({e.strerror or e}); copy the file to a writable directory and recover it there") from None
         click.echo(f"salvaged {kept} episode(s) from {mcap_file} into {out}")
         mcap_file = out
-    if best:
-        episodes = [best_episode(mcap_file)]
-    else:
-        episodes = list(read_episodes(mcap_file, episode=episode_id))
-    if not episodes:
-        raise RecordError(f"{mcap_file}: holds no complete episode")
+    with _held_warnings("rig.record") as notes:
+        try:
+            if best:
+                episodes = [best_episode(mcap_file)]
+            else:
+                episodes = list(read_episodes(mcap_file, episode=episode_id))
+            if not episodes:
+                raise RecordError(f"{mcap_file}: holds no complete episode")
+        except RecordError as e:  # one line: the failure and why, not the reader's warnings and then it
+            why = f" ({notes[0].getMessage().removeprefix(f'{mcap_file}: ').split(';')[0]})" if notes else ""
+            notes.clear()
+            raise RecordError(f"{e}{why}") from None
 
     from rig.record.rerun_log import server_url
 
@@ -140,3 +148,26 @@ def _check_port_free(port: int, host: str = "127.0.0.1") -> None:
                 raise click.BadParameter(f"port {port} on {host} is in use (another viewer or server?); "
                                          "choose another one", param_hint="--port") from None
             raise click.BadParameter(f"cannot serve on {host}:{port}: {e.strerror or e}", param_hint="--port") from None
+
+
+@contextlib.contextmanager
+def _held_warnings(logger: str):
+    """Hold the records ``logger`` emits; on the way out, emit those still held (a failure that
+    folds them into its one line clears them first)."""
+    held: list[logging.LogRecord] = []
+
+    class Hold(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            held.append(record)
+
+    lg = logging.getLogger(logger)
+    h, propagate = Hold(), lg.propagate
+    lg.addHandler(h)
+    lg.propagate = False
+    try:
+        yield held
+    finally:
+        lg.removeHandler(h)
+        lg.propagate = propagate
+        for r in held:
+            lg.handle(r)

@@ -44,8 +44,17 @@ def command(genotype, backend, fitness, trials, steps, seed, scene, record_path,
             raise click.BadParameter(f"{record_path}: cannot make its directory ({why})",
                                      param_hint="--record") from None
     g = load_genotype(genotype)
+    if record_path is not None:  # before the trials run: a place that cannot hold the file ends here, in one line
+        try:
+            record_path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise click.UsageError(f"--record {record_path}: cannot make its directory ({e.strerror or e})") from None
+    from evolution.resources import check_run_fits
+    check_run_fits(1, trials, steps, len(g.network) // 12 + 1)
     Experiment(fitness=fitness, blind=g.blind)  # refuses E2 for a blind genotype, in one line
     sc = load_scene(scene)
+    from evolution.arena import check_start_room
+    check_start_room(sc, RobotParams().radius)
     robot, network = RobotParams(), NetworkParams()
     seeds = np.random.default_rng(seed).integers(0, 2**63 - 1, size=trials)
     specs = [EpisodeSpec(0, t, int(s)) for t, s in enumerate(seeds)]

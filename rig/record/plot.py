@@ -17,7 +17,7 @@ from __future__ import annotations
 import csv
 import logging
 import math
-import tomllib
+import io
 from pathlib import Path
 from typing import Sequence
 
@@ -29,6 +29,7 @@ from matplotlib.patches import Circle, FancyArrowPatch, Patch
 from matplotlib.path import Path as MPath
 from matplotlib.ticker import MaxNLocator
 
+from rig import safeio
 from rig.record.episode import Episode, RecordError
 from rig.record.geometry import extent, outlines, scene_of
 from rig.record.mcap_io import best_episode
@@ -48,12 +49,19 @@ UNIT_FILL = {"input": "#f0e0a0", "touch": "#f0e0a0", "eye": "#a0d0f0", "output":
 # ---------------------------------------------------------------------------- run files
 
 
-def _read_csv(path: Path) -> list[dict[str, float]]:
+MAX_CSV_BYTES = 2 << 30
+
+
+def _read_csv(path: Path, need: Sequence[str] = ("generation",)) -> list[dict[str, float]]:
+    text = safeio.read_text(path, limit=MAX_CSV_BYTES, error=RecordError, what="CSV file")
     try:
-        with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        raise RecordError(f"{path}: cannot read: {e.strerror or e}") from None
+        reader = csv.DictReader(io.StringIO(text, newline=""))
+        missing = [c for c in need if c not in (reader.fieldnames or ())]
+        rows = list(reader)
+    except csv.Error as e:
+        raise RecordError(f"{path}: not a readable CSV: {e}") from None
+    if missing:
+        raise RecordError(f"{path}: no column(s) {', '.join(missing)} in its header")
     out = []
     for i, r in enumerate(rows):
         try:
@@ -68,10 +76,8 @@ def run_config(run: Path) -> dict:
     p = run / "config.toml"
     if not p.exists():
         return {}
-    try:
-        return tomllib.loads(p.read_text(encoding="utf-8")).get("experiment", {})
-    except (tomllib.TOMLDecodeError, OSError) as e:
-        raise RecordError(f"{p}: cannot read: {e}") from None
+    d = safeio.load_toml(p, limit=1 << 20, error=RecordError, what="run config").get("experiment", {})
+    return d if isinstance(d, dict) else {}
 
 
 FITNESS_NAMES = {"e1": "E1 = ΣD", "e2": "E2 = ΣD·ΣB", "e3": "E3 = ΣD·ΣG"}
@@ -109,7 +115,7 @@ def fitness_figure(runs: Sequence[Path]) -> Figure:
     ax_best, ax_rest = fig.subplots(2, 1, sharex=True)
     trials: set = set()
     for i, run in enumerate(runs):
-        rows = _read_csv(run / "fitness.csv")
+        rows = _read_csv(run / "fitness.csv", ("generation", "best", "median", "worst"))
         if not rows:
             raise RecordError(f"{run / 'fitness.csv'}: no generations yet")
         g = np.array([r["generation"] for r in rows])
@@ -372,7 +378,7 @@ def network_figure(network: dict, title: str = "Evolved network") -> Figure:
 
 def plot_optics(run: Path, out: Path) -> Path:
     """α (acceptance) and β (eccentricity) of every individual per generation, with medians."""
-    rows = _read_csv(run / "population.csv")
+    rows = _read_csv(run / "population.csv", ("generation", "acceptance", "eccentricity"))
     if not rows:
         raise RecordError(f"{run / 'population.csv'}: no individuals yet")
     g = np.array([r["generation"] for r in rows])
