@@ -1,9 +1,11 @@
 """The task curriculum of paper §6.1: a scene, a distribution of start poses, and an
 automatic fitness from the experimenter's view (poses and the scene), per task.
 
-Each ``level`` (the curriculum's default stopping rule) lies between what a controller
-sending random wheel signals scores and what a scripted, pose-aware controller scores
-(``tests/evolution/test_tasks.py``), for the worst of four trials.
+Each ``level`` (the curriculum's default stopping rule) is about 0.7 of what the task's
+scripted, pose-aware controller (``evolution.scripted``) scores as the worst of four
+trials (its median over start seeds), and above what every degenerate controller of
+``evolution.panel`` scores (stand still, spin, one-wheel spin, straight, arc, wall
+following, random wheel signals): ``tests/evolution/test_task_panel.py`` checks both.
 
 Every score is higher-is-fitter and computed from the trial's poses (n, T+1, 3), never
 from anything the robot senses. ``Task.level`` is the default stopping level of
@@ -106,9 +108,18 @@ def score_face(poses, scene, *, radius: float = 0.1) -> np.ndarray:
     return ((1.0 + np.cos(bearing - poses[:, 1:, 2])) / 2).sum(axis=-1)
 
 
-def score_avoid(poses, scene, *, radius: float = 0.1) -> np.ndarray:
-    """Σ_t D(t) over the steps that end clear of every wall and object (moving ones too)."""
-    return (step_distances(poses) * _body_clear(poses, scene, radius)).sum(axis=-1)
+def score_avoid(poses, scene, *, cell: float = 0.2, keep_off: float = 0.4, radius: float = 0.1) -> np.ndarray:
+    """Coverage among the obstacles: the distinct floor cells (``cell`` m square) entered
+    on steps that end clear of every wall and object, counting only cells whose centre
+    lies ``keep_off`` m inside the arena's wall (so circling on the spot, or following
+    the room's wall, covers next to nothing; path length alone rewarded the spin)."""
+    from evolution.arena import arena_clearance
+    clear = _body_clear(poses, scene, radius)
+    ix = np.floor(poses[:, 1:, 0] / cell)
+    iy = np.floor(poses[:, 1:, 1] / cell)
+    inner = arena_clearance(scene, (ix + 0.5) * cell, (iy + 0.5) * cell) > keep_off
+    codes = np.where(clear & inner, (ix + 1000) * 4096 + (iy + 1000), -1.0)
+    return np.array([len(np.unique(c[c >= 0])) for c in codes], dtype=float)
 
 
 def _shuttle(poses: np.ndarray, a: np.ndarray, b: np.ndarray, reach: float) -> np.ndarray:
@@ -164,20 +175,24 @@ def score_doorway(poses, scene, *, door: tuple[float, float] = (0.0, 0.0), axis:
     return crossings + np.clip(1.0 - d.min(axis=-1) / scene.arena.half_extent, 0.0, 1.0)
 
 
-def score_explore(poses, scene, *, cell: float = 0.2, radius: float = 0.1) -> np.ndarray:
-    """Exploration: the number of distinct floor cells (``cell`` m square) visited."""
-    ix = np.floor(poses[..., 0] / cell).astype(np.int64)
-    iy = np.floor(poses[..., 1] / cell).astype(np.int64)
-    codes = (ix + 1000) * 4096 + (iy + 1000)
-    return np.array([len(np.unique(c)) for c in codes], dtype=float)
+def score_explore(poses, scene, *, cell: float = 0.2, centre_clear: float = 0.2, radius: float = 0.1) -> np.ndarray:
+    """Exploration: the distinct floor cells (``cell`` m square) visited whose centre lies
+    at least ``centre_clear`` m from every wall (the middles of the maze's corridors):
+    following one wall at body's length keeps to the cells beside it, which do not count."""
+    ix = np.floor(poses[..., 0] / cell)
+    iy = np.floor(poses[..., 1] / cell)
+    mid = solid_clearance(scene, (ix + 0.5) * cell, (iy + 0.5) * cell) >= centre_clear
+    codes = np.where(mid, (ix + 1000) * 4096 + (iy + 1000), -1.0)
+    return np.array([len(np.unique(c[c >= 0])) for c in codes], dtype=float)
 
 
-def score_return(poses, scene, *, reach: float = 0.3, radius: float = 0.1) -> np.ndarray:
-    """Leave the start place and come back: the farthest excursion (m) times
-    exp(−d_end²/reach²), d_end the distance from the start at the end of the trial."""
+def score_return(poses, scene, *, reach: float = 0.2, leave: float = 0.3, radius: float = 0.1) -> np.ndarray:
+    """Leave the start place and come back: the farthest excursion beyond ``leave`` m
+    (capped at 1 m) times exp(−d_end²/reach²), d_end the distance from the start at the
+    end. Spinning or circling near the start never leaves it, so scores 0."""
     start = poses[:, :1, :2]
     d = np.hypot(*(poses[..., :2] - start).transpose(2, 0, 1))
-    return d.max(axis=-1) * np.exp(-(d[:, -1] ** 2) / reach**2)
+    return np.clip(d.max(axis=-1) - leave, 0.0, 1.0) * np.exp(-(d[:, -1] ** 2) / reach**2)
 
 
 def score_navigate(poses, scene, *, a=(-0.7, 0.25), b=(0.8, -0.2), reach: float = 0.2, radius: float = 0.1) -> np.ndarray:
@@ -202,26 +217,26 @@ def score_e3(poses, scene, *, radius: float = 0.1) -> np.ndarray:
 
 TASKS: dict[str, Task] = {t.name: t for t in [
     Task("wander", "the paper's E3 in the empty cylinder: keep moving, keep to the centre (§5)", "cylinder",
-         score_e3, level=150.0),
+         score_e3, level=120.0),
     Task("approach-mark", "move towards an object: a dark mark on the floor", "dark-mark", score_approach,
-         level=150.0),
+         level=165.0),
     Task("face-moving", "rotate to face an object moving round the room", "moving-object", score_face,
-         level=250.0),
+         level=205.0),
     Task("avoid-obstacles", "keep moving among obstacles without touching them", "obstacles", score_avoid,
-         level=4.0),
-    Task("between-objects", "shuttle between two dark posts", "two-objects", score_between, level=2.0),
+         level=8.0),
+    Task("between-objects", "shuttle between two dark posts", "two-objects", score_between, level=3.0),
     Task("corridor", "move along the centre of a striped corridor", "striped-corridor", score_corridor,
-         level=3.0),
+         level=3.2),
     Task("doorway", "find the doorway in a dividing wall and pass through it", "doorway", score_doorway,
-         level=3.0),
+         level=3.5),
     Task("maze", "explore a simple maze: visit as much of its floor as possible", "maze", score_explore,
-         level=20.0),
+         level=16.0),
     Task("return-to-place", "leave the start place and come back to it", "obstacles", score_return,
          level=0.3),
     Task("navigate-points", "travel between two specified points by a route of its own", "obstacles",
          score_navigate, level=2.0),
     Task("dynamic-world", "keep moving near the centre, clear of a moving obstacle", "moving-object",
-         score_dynamic, level=100.0),
+         score_dynamic, level=260.0),
 ]}
 
 
