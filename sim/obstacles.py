@@ -1,18 +1,19 @@
-"""The robot's body against the scene's solid objects: pymunk geometry, the paper's collision rules.
+"""The robot's body against the scene's solid objects: exact contacts, the paper's collision rules.
 
-Cylinders, boxes and walls are pymunk shapes (static; a moving object is a kinematic
-body placed along its path at the scene time). Each step a vectorised broad phase on the
-world's grid (``sim.raycast.near_solids``) picks the few robots whose body comes near an
-object, and only they are queried in pymunk: a circle the size of the body gives the
-contact normal (from the body into the object) and the depth. A robot that struck an
-object gets the rules of ``sim.collision.respond`` with that normal, as at a room wall;
-then every body overlapping an object or a wall is pushed out along the contact normal
-(and back inside the room) until it is clear, so no robot ends a step inside anything.
-A robot that struck a room wall and an object in one step takes the wall's rule, the
-object only blocking it.
+Cylinders, boxes and walls are footprints (a circle, an oriented rectangle) of the
+world's rows (``sim.world``); moving ones are placed along their paths at the scene time.
+Each step a vectorised broad phase on the world's grid (``sim.raycast.near_solids``)
+picks the few robots whose body comes near an object, and the compiled
+``sim.contact.deepest_contacts`` gives their deepest overlap: the contact normal (from
+the body into the object) and the depth. A robot that struck an object gets the rules
+of ``sim.collision.respond`` with that normal, as at a room wall; then every body
+overlapping an object or a wall is pushed out along the contact normal (and back
+inside the room) until it is clear, so no robot ends a step inside anything. A robot
+that struck a room wall and an object in one step takes the wall's rule, the object
+only blocking it.
 
 Touch: a bumper feels an object within ``contact_gap`` of the body on its half (as for
-walls), a whisker when its tip lies inside an object.
+walls), a whisker when its tip lies inside an object (``sim.contact.object_touch``).
 """
 
 from __future__ import annotations
@@ -21,37 +22,19 @@ import logging
 import math
 
 import numpy as np
-import pymunk
 
 from rig.scene import Arena
 from sim.collision import NONE, Impact, project_inside, respond
 from sim.physics import SimParams, wrap
+from sim.contact import deepest_contacts, object_touch
 from sim.raycast import near_solids
 from sim.touch import whisker_bearings
-from sim.world import CYLINDER, World
+from sim.world import World
 
 log = logging.getLogger(__name__)
 
-_OBSTACLE = pymunk.ShapeFilter(categories=0b1, mask=0b1)
 _EPS = 1e-9           # m, pushed clear beyond the contact so a body never rests inside by rounding
 _PASSES = 8           # push-out passes before a body squeezed between objects is put back
-
-
-def _outline(row: np.ndarray) -> list[tuple[float, float]]:
-    """Corners of a box or wall row, relative to its centre."""
-    hw, hd, ca, sa = row[3], row[4], row[5], row[6]
-    return [(float(px * ca - py * sa), float(px * sa + py * ca))
-            for px, py in ((hw, hd), (-hw, hd), (-hw, -hd), (hw, -hd))]
-
-
-def _shape(body: pymunk.Body, row: np.ndarray, at: tuple[float, float]) -> pymunk.Shape:
-    """The pymunk shape of a solid row on ``body``, its centre at ``at`` in the body's frame."""
-    if row[11] == CYLINDER:
-        shape = pymunk.Circle(body, float(row[2]), at)
-    else:
-        shape = pymunk.Poly(body, [(at[0] + px, at[1] + py) for px, py in _outline(row)])
-    shape.filter = _OBSTACLE
-    return shape
 
 
 class Obstacles:
@@ -61,26 +44,9 @@ class Obstacles:
         self.world = world
         self.params = params
         self.arena: Arena = world.scene.arena
-        self.space = pymunk.Space()
-        self.labels: dict[pymunk.Shape, str] = {}
         still = [o for o in world.scene.objects if o.kind != "mark" and not o.moving]
-        for row, o in zip(world.solids, still):
-            shape = _shape(self.space.static_body, row, (float(row[0]), float(row[1])))
-            self.space.add(shape)
-            self.labels[shape] = f"{o.kind} at ({o.x:.3f}, {o.y:.3f})"
-        self.movers: list[pymunk.Body] = []
-        moving, _ = world.at(0.0)
-        for row, o in zip(moving, world.moving_solid_objects):
-            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-            body.position = (float(row[0]), float(row[1]))
-            shape = _shape(body, row, (0.0, 0.0))
-            self.space.add(body, shape)
-            self.movers.append(body)
-            self.labels[shape] = f"moving {o.kind}"
-        r = params.robot.radius
-        self._bodies = (pymunk.Body(body_type=pymunk.Body.KINEMATIC), pymunk.Body(body_type=pymunk.Body.KINEMATIC))
-        self._probe = pymunk.Circle(self._bodies[0], r)                 # shapes hold their body weakly
-        self._feeler = pymunk.Circle(self._bodies[1], r + params.contact_gap)
+        self.labels = ([f"{o.kind} at ({o.x:.3f}, {o.y:.3f})" for o in still]
+                       + [f"moving {o.kind}" for o in world.moving_solid_objects])
         self.time = 0.0
 
     # ------------------------------------------------------------------ the world at a time
@@ -88,10 +54,6 @@ class Obstacles:
     def place(self, t: float) -> None:
         """Move the moving objects to where their paths have them at scene time ``t``."""
         self.time = t
-        moving, _ = self.world.at(t)
-        for body, row in zip(self.movers, moving):
-            body.position = (float(row[0]), float(row[1]))
-            self.space.reindex_shapes_for_body(body)
 
     def near(self, x: np.ndarray, y: np.ndarray, reach: float) -> np.ndarray:
         """Boolean mask of the points (x, y) within ``reach`` of some object (the broad phase)."""
@@ -102,21 +64,25 @@ class Obstacles:
                     self.world.solids, g.params(), g.solid_start, g.solid_items, moving, out)
         return out
 
-    def deepest(self, x: float, y: float, probe: pymunk.Circle | None = None) -> tuple[float, float, float, pymunk.Shape | None]:
-        """Depth (m; <= 0 clear), unit normal into the object and the object of the body's
-        deepest overlap at (x, y)."""
-        probe = self._probe if probe is None else probe
-        probe.body.position = (x, y)
-        probe.cache_bb()
-        best = (0.0, 1.0, 0.0, None)
-        for q in self.space.shape_query(probe):
-            cps = q.contact_point_set
-            if not cps.points:
-                continue
-            depth = -min(p.distance for p in cps.points)
-            if depth > best[0]:
-                best = (depth, cps.normal.x, cps.normal.y, q.shape)
-        return best
+    def deepest_many(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Per body at (x, y): depth (m; 0 clear), unit normal (nx, ny) into the object and
+        the object's index into ``labels`` (-1 none) of its deepest overlap."""
+        x = np.ascontiguousarray(x, dtype=float).reshape(-1)
+        y = np.ascontiguousarray(y, dtype=float).reshape(-1)
+        n = x.shape[0]
+        depth, nx, ny = np.empty(n), np.empty(n), np.empty(n)
+        which = np.empty(n, dtype=np.int64)
+        g = self.world.grid
+        moving, _ = self.world.at(self.time)
+        deepest_contacts(x, y, float(self.params.robot.radius), self.world.solids, g.params(), g.solid_start,
+                         g.solid_items, moving, depth, nx, ny, which)
+        return depth, nx, ny, which
+
+    def deepest(self, x: float, y: float) -> tuple[float, float, float, str | None]:
+        """Depth (m; <= 0 clear), unit normal into the object and the object (its label)
+        of the body's deepest overlap at (x, y)."""
+        d, nx, ny, w = self.deepest_many(np.array([x]), np.array([y]))
+        return float(d[0]), float(nx[0]), float(ny[0]), (self.labels[int(w[0])] if w[0] >= 0 else None)
 
     # ------------------------------------------------------------------ one step
 
@@ -136,7 +102,7 @@ class Obstacles:
         cand = np.flatnonzero(self.near(out[:, 0], out[:, 1], r))
         if cand.size == 0:
             return out, impact
-        found = np.array([self.deepest(out[i, 0], out[i, 1])[:3] for i in cand]).reshape(-1, 3)
+        found = np.stack(self.deepest_many(out[cand, 0], out[cand, 1])[:3], axis=1)
         struck = found[:, 0] > 0
         if not struck.any():
             return out, impact
@@ -162,16 +128,13 @@ class Obstacles:
         r = self.params.robot.radius
         idx = np.asarray(idx)
         for _ in range(_PASSES):
-            moved = []
-            for i in idx:
-                depth, nx, ny, _ = self.deepest(out[i, 0], out[i, 1])
-                if depth > 0:
-                    out[i, 0] -= (depth + _EPS) * nx
-                    out[i, 1] -= (depth + _EPS) * ny
-                    moved.append(i)
-            if not moved:
+            depth, nx, ny, _ = self.deepest_many(out[idx, 0], out[idx, 1])
+            hit = depth > 0
+            if not hit.any():
                 return
-            idx = np.array(moved)
+            idx = idx[hit]
+            out[idx, 0] -= (depth[hit] + _EPS) * nx[hit]
+            out[idx, 1] -= (depth[hit] + _EPS) * ny[hit]
             sub = out[idx]
             project_inside(self.arena, sub, r)
             out[idx] = sub
@@ -190,22 +153,22 @@ class Obstacles:
         rp = self.params.robot
         n = poses.shape[0]
         out = np.zeros((n, 6))
-        x, y, th = poses[:, 0], poses[:, 1], poses[:, 2]
-        for i in np.flatnonzero(self.near(x, y, rp.radius + self.params.contact_gap)):
-            self._feeler.body.position = (x[i], y[i])
-            self._feeler.cache_bb()
-            for q in self.space.shape_query(self._feeler):
-                nrm = q.contact_point_set.normal
-                if q.contact_point_set.points:
-                    ahead = abs(wrap(math.atan2(nrm.y, nrm.x) - th[i])) <= math.pi / 2
-                    out[i, 0 if ahead else 1] = 1.0
         reach = rp.radius + rp.whisker_reach
-        bearings = whisker_bearings(self.params)
-        for i in np.flatnonzero(self.near(x, y, reach)):
-            for w, b in enumerate(bearings):
-                tip = (x[i] + reach * math.cos(th[i] + b), y[i] + reach * math.sin(th[i] + b))
-                if any(q.distance < 0 for q in self.space.point_query(tip, 0.0, _OBSTACLE)):
-                    out[i, 2 + w] = 1.0
+        feel = rp.radius + self.params.contact_gap
+        x, y, th = poses[:, 0], poses[:, 1], poses[:, 2]
+        sel = np.flatnonzero(self.near(x, y, max(reach, feel)))
+        if sel.size == 0:
+            return out
+        xs, ys, ts = x[sel], y[sel], th[sel]
+        a = ts[:, None] + np.asarray(whisker_bearings(self.params))[None, :]
+        tips = np.ascontiguousarray(np.stack([xs[:, None] + reach * np.cos(a), ys[:, None] + reach * np.sin(a)], axis=2))
+        g = self.world.grid
+        moving, _ = self.world.at(self.time)
+        got = np.zeros((sel.size, 6))
+        object_touch(np.ascontiguousarray(xs), np.ascontiguousarray(ys), np.cos(ts), np.sin(ts), float(feel),
+                     float(max(reach, feel)), tips, self.world.solids, g.params(), g.solid_start, g.solid_items,
+                     moving, got)
+        out[sel] = got
         return out
 
     def overlaps(self, poses: np.ndarray, tolerance: float = 1e-9) -> list[tuple[int, float, str]]:
@@ -213,8 +176,8 @@ class Obstacles:
         r = self.params.robot.radius
         bad = []
         for i in np.flatnonzero(self.near(poses[:, 0], poses[:, 1], r)):
-            depth, _, _, shape = self.deepest(poses[i, 0], poses[i, 1])
+            depth, _, _, label = self.deepest(poses[i, 0], poses[i, 1])
             if depth > tolerance:
-                bad.append((int(i), depth, self.labels.get(shape, "an object")))
+                bad.append((int(i), depth, label or "an object"))
         return bad
 

@@ -31,7 +31,7 @@ from rig.interface import (
     stack_optics, stream_normals_calls,
 )
 from rig.scene import Scene
-from sim.collision import (CIRCLE, NONE, arena_constants, body_clearance, collide, respond_compiled,
+from sim.collision import (CIRCLE, NONE, Impact, arena_constants, body_clearance, collide, respond_compiled,
                            wall_contact_compiled)
 from sim.physics import SimParams, drive, drive_compiled, drive_constants, turn_compiled, wrap
 from sim.obstacles import Obstacles
@@ -246,11 +246,15 @@ class CompiledStep:
         self.block_steps = 0
         self.zeros = np.zeros((n, max(k, 2)))
         self.zeros1 = np.zeros(n)
+        self.plain = not scene.objects and scene.wall_stripes <= 0
+        self.obstacles = rig._obstacles
 
     @staticmethod
     def handles(scene: Scene, grid: int) -> bool:
-        """Whether the kernels cover the scene: no objects, plain walls, fewer than 8 rays a side."""
-        return not scene.objects and scene.wall_stripes <= 0 and grid < 8
+        """Whether the kernels cover the scene: fewer than 8 rays a side. A scene with
+        objects or striped walls takes the compiled drive, walls and touch, the objects'
+        compiled contacts (``sim.obstacles``) and ``sim.vision``'s eyes, noise added here."""
+        return grid < 8
 
     def _noise(self, s: int):
         """Step ``s``'s normals (wheels (n, 2), heading (n,), bounce (n,), eyes (n, k))."""
@@ -298,20 +302,60 @@ class CompiledStep:
             respond_compiled(self.shape, self.walls, poses, pen, normal, angle, forward, bounce_z, self.noisy, kind,
                              struck_heading, speed)
         else:
-            angle = struck_heading = forward      # not read: no robot struck
+            angle = struck_heading = speed = forward      # not read: no robot struck
+        if self.obstacles is not None:
+            poses, kind, angle, struck_heading = self._objects(poses, pen, normal, kind, angle, struck_heading, speed,
+                                                               forward, bounce_z)
         wall_angle = np.arctan2(normal[1], normal[0]) if self.shape == CIRCLE else self.rect_angle
         touch = np.empty((n, 6))
         touch_compiled(self.shape, self.walls, poses, wall_angle, self.rect_angle, kind, angle, struck_heading, touch)
-        eyes = np.empty((n, self.k))
-        if self.k:
-            plain_room_eyes(self.shape, self.eye, poses, rig._dirs, self.off, self.tan_el, rig._mask, eyes_z,
-                            self.noise_std, self.levels, eyes)
+        if self.obstacles is not None:
+            touch = np.maximum(touch, self.obstacles.touch(poses))
+        if self.plain or not self.k:
+            eyes = np.empty((n, self.k))
+            if self.k:
+                plain_room_eyes(self.shape, self.eye, poses, rig._dirs, self.off, self.tan_el, rig._mask, eyes_z,
+                                self.noise_std, self.levels, eyes)
+        else:
+            eyes = self._scene_eyes(poses, eyes_z)
         rig._poses = poses
         rig._steps += 1
         rig.rates = rates
         rig.collision = kind
         rig.contact = (kind != NONE) | (touch[:, 0] > 0) | (touch[:, 1] > 0)
         return Observation(eyes, touch, rig._steps * rig.params.robot.control_period)
+
+
+    def _objects(self, poses, pen, normal, kind, angle, struck_heading, speed, forward, bounce_z):
+        """The objects' contacts after the walls', as SimRig's numpy step has them: the
+        Impact so far in, the final poses and the Impact's kind, normal angle and heading
+        out; a circle's wall normals recomputed where the bodies ended."""
+        rig = self.rig
+        n = rig.robots
+        if (pen > 0.0).any():
+            impact = Impact(kind, angle, struck_heading, speed)
+        else:
+            impact = Impact(kind, np.zeros(n), poses[:, 2].copy(), np.zeros(n))
+        self.obstacles.place((rig._steps + 1) * rig.params.robot.control_period)
+        poses, impact = self.obstacles.collide(rig._poses, poses, forward, impact, bounce_z if self.noisy else None)
+        if self.shape == CIRCLE:
+            wall_contact_compiled(self.shape, self.walls, poses, np.empty(n), normal)
+        return poses, impact.kind, impact.normal, impact.heading
+
+    def _scene_eyes(self, poses, eyes_z):
+        """``sim.vision.receptor_values`` through the scene, its noise from the step's block."""
+        rig = self.rig
+        rp = rig.params.robot
+        v = receptor_values(rig._scene, poses, rig._acc, rig._dirs, rig._mask, rig._grid, rp.eye_height, 0.0, None,
+                            None, time=(rig._steps + 1) * rp.control_period)
+        if self.noise_std > 0:
+            v += self.noise_std * eyes_z
+            np.clip(v, 0.0, 1.0, out=v)
+        if self.levels:
+            q = self.levels - 1
+            v = np.round(v * q) / q
+        v[~np.asarray(rig._mask, dtype=bool)] = 0.0
+        return v
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
