@@ -194,9 +194,22 @@ def gantry_figures(f: Figures, s: Settings) -> None:
           "ms/step", "GantryRig.step over mockgrbl:// in simulated time, two eyes (host time per step)")
 
 
+def clutter_figures(f: Figures, s: Settings) -> None:
+    """A generation in each task's scene against one in the empty room, timed in turns."""
+    import bench_clutter as bc
+
+    worst = 0.0
+    for name, r in bc.scene_times(steps=s.steps, repeats=max(1, s.repeats // 2)).items():
+        worst = max(worst, f.add(f"clutter.{name}", r["ratio"], "x empty room",
+                                 f"Evolution.step in scene {r['scene']} (task {name}) / the empty cylinder's, "
+                                 f"taken in turns, recording off", task_s=r["task"], empty_s=r["empty"]))
+    f.derived("clutter.worst", worst, "x empty room", "the largest of the clutter ratios")
+
+
 GROUPS: dict[str, Callable[[Figures, Settings], None]] = {
     "sim": sim_figures, "reference": reference_figures, "generation": generation_figures,
     "executor": executor_figures, "vision": vision_figures, "gantry": gantry_figures,
+    "clutter": clutter_figures,
 }
 """Figure groups in the order they run (``reference`` divides by ``sim``'s loop rate)."""
 
@@ -206,6 +219,7 @@ TARGETS = (
     ("peer.speedup", ">=", 70, "x neat-python's network alone", False),
     ("reference.speedup", ">=", 60, "x the scalar reference", False),
     ("executor.speedup_2", ">=", 1.7, "process executor, 2 cores over 1, on a default generation", True),
+    ("clutter.worst", "<", 2.0, "a generation in any task's scene over one in the empty room", True),
 )
 """(figure, op, value, what, judged only on the default 300-step generation)."""
 

@@ -56,7 +56,7 @@ def _fmt(v: float) -> str:
 @click.option("--repeats", type=click.IntRange(min=1), default=None,
               help="Runs per figure; each figure is their median (default 5, --quick 3).")
 @click.option("--only", default=None, metavar="GROUPS",
-              help="Comma-separated figure groups: sim, reference, generation, executor, vision, gantry.")
+              help="Comma-separated figure groups: sim, reference, generation, executor, vision, gantry, clutter.")
 def command(quick: bool, json_path: Path | None, repeats: int | None, only: str | None) -> None:
     """Measure robot-steps per second of the paper's setting (one core and all cores), the
     scalar reference and neat-python's network in the same run, one default generation
