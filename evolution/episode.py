@@ -121,6 +121,8 @@ def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, 
     optics: list[Optics] = [decoded[s.individual][1] for s in chunk]
     starts = task.start_pose if task is not None else start_pose
     poses = np.stack([starts(s.seed, scene, robot) for s in chunk])
+    if task is not None and task.swap:
+        poses = np.stack([task.trial_start(p, s.trial) for p, s in zip(poses, chunk)])
     polarity = None
     if task is not None and task.reversal:
         polarity = np.stack([task.polarity(s.seed) for s in chunk])

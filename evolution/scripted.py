@@ -155,7 +155,8 @@ def scripted(task) -> Policy:
         return _orbit(scene, 0.2, 0.5)
     if name in ("approach-target", "follow-target", "triangle-not-square"):
         from evolution.visual_tasks import goal_points
-        return go_to(lambda t, s: goal_points(task, scene, s["seeds"], t), stop=0.0)
+        stop = task.params.get("keep", 0.3) if name == "follow-target" else 0.0
+        return go_to(lambda t, s: goal_points(task, scene, s["seeds"], t), stop=stop)
     raise KeyError(name)
 
 

@@ -48,6 +48,7 @@ class Task:
     reversal: bool = False
     params: dict = field(default_factory=dict)
     backend_options: dict = field(default_factory=dict)
+    swap: bool = False       # odd trials start half-turned about the centre (evolution.visual_tasks)
 
     @property
     def scene(self) -> Scene:
@@ -57,6 +58,14 @@ class Task:
         """A random start clear of every wall and object, from the trial's seed."""
         rng = np.random.default_rng(np.random.SeedSequence([seed, 0]))
         return random_free_pose(rng, scene, robot.radius, self.start_region)
+
+    def trial_start(self, pose: np.ndarray, trial: int) -> np.ndarray:
+        """The start of trial ``trial`` from its random ``pose``: a ``swap`` task turns the
+        odd trials' starts half round the room's centre (the shapes' places swapped, to
+        the robot: ``evolution.visual_tasks``), so every individual meets both."""
+        if not (self.swap and trial % 2):
+            return pose
+        return np.array([-pose[0], -pose[1], (pose[2] + 2 * math.pi) % (2 * math.pi) - math.pi])
 
     def polarity(self, seed: int) -> np.ndarray:
         """The trial's motor polarity (±1 per motor); all +1 unless the task reverses."""
@@ -238,6 +247,11 @@ TASKS: dict[str, Task] = {t.name: t for t in [
     Task("dynamic-world", "keep moving near the centre, clear of a moving obstacle", "moving-object",
          score_dynamic, level=260.0),
 ]}
+
+
+from evolution.visual_tasks import VISUAL_TASKS  # noqa: E402  (they build on the helpers above)
+
+TASKS.update({t.name: t for t in VISUAL_TASKS})
 
 
 def task_names() -> list[str]:

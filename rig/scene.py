@@ -147,6 +147,35 @@ class SceneObject:
         return self.path[0]
 
 
+SHAPE_KINDS = ("rectangle", "triangle")
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A flat shape drawn on a wall or an object's side (the gantry papers' white card,
+    triangle and square): centred at (x, y) on that surface and ``z`` m above the floor,
+    facing ``facing`` (radians, the direction its drawn side looks towards), ``width``
+    wide at its base and ``height`` tall; a triangle points up. A ray that meets a
+    vertical surface within 5 mm of the shape's plane, inside its outline, sees
+    ``brightness``; later shapes are drawn over earlier ones."""
+
+    kind: str
+    x: float
+    y: float
+    facing: float
+    width: float
+    height: float
+    z: float
+    brightness: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in SHAPE_KINDS:
+            raise ValueError(f"shape kind must be one of {', '.join(SHAPE_KINDS)}, got {self.kind!r}")
+        if not (self.width > 0 and self.height > 0):
+            raise ValueError(f"a shape needs positive width and height, got {self.width} x {self.height}")
+        _check_unit("shape brightness", self.brightness)
+
+
 @dataclass(frozen=True)
 class Scene:
     """An arena with a wall height, brightness of walls, floor and ceiling, and objects."""
@@ -160,6 +189,7 @@ class Scene:
     wall_stripes: int = 0
     wall_stripe_brightness: float = 1.0
     objects: tuple[SceneObject, ...] = ()
+    shapes: tuple[Shape, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.wall_height > 0:
@@ -169,6 +199,7 @@ class Scene:
         if self.wall_stripes < 0:
             raise ValueError(f"wall_stripes must be >= 0, got {self.wall_stripes}")
         object.__setattr__(self, "objects", tuple(self.objects))
+        object.__setattr__(self, "shapes", tuple(self.shapes))
 
     def scaled(self, factor: float) -> "Scene":
         """The same scene with every length multiplied by ``factor`` (e.g. to fit a rig)."""
@@ -186,8 +217,10 @@ class Scene:
             )
             for o in self.objects
         )
+        shapes = tuple(Shape(sh.kind, sh.x * factor, sh.y * factor, sh.facing, sh.width * factor, sh.height * factor,
+                             sh.z * factor, sh.brightness) for sh in self.shapes)
         return Scene(self.name, arena, self.wall_height * factor, self.wall_brightness, self.floor_brightness,
-                     self.ceiling_brightness, self.wall_stripes, self.wall_stripe_brightness, objs)
+                     self.ceiling_brightness, self.wall_stripes, self.wall_stripe_brightness, objs, shapes)
 
     def to_dict(self) -> dict[str, Any]:
         """A TOML-ready table that ``scene_from_dict`` reads back to an equal scene."""
@@ -212,6 +245,8 @@ class Scene:
                 {k: ([list(p) for p in v] if k == "path" else v) for k, v in o.__dict__.items() if k == "kind" or v != defaults[k]}
                 for o in self.objects
             ]
+        if self.shapes:
+            d["shapes"] = [dict(sh.__dict__) for sh in self.shapes]
         return d
 
 
@@ -220,7 +255,7 @@ def _check_unit(name: str, v: float) -> None:
         raise ValueError(f"{name} must be in [0, 1], got {v}")
 
 
-_TOP_KEYS = {"name", "wall_height", "arena", "brightness", "wall_stripes", "wall_stripe_brightness", "objects"}
+_TOP_KEYS = {"name", "wall_height", "arena", "brightness", "wall_stripes", "wall_stripe_brightness", "objects", "shapes"}
 _ARENA_KEYS = {"shape", "radius", "width", "depth"}
 _BRIGHT_KEYS = {"wall", "floor", "ceiling"}
 _NUM_FIELDS = {"x", "y", "radius", "width", "depth", "angle", "x2", "y2", "thickness", "height", "brightness",
@@ -308,11 +343,36 @@ def scene_from_dict(d: dict, source: str = "<scene>") -> Scene:
             wall_stripes=_int(source, "wall_stripes", d.get("wall_stripes", 0)),
             wall_stripe_brightness=_num(source, "wall_stripe_brightness", d.get("wall_stripe_brightness", 1.0)),
             objects=tuple(objects),
+            shapes=shapes_from_list(d.get("shapes", []), source),
         )
     except ValueError as e:
         if isinstance(e, SceneError):
             raise
         raise SceneError(f"{source}: {e}") from None
+
+
+_SHAPE_NUMS = ("x", "y", "facing", "width", "height", "z", "brightness")
+
+
+def shapes_from_list(raw: Any, source: str) -> tuple[Shape, ...]:
+    """The ``[[shapes]]`` tables of a scene file (kind, x, y, facing, width, height, z, brightness)."""
+    if not isinstance(raw, list):
+        raise SceneError(f"{source}: 'shapes' must be an array of tables ([[shapes]])")
+    out = []
+    for i, sd in enumerate(raw):
+        where = f"{source} shapes[{i}]"
+        sd = _table(source, f"shapes[{i}]", sd)
+        _unknown(where, sd, set(_SHAPE_NUMS) | {"kind"})
+        missing = [k for k in ("kind", "x", "y", "facing", "width", "height", "z") if k not in sd]
+        if missing:
+            raise SceneError(f"{where}: missing required field(s) {', '.join(missing)}")
+        try:
+            out.append(Shape(kind=str(sd["kind"]), **{k: _num(where, k, sd[k]) for k in _SHAPE_NUMS if k in sd}))
+        except ValueError as e:
+            if isinstance(e, SceneError):
+                raise
+            raise SceneError(f"{where}: {e}") from None
+    return tuple(out)
 
 
 BUILTIN_DIR = Path(__file__).parent / "scenes"

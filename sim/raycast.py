@@ -133,7 +133,7 @@ def _side_brightness(ob, i, hx, hy):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _offer(ob, i, ox, oy, ux, uy, tan_el, c, nrows, eye, best_s, best_b, floor_pending):
+def _offer(ob, i, ox, oy, ux, uy, tan_el, c, nrows, eye, best_s, best_b, floor_pending, vert):
     """Test solid ``i`` against every row of the column, keeping each row's nearest hit."""
     s_in, s_out = _footprint(ob, i, ox, oy, ux, uy)
     if s_in == math.inf:
@@ -148,12 +148,14 @@ def _offer(ob, i, ox, oy, ux, uy, tan_el, c, nrows, eye, best_s, best_b, floor_p
             best_s[j] = s_in
             best_b[j] = _side_brightness(ob, i, ox + s_in * ux, oy + s_in * uy)
             floor_pending[j] = False
+            vert[j] = True
         elif t < 0.0:
             s_top = (h - eye) / t
             if s_top <= s_out and s_top < best_s[j]:
                 best_s[j] = s_top
                 best_b[j] = ob[i, 8]
                 floor_pending[j] = False
+                vert[j] = False
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -185,21 +187,53 @@ def _floor_brightness(fx, fy, floor_b, marks, gp, mstart, mitems, mmov):
     return b
 
 
+DECAL_COLUMNS = ("cx", "cy", "tx", "ty", "z", "half_width", "half_height", "triangle", "brightness")
+"""Columns of a shape drawn on a vertical surface (``rig.scene.Shape``): centre, unit
+tangent along the surface, centre height, half sizes, 1.0 for a triangle (apex up)."""
+DECAL_TOLERANCE = 0.005
+"""m: a vertical surface this close to a shape's plane carries the shape."""
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _decal_brightness(decals, hx, hy, hz, b):
+    """Brightness ``b`` of a vertical surface at (hx, hy, hz), or of the last shape drawn there."""
+    for k in range(decals.shape[0]):
+        rx = hx - decals[k, 0]
+        ry = hy - decals[k, 1]
+        tx = decals[k, 2]
+        ty = decals[k, 3]
+        if abs(ry * tx - rx * ty) > DECAL_TOLERANCE:
+            continue
+        u = abs(rx * tx + ry * ty)
+        v = hz - decals[k, 4]
+        hh = decals[k, 6]
+        if v < -hh or v > hh:
+            continue
+        hw = decals[k, 5]
+        if decals[k, 7] != 0.0:
+            hw = hw * (hh - v) / (2.0 * hh)
+        if u <= hw:
+            b = decals[k, 8]
+    return b
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def cast_columns(ox, oy, ux, uy, s_wall, wall_b, tan_el, eye, height, floor_b, ceil_b,
-                 solids, gp, sstart, sitems, movers, marks, mstart, mitems, mmov, out):
+                 solids, gp, sstart, sitems, movers, marks, mstart, mitems, mmov, out, decals):
     """Brightness of every (column, row) ray into ``out`` (C, R).
 
     Column c leaves (ox[c], oy[c]) along the unit (ux[c], uy[c]) and meets the room's wall
     at horizontal distance s_wall[c] with brightness wall_b[c]; its rows rise at
     tan_el[c, :]. ``solids``/``movers`` are solid rows (``sim.world.SOLID_COLUMNS``),
     ``marks``/``mmov`` mark rows; ``gp`` is (x0, y0, cell, nx, ny) of the grid whose cell
-    c lists solids sitems[sstart[c]:sstart[c+1]] and marks likewise.
+    c lists solids sitems[sstart[c]:sstart[c+1]] and marks likewise. ``decals``
+    (``DECAL_COLUMNS`` rows) are the shapes drawn on walls and objects' sides.
     """
     ncols, nrows = tan_el.shape
     best_s = np.empty(nrows)
     best_b = np.empty(nrows)
     floor_pending = np.empty(nrows, dtype=np.bool_)
+    vert = np.empty(nrows, dtype=np.bool_)
     stamp = np.full(solids.shape[0], -1, dtype=np.int64)
     x0 = gp[0]
     y0 = gp[1]
@@ -217,6 +251,7 @@ def cast_columns(ox, oy, ux, uy, s_wall, wall_b, tan_el, eye, height, floor_b, c
             t = tan_el[c, j]
             z = eye + sw * t
             floor_pending[j] = False
+            vert[j] = False
             if z > height:
                 best_s[j] = (height - eye) / t
                 best_b[j] = ceil_b
@@ -226,10 +261,11 @@ def cast_columns(ox, oy, ux, uy, s_wall, wall_b, tan_el, eye, height, floor_b, c
             else:
                 best_s[j] = sw
                 best_b[j] = wall_b[c]
+                vert[j] = True
             if best_s[j] > smax:
                 smax = best_s[j]
         for k in range(movers.shape[0]):
-            _offer(movers, k, px, py, dx, dy, tan_el, c, nrows, eye, best_s, best_b, floor_pending)
+            _offer(movers, k, px, py, dx, dy, tan_el, c, nrows, eye, best_s, best_b, floor_pending, vert)
         smax = 0.0
         for j in range(nrows):
             if best_s[j] > smax:
@@ -256,7 +292,7 @@ def cast_columns(ox, oy, ux, uy, s_wall, wall_b, tan_el, eye, height, floor_b, c
                     if stamp[i] == c:
                         continue
                     stamp[i] = c
-                    _offer(solids, i, px, py, dx, dy, tan_el, c, nrows, eye, best_s, best_b, floor_pending)
+                    _offer(solids, i, px, py, dx, dy, tan_el, c, nrows, eye, best_s, best_b, floor_pending, vert)
                 smax = 0.0
                 for j in range(nrows):
                     if best_s[j] > smax:
@@ -279,6 +315,9 @@ def cast_columns(ox, oy, ux, uy, s_wall, wall_b, tan_el, eye, height, floor_b, c
             if floor_pending[j]:
                 s = best_s[j]
                 out[c, j] = _floor_brightness(px + s * dx, py + s * dy, floor_b, marks, gp, mstart, mitems, mmov)
+            elif vert[j] and decals.shape[0] > 0:
+                s = best_s[j]
+                out[c, j] = _decal_brightness(decals, px + s * dx, py + s * dy, eye + s * tan_el[c, j], best_b[j])
             else:
                 out[c, j] = best_b[j]
 

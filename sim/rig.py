@@ -246,7 +246,7 @@ class CompiledStep:
         self.block_steps = 0
         self.zeros = np.zeros((n, max(k, 2)))
         self.zeros1 = np.zeros(n)
-        self.plain = not scene.objects and scene.wall_stripes <= 0
+        self.plain = not scene.objects and not scene.shapes and scene.wall_stripes <= 0
         self.obstacles = rig._obstacles
 
     @staticmethod

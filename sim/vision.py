@@ -44,7 +44,7 @@ def cast_rays(scene: Scene, x, y, eye_height: float, azimuth, elevation, *, time
         np.asarray(x, dtype=float), np.asarray(y, dtype=float),
         np.asarray(azimuth, dtype=float), np.asarray(elevation, dtype=float),
     )
-    if scene.objects:
+    if scene.objects or scene.shapes:
         ux, uy = np.cos(az), np.sin(az)
         s, wall = wall_hits(scene, x, y, ux, uy)
         out = cast_world(world_for(scene), time, eye_height, x, y, ux, uy, s, wall, np.tan(el).reshape(-1, 1))
@@ -68,7 +68,7 @@ def cast_world(world: World, time: float, eye_height: float, x, y, ux, uy, s_wal
     g = world.grid
     cast_columns(x, y, ux, uy, s_wall, wall, tan_el, float(eye_height), scene.wall_height,
                  scene.floor_brightness, scene.ceiling_brightness, world.solids, g.params(), g.solid_start,
-                 g.solid_items, movers, world.marks, g.mark_start, g.mark_items, mmarks, out)
+                 g.solid_items, movers, world.marks, g.mark_start, g.mark_items, mmarks, out, world.decals)
     return out
 
 
@@ -164,7 +164,7 @@ def receptor_values(
     x = poses[:, 0, None, None]
     y = poses[:, 1, None, None]
     az = (poses[:, 2, None] + directions)[:, :, None] + off[:, None, :]  # (n, k, g) ray azimuths
-    if scene.objects:
+    if scene.objects or scene.shapes:
         v = _receptors_in_world(scene, x, y, az, off, mask, grid, eye_height, time)
     else:
         s, wall = wall_hits(scene, x, y, np.cos(az), np.sin(az))            # per azimuth column

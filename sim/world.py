@@ -138,6 +138,7 @@ class World:
         self.moving_solid_objects = [o for _, o in self._moving if o.kind != "mark"]
         self.has_solids = self.solids.shape[0] > 0 or bool(self.moving_solid_objects)
         self.grid = self._build_grid()
+        self.decals = decal_rows(scene)
         self._t: float | None = None
         self._state: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -170,6 +171,14 @@ class World:
                        np.array(marks, dtype=float).reshape(-1, len(MARK_COLUMNS)))
         self._t = t
         return self._state
+
+
+def decal_rows(scene: Scene) -> np.ndarray:
+    """The scene's shapes as ``sim.raycast.DECAL_COLUMNS`` rows (the plane's tangent is
+    the facing direction turned a quarter left)."""
+    rows = [[sh.x, sh.y, -math.sin(sh.facing), math.cos(sh.facing), sh.z, sh.width / 2, sh.height / 2,
+             1.0 if sh.kind == "triangle" else 0.0, sh.brightness] for sh in scene.shapes]
+    return np.array(rows, dtype=float).reshape(-1, 9)
 
 
 _WORLDS: dict[int, tuple[weakref.ref, World]] = {}

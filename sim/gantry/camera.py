@@ -170,7 +170,7 @@ def cast_from_mirror(scene: Scene, x, y, z, azimuth, elevation, *, z_step: float
     """
     from sim.vision import cast_rays
 
-    if not scene.objects or np.ndim(z) == 0:
+    if not (scene.objects or scene.shapes) or np.ndim(z) == 0:
         return cast_rays(scene, x, y, z, azimuth, elevation, time=time)
     x, y, z, az, el = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (x, y, z, azimuth, elevation)))
     band = np.rint(z / z_step).astype(np.int64)

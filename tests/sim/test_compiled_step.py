@@ -95,11 +95,11 @@ def test_the_compiled_step_keeps_the_noise_order_of_blind_and_sighted_batches(op
         assert all(a.tobytes() == b.tobytes() for a, b in zip(fast, slow))
 
 
-def test_scenes_the_kernels_do_not_cover_take_the_numpy_path():
+def test_receptor_grids_the_kernels_do_not_cover_take_the_numpy_path_and_striped_rooms_the_compiled_one():
     striped = Scene("striped", Arena("circle", radius=1.0), 0.5, 0.1, 0.9, 0.8, 6, 0.7)
     rig = SimRig(2)
     rig.reset(striped, Optics.paired(1.0, 0.5), np.zeros((2, 3)), seed=1)
-    assert rig._compiled is None
+    assert rig._compiled is not None and not rig._compiled.plain
     rig.reset(cylinder(), Optics.paired(1.0, 0.5, grid=8), np.zeros((2, 3)), seed=1)
     assert rig._compiled is None
     rig.reset(cylinder(), Optics.paired(1.0, 0.5), np.zeros((2, 3)), seed=1)

@@ -253,7 +253,7 @@ def test_compiled_and_plain_python_kernels_give_the_same_brightness():
     g = world.grid
     cast_columns.py_func(p[:, 0], p[:, 1], ux, uy, s, wall, tan_el, EYE, scene.wall_height, scene.floor_brightness,
                          scene.ceiling_brightness, world.solids, g.params(), g.solid_start, g.solid_items, movers,
-                         world.marks, g.mark_start, g.mark_items, mmarks, slow)
+                         world.marks, g.mark_start, g.mark_items, mmarks, slow, world.decals)
     np.testing.assert_array_equal(fast, slow)
 
 

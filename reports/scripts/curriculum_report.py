@@ -1,0 +1,86 @@
+"""The curriculum report (``reports/curriculum/``): generations to level per task, for
+several seeds, incrementally (each task seeded from the last one's population) and from
+scratch; the degenerate panel against each level; a trajectory of an evolved solution.
+
+Usage (from the repository root)::
+
+    nice -n 10 python reports/scripts/curriculum_report.py run    [--seeds 1-8] [--budget 12] [--population 30]
+    python reports/scripts/curriculum_report.py report            # tables and figures from the runs
+
+``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
+on the in-process executor; a run already finished is skipped, one under way resumes);
+``report`` writes ``reports/curriculum/report.md`` and its figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = ROOT / "reports" / "curriculum"
+RUNS = OUT / "runs"
+ORDER = ["wander", "approach-mark", "face-moving", "avoid-obstacles", "between-objects", "corridor"]
+
+
+def _seeds(spec: str) -> list[int]:
+    lo, _, hi = spec.partition("-")
+    return list(range(int(lo), int(hi or lo) + 1))
+
+
+def _one(job) -> str:
+    kind, seed, tasks, budget, population, steps = job
+    from evolution.config import Experiment
+    from evolution.curriculum import Curriculum
+    from evolution.executors import LocalExecutor
+
+    root = RUNS / (f"incremental-s{seed}" if kind == "inc" else f"scratch-{tasks[0]}-s{seed}")
+    if (root / "curriculum.json").exists():
+        cur = Curriculum.load(root)
+        if all(s.done for s in cur.stages):
+            return f"{root.name}: done before"
+    else:
+        base = Experiment(seed=seed, record="best", population=population, steps=steps, trials=4)
+        cur = Curriculum.plan(root, tasks, base, budget=budget)
+    cur.run(LocalExecutor())
+    return f"{root.name}: " + ", ".join(f"{s.task} {s.reached_at}" for s in cur.stages)
+
+
+def run(args) -> None:
+    seeds = _seeds(args.seeds)
+    jobs = []
+    for s in seeds:
+        jobs.append(("inc", s, ORDER, args.budget, args.population, args.steps))
+        jobs += [("scratch", s, [t], args.budget, args.population, args.steps) for t in ORDER]
+    RUNS.mkdir(parents=True, exist_ok=True)
+    with mp.get_context("spawn").Pool(args.workers) as pool:
+        for line in pool.imap_unordered(_one, jobs):
+            print(line, flush=True)
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="what", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--seeds", default="1-8")
+    r.add_argument("--budget", type=int, default=12)
+    r.add_argument("--population", type=int, default=30)
+    r.add_argument("--steps", type=int, default=300)
+    r.add_argument("--workers", type=int, default=2)
+    sub.add_parser("report")
+    args = p.parse_args(argv)
+    if args.what == "run":
+        run(args)
+    else:
+        from curriculum_figures import report
+        report(OUT, RUNS, ORDER)
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).parent))
+    main()
