@@ -25,7 +25,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "reports" / "curriculum"
 RUNS = OUT / "runs"
-ORDER = ["wander", "approach-mark", "face-moving", "avoid-obstacles", "between-objects", "corridor"]
+ORDER = ["wander", "approach-mark", "face-moving", "avoid-obstacles", "approach-target", "follow-target",
+         "triangle-not-square"]
+"""The succession run here: the paper's first tasks, then the gantry papers' visual ones."""
 
 
 def _seeds(spec: str) -> list[int]:
@@ -45,7 +47,8 @@ def _one(job) -> str:
         if all(s.done for s in cur.stages):
             return f"{root.name}: done before"
     else:
-        base = Experiment(seed=seed, record="best", population=population, steps=steps, trials=4)
+        base = Experiment(seed=seed, record="none", population=population, steps=steps, trials=4,
+                          genetic_receptors=True)
         cur = Curriculum.plan(root, tasks, base, budget=budget)
     cur.run(LocalExecutor())
     return f"{root.name}: " + ", ".join(f"{s.task} {s.reached_at}" for s in cur.stages)
@@ -68,7 +71,7 @@ def main(argv=None) -> None:
     sub = p.add_subparsers(dest="what", required=True)
     r = sub.add_parser("run")
     r.add_argument("--seeds", default="1-8")
-    r.add_argument("--budget", type=int, default=12)
+    r.add_argument("--budget", type=int, default=20)
     r.add_argument("--population", type=int, default=30)
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)

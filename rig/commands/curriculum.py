@@ -29,8 +29,12 @@ import click
 @click.option("--camera", default=None, help="Gantry: camera source or sim://NAME.")
 @click.option("--calibration", type=click.Path(dir_okay=False, path_type=Path), default=None)
 @click.option("--touch-port", default=None)
+@click.option("--genetic-receptors", is_flag=True, default=False,
+              help="Put the receptor count and directions under genetic control (1-6 eyes).")
+@click.option("--link-cost", type=click.FloatRange(min=0.0), default=0.0, show_default=True,
+              help="Fitness cost per network link.")
 def command(task_list, levels, budget, backend, blind, population, trials, steps, seed, record, out, resume, executor,
-            workers, ray_address, port, camera, calibration, touch_port):
+            workers, ray_address, port, camera, calibration, touch_port, genetic_receptors, link_cost):
     """Evolve task after task, each task's population seeded from the last one's."""
     from evolution.config import Experiment
     from evolution.curriculum import Curriculum
@@ -49,7 +53,7 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
         except ValueError:
             raise click.BadParameter(f"--levels must be numbers, got {levels!r}") from None
         base = Experiment(backend=backend, blind=blind, population=population, trials=trials, steps=steps,
-                          seed=seed, record=record)
+                          seed=seed, record=record, genetic_receptors=genetic_receptors, link_cost=link_cost)
         root = out or default_run_dir("curriculum", blind)
         cur = Curriculum.plan(root, tasks, base, budget=budget, levels=lv)
     if cur.base.backend == "gantry" and executor != "local":

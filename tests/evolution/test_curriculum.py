@@ -65,3 +65,33 @@ def test_unknown_tasks_and_a_used_directory_are_refused_before_anything_runs(tmp
     (tmp_path / "u" / "x").write_text("keep")
     with pytest.raises(RunError, match="not empty"):
         Curriculum.plan(tmp_path / "u", ["wander"], BASE, budget=2)
+
+
+def _fitness_rows(root):
+    """Every stage's fitness.csv without its wall-time column (the only column that may differ)."""
+    out = []
+    for d in sorted(p for p in root.iterdir() if p.is_dir()):
+        rows = list(csv.DictReader((d / "fitness.csv").read_text().splitlines()))
+        out.append([{k: v for k, v in r.items() if k != "wall_time"} for r in rows])
+    return out
+
+
+@pytest.mark.parametrize("stop_at", [(0, 1), (1, 0), (2, 1)])
+def test_a_curriculum_stopped_at_any_stage_resumes_to_exactly_the_uninterrupted_run(tmp_path, stop_at):
+    tasks, levels = ["wander", "approach-mark", "triangle-not-square"], [1e9, 1e9, 1e9]
+    base = BASE.replace(genetic_receptors=True, trials=2)
+    whole = Curriculum.plan(tmp_path / "whole", tasks, base, budget=3, levels=levels)
+    whole.run(LocalExecutor())
+
+    cut = Curriculum.plan(tmp_path / "cut", tasks, base, budget=3, levels=levels)
+
+    def stop(i, report):
+        if (i, report.generation) == stop_at:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        cut.run(LocalExecutor(), on_generation=stop)
+    Curriculum.load(tmp_path / "cut").run(LocalExecutor())
+    assert _fitness_rows(tmp_path / "cut") == _fitness_rows(tmp_path / "whole")
+    last = [json.loads(c.run_dir(2).checkpoint.read_text())["population"] for c in (whole, Curriculum.load(tmp_path / "cut"))]
+    assert last[0] == last[1]
