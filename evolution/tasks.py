@@ -102,11 +102,19 @@ def _body_clear(poses: np.ndarray, scene: Scene, radius: float) -> np.ndarray:
 
 # ------------------------------------------------------------------- the scores
 
-def score_approach(poses, scene, *, reach: float = 0.25, radius: float = 0.1) -> np.ndarray:
-    """Σ_t exp(−d²/reach²): d from the robot's centre to the dark mark's centre."""
+def progress(poses: np.ndarray, goal) -> np.ndarray:
+    """Σ_t clip(1 − d(t)/d(0), 0, 1): progress towards ``goal`` (x, y), d the distance of
+    the robot's centre from it. Standing still or moving away scores 0, arriving and
+    staying scores about a point a step; it rewards every step of the way (a score of
+    nearness alone, Σ exp(−d²/r²), gives evolution nothing to climb far from the goal)."""
+    d = np.hypot(poses[..., 0] - goal[0], poses[..., 1] - goal[1])
+    return np.clip(1.0 - d[:, 1:] / np.maximum(d[:, :1], 1e-9), 0.0, 1.0).sum(axis=-1)
+
+
+def score_approach(poses, scene, *, radius: float = 0.1) -> np.ndarray:
+    """Progress (``progress``) towards the dark mark's centre."""
     m = _target(scene, "mark")
-    d2 = (poses[:, 1:, 0] - m.x) ** 2 + (poses[:, 1:, 1] - m.y) ** 2
-    return np.exp(-d2 / reach**2).sum(axis=-1)
+    return progress(poses, (m.x, m.y))
 
 
 def score_face(poses, scene, *, radius: float = 0.1) -> np.ndarray:
@@ -228,7 +236,7 @@ TASKS: dict[str, Task] = {t.name: t for t in [
     Task("wander", "the paper's E3 in the empty cylinder: keep moving, keep to the centre (§5)", "cylinder",
          score_e3, level=120.0),
     Task("approach-mark", "move towards an object: a dark mark on the floor", "dark-mark", score_approach,
-         level=165.0),
+         level=175.0),
     Task("face-moving", "rotate to face an object moving round the room", "moving-object", score_face,
          level=205.0),
     Task("avoid-obstacles", "keep moving among obstacles without touching them", "obstacles", score_avoid,

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from evolution.arena import positions
-from evolution.tasks import Task, TaskError, _target, _times
+from evolution.tasks import Task, TaskError, _target, _times, progress
 
 
 def _front(scene, kind: str, gap: float = 0.2) -> np.ndarray:
@@ -34,9 +34,9 @@ def _near(poses: np.ndarray, p: np.ndarray, reach: float) -> np.ndarray:
     return np.exp(-d2 / reach**2)
 
 
-def score_target(poses, scene, *, reach: float = 0.3, radius: float = 0.1) -> np.ndarray:
-    """Σ_t exp(−d²/reach²), d from the robot to the point 0.2 m in front of the white rectangle."""
-    return _near(poses, _front(scene, "rectangle"), reach).sum(axis=-1)
+def score_target(poses, scene, *, radius: float = 0.1) -> np.ndarray:
+    """Progress (``evolution.tasks.progress``) towards the point 0.2 m in front of the white rectangle."""
+    return progress(poses, _front(scene, "rectangle"))
 
 
 def score_follow(poses, scene, *, keep: float = 0.3, width: float = 0.15, radius: float = 0.1) -> np.ndarray:
@@ -48,11 +48,11 @@ def score_follow(poses, scene, *, keep: float = 0.3, width: float = 0.15, radius
     return np.exp(-(((d - keep) / width) ** 2)).sum(axis=-1)
 
 
-def score_shapes(poses, scene, *, reach: float = 0.3, radius: float = 0.1) -> np.ndarray:
-    """Σ_t [exp(−d_T²/reach²) − exp(−d_S²/reach²)]: near the triangle scores, near the
-    square costs as much, so approaching whichever white shape comes first scores below
+def score_shapes(poses, scene, *, radius: float = 0.1) -> np.ndarray:
+    """Progress towards the triangle less progress towards the square (each the point
+    0.2 m in front of it): approaching whichever white shape comes first scores below
     zero in the trials where it is the square."""
-    return (_near(poses, _front(scene, "triangle"), reach) - _near(poses, _front(scene, "rectangle"), reach)).sum(axis=-1)
+    return progress(poses, _front(scene, "triangle")) - progress(poses, _front(scene, "rectangle"))
 
 
 def goal_points(task: Task, scene, seeds, t: float) -> np.ndarray:
@@ -68,9 +68,9 @@ def goal_points(task: Task, scene, seeds, t: float) -> np.ndarray:
 
 VISUAL_TASKS = [
     Task("approach-target", "approach a white rectangle on a dark wall (gantry, SAB 1994)", "white-target",
-         score_target, level=155.0, start_region=(-0.8, -0.6, 0.2, 0.6)),
+         score_target, level=175.0, start_region=(-0.8, -0.6, 0.2, 0.6)),
     Task("follow-target", "follow a white post moving round a dark arena (gantry, SAB 1994)", "moving-target",
          score_follow, level=165.0),
     Task("triangle-not-square", "go to the triangle, not the square; their places swapped between trials",
-         "triangle-square", score_shapes, level=145.0, start_region=(-0.4, -0.6, 0.4, 0.6), swap=True),
+         "triangle-square", score_shapes, level=175.0, start_region=(-0.4, -0.6, 0.4, 0.6), swap=True),
 ]
