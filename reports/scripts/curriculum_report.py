@@ -25,9 +25,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "reports" / "curriculum"
 RUNS = OUT / "runs"
-ORDER = ["wander", "approach-mark", "face-moving", "avoid-obstacles", "approach-target", "follow-target",
-         "triangle-not-square"]
-"""The succession run here: the paper's first tasks, then the gantry papers' visual ones."""
+SUCCESSIONS = {
+    "gantry": ["approach-target", "follow-target", "triangle-not-square"],
+    "paper": ["wander", "approach-mark", "face-moving", "avoid-obstacles"],
+}
+"""The successions run here: the gantry papers' visual tasks, and the paper's first tasks."""
 
 
 def _seeds(spec: str) -> list[int]:
@@ -36,12 +38,12 @@ def _seeds(spec: str) -> list[int]:
 
 
 def _one(job) -> str:
-    kind, seed, tasks, budget, population, steps = job
+    kind, tag, seed, tasks, budget, population, steps = job
     from evolution.config import Experiment
     from evolution.curriculum import Curriculum
     from evolution.executors import LocalExecutor
 
-    root = RUNS / (f"incremental-s{seed}" if kind == "inc" else f"scratch-{tasks[0]}-s{seed}")
+    root = RUNS / (f"incremental-{tag}-s{seed}" if kind == "inc" else f"scratch-{tasks[0]}-s{seed}")
     if (root / "curriculum.json").exists():
         cur = Curriculum.load(root)
         if all(s.done for s in cur.stages):
@@ -57,9 +59,11 @@ def _one(job) -> str:
 def run(args) -> None:
     seeds = _seeds(args.seeds)
     jobs = []
-    for s in seeds:
-        jobs.append(("inc", s, ORDER, args.budget, args.population, args.steps))
-        jobs += [("scratch", s, [t], args.budget, args.population, args.steps) for t in ORDER]
+    scratch = [t for t in args.scratch.split(",") if t]
+    for tag in args.successions.split(","):
+        jobs += [("inc", tag, s, SUCCESSIONS[tag], args.budget, args.population, args.steps) for s in seeds]
+        jobs += [("scratch", tag, s, [t], args.budget, args.population, args.steps)
+                 for t in SUCCESSIONS[tag] if t in scratch for s in seeds]
     RUNS.mkdir(parents=True, exist_ok=True)
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_one, jobs):
@@ -75,13 +79,16 @@ def main(argv=None) -> None:
     r.add_argument("--population", type=int, default=30)
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)
+    r.add_argument("--successions", default="gantry,paper", help="which SUCCESSIONS to run, in order")
+    r.add_argument("--scratch", default=",".join(t for v in SUCCESSIONS.values() for t in v),
+                   help="tasks also evolved from scratch")
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
         run(args)
     else:
         from curriculum_figures import report
-        report(OUT, RUNS, ORDER)
+        report(OUT, RUNS, SUCCESSIONS)
 
 
 if __name__ == "__main__":

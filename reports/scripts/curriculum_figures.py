@@ -1,0 +1,306 @@
+"""The tables and figures of ``reports/curriculum/`` from the runs of ``curriculum_report.py run``.
+
+Reads every ``runs/incremental-TAG-sSEED/curriculum.json`` and ``runs/scratch-TASK-sSEED``,
+measures each task's degenerate panel and scripted controller (``evolution.panel``), and
+writes ``report.md``, ``panel.json``, ``results.json`` and the figures.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+PANEL_SEEDS = range(7000, 7064)        # 64 trials: 16 fitness samples (worst of 4)
+
+
+def _load(root: Path):
+    from evolution.curriculum import Curriculum
+    return Curriculum.load(root) if (root / "curriculum.json").exists() else None
+
+
+def _seed_of(p: Path) -> int:
+    return int(p.name.rsplit("-s", 1)[1])
+
+
+def gather(runs: Path, successions: dict) -> dict:
+    """Per succession and task: per seed, (generations to level or None, best, generations run, done)."""
+    out = {}
+    for tag, tasks in successions.items():
+        inc = {t: {} for t in tasks}
+        for d in sorted(runs.glob(f"incremental-{tag}-s*"), key=_seed_of):
+            cur = _load(d)
+            if cur is None:
+                continue
+            for st in cur.stages:
+                if st.generations:
+                    inc[st.task][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done)
+        scratch = {t: {} for t in tasks}
+        for t in tasks:
+            for d in sorted(runs.glob(f"scratch-{t}-s*"), key=_seed_of):
+                cur = _load(d)
+                if cur is not None and cur.stages[0].generations:
+                    st = cur.stages[0]
+                    scratch[t][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done)
+        out[tag] = {"incremental": inc, "scratch": scratch}
+    return out
+
+
+def measure_panel(names) -> dict:
+    from evolution.panel import panel
+    from evolution.tasks import get_task
+    res = {}
+    for n in names:
+        task = get_task(n)
+        r = panel(task, seeds=PANEL_SEEDS, steps=300, trials=4)
+        deg = {k: float(v.max()) for k, v in r.items() if k != "scripted"}
+        worst = max(deg, key=deg.get)
+        res[n] = {"level": task.level, "panel_max": deg[worst], "panel_max_by": worst, "panel": deg,
+                  "scripted_median": float(np.median(r["scripted"])), "scripted_min": float(r["scripted"].min()),
+                  "fraction": task.level / float(np.median(r["scripted"]))}
+    return res
+
+
+def _cell(entries: dict, budget_note: bool = True) -> str:
+    """'k/n reached; generations g1 g2 ...' with '—' for a seed that did not reach the level."""
+    if not entries:
+        return "not run"
+    seeds = sorted(entries)
+    gens = [entries[s][0] for s in seeds]
+    k = sum(g is not None for g in gens)
+    unfinished = sum(1 for s in seeds if entries[s][0] is None and not entries[s][3])
+    txt = f"{k}/{len(seeds)}: " + " ".join("—" if g is None else str(g) for g in gens)
+    if unfinished:
+        txt += f" ({unfinished} still running when stopped)"
+    return txt
+
+
+def _best(entries: dict) -> str:
+    if not entries:
+        return ""
+    b = [entries[s][1] for s in sorted(entries)]
+    return f"{np.median(b):.3g} (max {max(b):.3g})"
+
+
+def trajectory_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> list[str]:
+    """Each task's evolved best (from the incremental run of the seed that reached its level
+    first, else the best one) driven for four trials from its task's start poses."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from controller import NetworkParams
+    from evolution.episode import EpisodeSpec, run_batch
+    from evolution.genotype import load_genotype
+    from evolution.tasks import get_task
+    from rig.interface import RobotParams
+    from sim import SimRig
+
+    made = []
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 4.2), squeeze=False)
+    for ax, name in zip(axes[0], tasks):
+        task = get_task(name)
+        scene = task.scene
+        best_dir, best_key = None, None
+        for d in runs.glob(f"incremental-{tag}-s*"):
+            cur = _load(d)
+            if cur is None:
+                continue
+            for i, st in enumerate(cur.stages):
+                if st.task == name and st.generations and (cur.run_dir(i).best.exists()):
+                    key = (st.reached_at is not None, -(st.reached_at or 0), st.best)
+                    if best_key is None or key > best_key:
+                        best_key, best_dir = key, (cur.run_dir(i).best, _seed_of(d), st)
+        _draw_scene(ax, scene)
+        if best_dir is None:
+            ax.set_title(f"{name}: no run")
+            continue
+        g = load_genotype(best_dir[0])
+        specs = [EpisodeSpec(0, t, 900 + t) for t in range(4)]
+        res = run_batch(SimRig(4), scene, [g], specs, steps=300, fitness="e3", robot=RobotParams(),
+                        network=NetworkParams(), record=True, task=task)
+        for e, sc in zip(res.episodes, res.scores):
+            ax.plot(e.poses[:, 0], e.poses[:, 1], lw=1)
+            ax.plot(e.poses[0, 0], e.poses[0, 1], "k>", ms=5)
+        st = best_dir[2]
+        ax.set_title(f"{name}\nseed {best_dir[1]}, trials {', '.join(f'{s:.0f}' for s in res.scores)}\n"
+                     f"(level {task.level:g}; {'reached at gen ' + str(st.reached_at) if st.reached_at is not None else 'not reached'})",
+                     fontsize=8)
+        made.append(name)
+    fig.tight_layout()
+    fig.savefig(out / f"trajectories-{tag}.png", dpi=90)
+    plt.close(fig)
+    return made
+
+
+def _draw_scene(ax, scene) -> None:
+    import matplotlib.patches as mp
+    a = scene.arena
+    if a.shape == "circle":
+        ax.add_patch(mp.Circle((0, 0), a.radius, fill=False, color="k"))
+        h = a.radius
+        ax.set_xlim(-h, h)
+        ax.set_ylim(-h, h)
+    else:
+        ax.add_patch(mp.Rectangle((-a.width / 2, -a.depth / 2), a.width, a.depth, fill=False, color="k"))
+        ax.set_xlim(-a.width / 2, a.width / 2)
+        ax.set_ylim(-a.depth / 2, a.depth / 2)
+    for o in scene.objects:
+        if o.kind in ("cylinder", "mark"):
+            ax.add_patch(mp.Circle((o.x, o.y), o.radius, color=str(0.3 + 0.5 * o.brightness), alpha=0.7))
+            for p, q in zip(o.path, o.path[1:] + o.path[:1]):
+                ax.plot([p[0], q[0]], [p[1], q[1]], ":", color="grey", lw=0.8)
+        elif o.kind == "box":
+            ax.add_patch(mp.Rectangle((o.x - o.width / 2, o.y - o.depth / 2), o.width, o.depth,
+                                      angle=math.degrees(o.angle), rotation_point="center", color="grey"))
+        else:
+            ax.plot([o.x, o.x2], [o.y, o.y2], color="grey", lw=3)
+    for sh in scene.shapes:
+        tx, ty = -math.sin(sh.facing), math.cos(sh.facing)
+        ax.plot([sh.x - tx * sh.width / 2, sh.x + tx * sh.width / 2], [sh.y - ty * sh.width / 2, sh.y + ty * sh.width / 2],
+                color="orange", lw=5)
+        ax.annotate(sh.kind, (sh.x, sh.y), fontsize=7, ha="center", color="darkorange",
+                    xytext=(sh.x + 0.25 * math.cos(sh.facing), sh.y + 0.25 * math.sin(sh.facing)))
+    ax.set_aspect("equal")
+    ax.tick_params(labelsize=6)
+
+
+def curriculum_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> None:
+    """Best fitness / level per generation along each seed's incremental run, a mark where
+    each stage moved on (filled: reached its level; open: budget spent)."""
+    import csv
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for d in sorted(runs.glob(f"incremental-{tag}-s*"), key=_seed_of):
+        cur = _load(d)
+        if cur is None:
+            continue
+        x0, xs, ys = 0, [], []
+        for i, st in enumerate(cur.stages):
+            f = cur.run_dir(i).fitness_csv if hasattr(cur.run_dir(i), "fitness_csv") else cur.run_dir(i).root / "fitness.csv"
+            if not Path(f).exists():
+                break
+            rows = list(csv.DictReader(Path(f).read_text().splitlines()))
+            b = [float(r["best"]) / st.level for r in rows]
+            gx = [x0 + int(r["generation"]) for r in rows]
+            xs += gx
+            ys += b
+            if st.done and gx:
+                ax.plot(gx[-1], b[-1], "o", ms=6, mfc="none" if st.reached_at is None else None, color="k")
+            x0 += len(rows)
+        ax.plot(xs, ys, lw=1, label=f"seed {_seed_of(d)}")
+    ax.axhline(1.0, color="k", lw=0.8, ls="--")
+    ax.set_ylim(-0.5, 2.0)
+    ax.set_xlabel("generation along the succession " + " → ".join(tasks))
+    ax.set_ylabel("best fitness / task level")
+    ax.legend(fontsize=7, ncol=4)
+    ax.set_title(f"rig curriculum ({tag}): where each stage moved on (filled: level reached; open: budget spent)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / f"curriculum-{tag}.png", dpi=90)
+    plt.close(fig)
+
+
+def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square") -> int:
+    """The evolved receptors' directions and fields of each seed's best at the shape task,
+    drawn on the panorama a robot at the centre facing the triangle sees (sim ray caster)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.patches as mp
+    import matplotlib.pyplot as plt
+
+    from evolution.genotype import load_genotype
+    from evolution.tasks import get_task
+    from sim.vision import cast_rays
+
+    scene = get_task(task_name).scene
+    az = np.linspace(-1.25 * math.pi, 1.25 * math.pi, 900)
+    el = np.linspace(-0.45 * math.pi, 0.45 * math.pi, 200)
+    A, E = np.meshgrid(az, el)
+    pano = cast_rays(scene, 0.0, 0.0, 0.15, A, E)
+    bests = []
+    for d in sorted(runs.glob("incremental-*-s*"), key=_seed_of):
+        cur = _load(d)
+        if cur is None:
+            continue
+        for i, st in enumerate(cur.stages):
+            if st.task == task_name and cur.run_dir(i).best.exists():
+                bests.append((_seed_of(d), st, load_genotype(cur.run_dir(i).best).decode_optics()))
+    fig, ax = plt.subplots(figsize=(11, 3.6))
+    ax.imshow(pano, cmap="gray", origin="lower", extent=[-225, 225, -81, 81], aspect="auto", vmin=0, vmax=1)
+    colours = plt.cm.tab10.colors
+    for j, (seed, st, o) in enumerate(bests):
+        a = math.degrees(o.acceptance)
+        for k, dirn in enumerate(o.directions):
+            c = math.degrees(math.remainder(dirn, 2 * math.pi))
+            ax.add_patch(mp.Rectangle((c - a / 2, -a / 2), a, a, fill=False, color=colours[j % 10], lw=1.2))
+            ax.plot(c, 0, "+", color=colours[j % 10])
+        ax.plot([], [], color=colours[j % 10],
+                label=f"seed {seed}: {o.count} eyes, α {a:.0f}°{' (reached)' if st.reached_at is not None else ''}")
+    ax.set_xlim(-225, 225)
+    ax.set_ylim(-90, 90)
+    ax.set_xlabel("azimuth relative to the heading (°, left +); a robot at the centre faces the triangle (0°), "
+                  "the square is behind it (±180°, drawn twice)", fontsize=8)
+    ax.set_ylabel("elevation (°)")
+    ax.legend(fontsize=6, loc="upper left", ncol=4)
+    ax.set_title(f"Evolved receptor fields of each seed's best at {task_name}, on the panorama", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "receptors-panorama.png", dpi=90)
+    plt.close(fig)
+    return len(bests)
+
+
+def report(out: Path, runs: Path, successions: dict) -> None:
+    from evolution.tasks import TASKS
+
+    out.mkdir(parents=True, exist_ok=True)
+    results = gather(runs, successions)
+    panel_path = out / "panel.json"
+    pan = measure_panel(list(TASKS))
+    panel_path.write_text(json.dumps(pan, indent=1) + "\n")
+    (out / "results.json").write_text(json.dumps(results, indent=1, default=str) + "\n")
+    lines = ["# The succession of tasks, climbed: the curriculum report", "",
+             "Regenerate: `nice -n 10 python reports/scripts/curriculum_report.py run` (the evolution runs), then "
+             "`python reports/scripts/curriculum_report.py report` (this file, `panel.json`, `results.json`, the figures).",
+             "", "## Scores that mean the task", "",
+             f"Each task's degenerate panel and scripted controller, as fitness (worst of 4 trials, 300 steps), "
+             f"over {len(PANEL_SEEDS)} start seeds ({len(PANEL_SEEDS) // 4} fitness samples each): the panel's "
+             "column is the largest fitness any degenerate controller reached (and which one); the scripted "
+             "column the median (and the smallest) of the scripted controller's; the level's fraction is "
+             "level / scripted median.", "",
+             "| task | level | panel max (by) | scripted median (min) | level / scripted |", "|---|---|---|---|---|"]
+    for n, p in pan.items():
+        lines.append(f"| {n} | {p['level']:g} | {p['panel_max']:.3g} ({p['panel_max_by']}) | "
+                     f"{p['scripted_median']:.3g} ({p['scripted_min']:.3g}) | {p['fraction']:.2f} |")
+    lines += ["", "Full panel per task: `panel.json`.", ""]
+    for tag, tasks in successions.items():
+        r = results[tag]
+        lines += [f"## Succession `{tag}`: " + " → ".join(tasks), "",
+                  "Generations to level per seed (the generation whose best reached the level; — = not within the "
+                  "budget), incrementally (each task seeded with the previous task's last population) and from "
+                  "scratch (a random population); best = the median over seeds of the best fitness reached (and "
+                  "the largest).", "",
+                  "| task | level | incremental: reached, gens per seed | best (incr.) | scratch: reached, gens per seed | best (scratch) |",
+                  "|---|---|---|---|---|---|"]
+        for t in tasks:
+            lines.append(f"| {t} | {TASKS[t].level:g} | {_cell(r['incremental'][t])} | {_best(r['incremental'][t])} | "
+                         f"{_cell(r['scratch'][t])} | {_best(r['scratch'][t])} |")
+        lines += [""]
+        try:
+            curriculum_figure(runs, out, tag, tasks)
+            lines += [f"![curriculum {tag}](curriculum-{tag}.png)", ""]
+            made = trajectory_figure(runs, out, tag, tasks)
+            if made:
+                lines += [f"![trajectories {tag}](trajectories-{tag}.png)", ""]
+        except Exception as e:                                   # a figure must not lose the tables
+            lines += [f"(figures failed: {e})", ""]
+    n = receptor_figure(runs, out)
+    if n:
+        lines += ["## Evolved receptors on the panorama", "", "![receptors](receptors-panorama.png)", ""]
+    (out / "report.md").write_text("\n".join(lines) + "\n")
