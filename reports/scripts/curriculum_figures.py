@@ -303,4 +303,7 @@ def report(out: Path, runs: Path, successions: dict) -> None:
     n = receptor_figure(runs, out)
     if n:
         lines += ["## Evolved receptors on the panorama", "", "![receptors](receptors-panorama.png)", ""]
+    notes = Path(__file__).with_name("curriculum_notes.md")
+    if notes.exists():                                  # the reading of these runs, written by hand
+        lines += [notes.read_text(encoding="utf-8")]
     (out / "report.md").write_text("\n".join(lines) + "\n")
