@@ -42,9 +42,9 @@ def _orbit(scene, radius: float, fast: float = 1.0) -> Policy:
     return _avoid_then(scene, policy)
 
 
-def _sweep(scene, cell: float = 0.2, keep_off: float = 0.0, centre_clear: float = 0.0) -> Policy:
-    """Cover the floor: head by free paths for the nearest (by path) cell not yet visited,
-    ``keep_off`` m clear of the arena's wall."""
+def _sweep(scene, cell: float = 0.2, keep_off: float = 0.0, centre_clear: float = 0.0, turn_cost: float = 0.0) -> Policy:
+    """Cover the floor: head by free paths for the nearest (by path, plus ``turn_cost`` m
+    per radian of turn) cell not yet visited, ``keep_off`` m clear of the arena's wall."""
     from evolution.arena import arena_clearance
     nav = _nav(scene)
     a = scene.arena
@@ -67,7 +67,8 @@ def _sweep(scene, cell: float = 0.2, keep_off: float = 0.0, centre_clear: float 
         for i in range(n):
             if goal[i] < 0 or seen[i, goal[i]]:
                 d = nav.field(p[i:i + 1, :2])[cidx]
-                d = np.where(seen[i], np.inf, d)
+                turn = np.abs(wrap(np.arctan2(centres[:, 1] - p[i, 1], centres[:, 0] - p[i, 0]) - p[i, 2]))
+                d = np.where(seen[i], np.inf, d + turn_cost * turn)
                 goal[i] = int(np.argmin(d)) if np.isfinite(d).any() else 0
         return centres[goal]
     return nav.go(goals)
@@ -98,6 +99,10 @@ def _nav_shuttle(scene, a, b, reach: float = 0.12, via=None) -> Policy:
     return _nav(scene).go(goals)
 
 
+TURN_COST = 0.15
+"""m of path a radian of turn is worth when the maze explorer picks its next cell."""
+
+
 def scripted(task) -> Policy:
     """The scripted controller of ``task`` (its base name decides)."""
     scene = task.scene
@@ -114,7 +119,7 @@ def scripted(task) -> Policy:
     if name == "avoid-obstacles":
         return _sweep(scene, keep_off=task.params.get("keep_off", 0.4))
     if name == "maze":
-        return _sweep(scene, centre_clear=task.params.get("centre_clear", 0.2))
+        return _sweep(scene, centre_clear=task.params.get("centre_clear", 0.2), turn_cost=TURN_COST)
     if name == "between-objects":
         a, b = [(o.x, o.y) for o in _solids(scene)[:2]]
         r = task.params.get("reach", 0.15) + max(o.radius for o in _solids(scene)[:2])
