@@ -256,6 +256,35 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
     return len(bests)
 
 
+def extended_section(runs: Path) -> list[str]:
+    """The incremental stages continued for longer (``curriculum_report.py extend``)."""
+    import csv
+
+    from evolution.tasks import get_task
+
+    by_task: dict = {}
+    for d in sorted(runs.glob("extended-*-s*"), key=_seed_of):
+        task = d.name[len("extended-"):].rsplit("-s", 1)[0]
+        rows = list(csv.DictReader((d / "fitness.csv").read_text().splitlines()))
+        if rows:
+            by_task.setdefault(task, []).append((_seed_of(d), rows))
+    out = []
+    for task, runs_ in by_task.items():
+        level = get_task(task).level
+        out += [f"## `{task}` continued to {max(len(r) for _, r in runs_)} generations", "",
+                "Each seed's incremental stage (a copy) continued past its budget of 15, stopping at the level: "
+                "the generation that reached it (— none), the best fitness ever, and the population's median "
+                "fitness over its last 5 generations.", "",
+                "| seed | generations | reached | best | median of the last 5 generations' medians |", "|---|---|---|---|---|"]
+        for seed, rows in runs_:
+            best = [float(r["best"]) for r in rows]
+            reached = next((int(r["generation"]) for r in rows if float(r["best"]) >= level), None)
+            med = float(np.median([float(r["median"]) for r in rows[-5:]]))
+            out.append(f"| {seed} | {len(rows)} | {'—' if reached is None else reached} | {max(best):.3g} | {med:.3g} |")
+        out.append("")
+    return out
+
+
 def report(out: Path, runs: Path, successions: dict) -> None:
     from evolution.tasks import TASKS
 
@@ -300,6 +329,7 @@ def report(out: Path, runs: Path, successions: dict) -> None:
                 lines += [f"![trajectories {tag}](trajectories-{tag}.png)", ""]
         except Exception as e:                                   # a figure must not lose the tables
             lines += [f"(figures failed: {e})", ""]
+    lines += extended_section(runs)
     n = receptor_figure(runs, out)
     if n:
         lines += ["## Evolved receptors on the panorama", "", "![receptors](receptors-panorama.png)", ""]

@@ -7,6 +7,7 @@ Usage (from the repository root)::
     nice -n 10 python reports/scripts/curriculum_report.py run    [--seeds 1-8] [--budget 12] [--population 30]
     python reports/scripts/curriculum_report.py report            # tables and figures from the runs
 
+``extend TASK G`` continues a copy of each incremental run's TASK stage to G generations.
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -56,6 +57,49 @@ def _one(job) -> str:
     return f"{root.name}: " + ", ".join(f"{s.task} {s.reached_at}" for s in cur.stages)
 
 
+def _extend(job) -> str:
+    """Continue a copy of one incremental stage's run to ``gens`` generations, stopping at the level."""
+    src, task_name, gens = job
+    import shutil
+
+    from evolution.executors import LocalExecutor
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    task = get_task(task_name)
+    dst = RUNS / f"extended-{task_name}-s{src.parent.name.rsplit('-s', 1)[1]}"
+    if not dst.exists():
+        shutil.copytree(src, dst)
+    run = RunDir(dst)
+    ev = Evolution.resume(run, task.scene)
+    ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens))
+    reached = None
+    try:
+        import csv
+        for r in csv.DictReader((dst / "fitness.csv").read_text().splitlines()):
+            if reached is None and float(r["best"]) >= task.level:
+                reached = int(r["generation"])
+        while not ev.done and reached is None:
+            rep = ev.step(LocalExecutor())
+            ev.flush()
+            if rep.best >= task.level:
+                reached = rep.generation
+    finally:
+        ev.close()
+    return f"{dst.name}: reached at {reached}, {ev.generation} generations"
+
+
+def extend(args) -> None:
+    jobs = []
+    for d in sorted(RUNS.glob("incremental-*-s*")):
+        for st in d.glob(f"*-{args.task}"):
+            jobs.append((st, args.task, args.generations))
+    with mp.get_context("spawn").Pool(args.workers) as pool:
+        for line in pool.imap_unordered(_extend, jobs):
+            print(line, flush=True)
+
+
 def run(args) -> None:
     seeds = _seeds(args.seeds)
     jobs = []
@@ -82,10 +126,16 @@ def main(argv=None) -> None:
     r.add_argument("--successions", default="gantry,paper", help="which SUCCESSIONS to run, in order")
     r.add_argument("--scratch", default=",".join(t for v in SUCCESSIONS.values() for t in v),
                    help="tasks also evolved from scratch")
+    e = sub.add_parser("extend", help="continue each incremental run's TASK stage (a copy) to GENERATIONS")
+    e.add_argument("task")
+    e.add_argument("generations", type=int)
+    e.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
         run(args)
+    elif args.what == "extend":
+        extend(args)
     else:
         from curriculum_figures import report
         report(OUT, RUNS, SUCCESSIONS)
