@@ -274,11 +274,24 @@ def record_figures(f: Figures, s: Settings) -> None:
           **bf("default_run_mb"), bytes_per_robot_step=total / steps)
 
 
+def clutter_figures(f: Figures, s: Settings) -> None:
+    """A generation in each task's scene against one in the empty room, timed in turns."""
+    import bench_clutter as bc
+
+    worst = 0.0
+    for name, r in bc.scene_times(steps=s.steps, repeats=max(1, s.repeats // 2)).items():
+        worst = max(worst, f.add(f"clutter.{name}", r["ratio"], "x empty room",
+                                 f"Evolution.step in scene {r['scene']} (task {name}) / the empty cylinder's, "
+                                 f"taken in turns, recording off", task_s=r["task"], empty_s=r["empty"]))
+    f.derived("clutter.worst", worst, "x empty room", "the largest of the clutter ratios")
+
+
 GROUPS: dict[str, Callable[[Figures, Settings], None]] = {
     "sim": sim_figures, "reference": reference_figures, "generation": generation_figures,
     "executor": executor_figures, "vision": vision_figures, "gantry": gantry_figures,
     "gym": gym_figures,
     "record": record_figures,
+    "clutter": clutter_figures,
 }
 """Figure groups in the order they run (``reference`` divides by ``sim``'s loop rate)."""
 
@@ -291,6 +304,7 @@ TARGETS = (
     ("record.bytes_per_robot_step", "<=", 8.0, "bytes per robot-step recorded (issue 18: <= 8)", True),
     ("record.default_run_mb", "<=", 20.0, "MB the default run writes with every episode (issue 18: <= 20)", True),
     ("record.recording_cost", "<=", 5.0, "% a default generation costs more recorded (issue 18: <= 5)", True),
+    ("clutter.worst", "<", 2.0, "a generation in any task's scene over one in the empty room", True),
 )
 """(figure, op, value, what, judged only on the default 300-step generation)."""
 

@@ -1,0 +1,146 @@
+"""The curriculum report (``reports/curriculum/``): generations to level per task, for
+several seeds, incrementally (each task seeded from the last one's population) and from
+scratch; the degenerate panel against each level; a trajectory of an evolved solution.
+
+Usage (from the repository root)::
+
+    nice -n 10 python reports/scripts/curriculum_report.py run    [--seeds 1-8] [--budget 12] [--population 30]
+    python reports/scripts/curriculum_report.py report            # tables and figures from the runs
+
+``extend TASK G`` continues a copy of each incremental run's TASK stage to G generations.
+``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
+on the in-process executor; a run already finished is skipped, one under way resumes);
+``report`` writes ``reports/curriculum/report.md`` and its figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = ROOT / "reports" / "curriculum"
+RUNS = OUT / "runs"
+SUCCESSIONS = {
+    "gantry": ["approach-target", "follow-target", "triangle-not-square"],
+    "paper": ["wander", "approach-mark", "face-moving", "avoid-obstacles"],
+}
+"""The successions run here: the gantry papers' visual tasks, and the paper's first tasks."""
+
+
+def _seeds(spec: str) -> list[int]:
+    lo, _, hi = spec.partition("-")
+    return list(range(int(lo), int(hi or lo) + 1))
+
+
+def _one(job) -> str:
+    kind, tag, seed, tasks, budget, population, steps = job
+    from evolution.config import Experiment
+    from evolution.curriculum import Curriculum
+    from evolution.executors import LocalExecutor
+
+    root = RUNS / (f"incremental-{tag}-s{seed}" if kind == "inc" else f"scratch-{tasks[0]}-s{seed}")
+    if (root / "curriculum.json").exists():
+        cur = Curriculum.load(root)
+        if all(s.done for s in cur.stages):
+            return f"{root.name}: done before"
+    else:
+        base = Experiment(seed=seed, record="none", population=population, steps=steps, trials=4,
+                          genetic_receptors=True)
+        cur = Curriculum.plan(root, tasks, base, budget=budget)
+    cur.run(LocalExecutor())
+    return f"{root.name}: " + ", ".join(f"{s.task} {s.reached_at}" for s in cur.stages)
+
+
+def _extend(job) -> str:
+    """Continue a copy of one incremental stage's run to ``gens`` generations, stopping at the level."""
+    src, task_name, gens = job
+    import shutil
+
+    from evolution.executors import LocalExecutor
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    task = get_task(task_name)
+    dst = RUNS / f"extended-{task_name}-s{src.parent.name.rsplit('-s', 1)[1]}"
+    if not dst.exists():
+        shutil.copytree(src, dst)
+    run = RunDir(dst)
+    ev = Evolution.resume(run, task.scene)
+    ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens))
+    reached = None
+    try:
+        import csv
+        for r in csv.DictReader((dst / "fitness.csv").read_text().splitlines()):
+            if reached is None and float(r["best"]) >= task.level:
+                reached = int(r["generation"])
+        while not ev.done and reached is None:
+            rep = ev.step(LocalExecutor())
+            ev.flush()
+            if rep.best >= task.level:
+                reached = rep.generation
+    finally:
+        ev.close()
+    return f"{dst.name}: reached at {reached}, {ev.generation} generations"
+
+
+def extend(args) -> None:
+    jobs = []
+    for d in sorted(RUNS.glob("incremental-*-s*")):
+        for st in d.glob(f"*-{args.task}"):
+            jobs.append((st, args.task, args.generations))
+    with mp.get_context("spawn").Pool(args.workers) as pool:
+        for line in pool.imap_unordered(_extend, jobs):
+            print(line, flush=True)
+
+
+def run(args) -> None:
+    seeds = _seeds(args.seeds)
+    jobs = []
+    scratch = [t for t in args.scratch.split(",") if t]
+    for tag in args.successions.split(","):
+        jobs += [("inc", tag, s, SUCCESSIONS[tag], args.budget, args.population, args.steps) for s in seeds]
+        jobs += [("scratch", tag, s, [t], args.budget, args.population, args.steps)
+                 for t in SUCCESSIONS[tag] if t in scratch for s in seeds]
+    RUNS.mkdir(parents=True, exist_ok=True)
+    with mp.get_context("spawn").Pool(args.workers) as pool:
+        for line in pool.imap_unordered(_one, jobs):
+            print(line, flush=True)
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="what", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--seeds", default="1-8")
+    r.add_argument("--budget", type=int, default=20)
+    r.add_argument("--population", type=int, default=30)
+    r.add_argument("--steps", type=int, default=300)
+    r.add_argument("--workers", type=int, default=2)
+    r.add_argument("--successions", default="gantry,paper", help="which SUCCESSIONS to run, in order")
+    r.add_argument("--scratch", default=",".join(t for v in SUCCESSIONS.values() for t in v),
+                   help="tasks also evolved from scratch")
+    e = sub.add_parser("extend", help="continue each incremental run's TASK stage (a copy) to GENERATIONS")
+    e.add_argument("task")
+    e.add_argument("generations", type=int)
+    e.add_argument("--workers", type=int, default=2)
+    sub.add_parser("report")
+    args = p.parse_args(argv)
+    if args.what == "run":
+        run(args)
+    elif args.what == "extend":
+        extend(args)
+    else:
+        from curriculum_figures import report
+        report(OUT, RUNS, SUCCESSIONS)
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).parent))
+    main()
