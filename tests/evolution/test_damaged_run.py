@@ -23,8 +23,9 @@ def rig(*argv):
 
 
 def snapshot(root):
+    """Every file's hash, but the run's log (``rig.log``), which a refusal appends its details to."""
     return {p.relative_to(root): (hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "dir")
-            for p in sorted(root.rglob("*"))}
+            for p in sorted(root.rglob("*")) if p.name != "rig.log"}
 
 
 @pytest.fixture(scope="module")

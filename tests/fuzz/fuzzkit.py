@@ -65,6 +65,8 @@ def snapshot(*roots: Path) -> dict:
             out[str(root)] = None
             continue
         for p in [root, *sorted(root.rglob("*"))] if root.is_dir() else [root]:
+            if p.name == "rig.log" and p != root:
+                continue  # the run's log: a refusal appends its details there (rig.cli.attach_run_log)
             if p.is_symlink():
                 out[str(p)] = "link:" + os.readlink(p)
             elif p.is_dir():
@@ -72,6 +74,14 @@ def snapshot(*roots: Path) -> dict:
             elif p.is_file():
                 out[str(p)] = hashlib.sha256(p.read_bytes()).hexdigest()
     return out
+
+
+def _left(path: Path) -> bool:
+    """Whether a run directory that must not appear did: a failed start may leave only its
+    log (``rig.log``, which the error line names), and ``--out`` may start it again."""
+    if not path.exists():
+        return False
+    return not path.is_dir() or any(p.name != "rig.log" for p in path.iterdir())
 
 
 class Judge:
@@ -82,12 +92,9 @@ class Judge:
         self.samples: dict[str, list[str]] = defaultdict(list)
 
     def call(self, argv: list[str]) -> tuple[int, str, str, str | None, float]:
+        # stderr is redirected: the CLI's own log handler (rig.cli) writes to it, at the level a
+        # user's terminal would see (warnings only to the run's log once one is attached)
         out, err = io.StringIO(), io.StringIO()
-        handler = logging.StreamHandler(err)
-        handler.setLevel(logging.WARNING)
-        handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
-        root = logging.getLogger()
-        root.addHandler(handler)
         crash = None
         code = 0
         old = None
@@ -112,12 +119,12 @@ class Judge:
             if REPORT:
                 signal.setitimer(signal.ITIMER_REAL, 0)
                 signal.signal(signal.SIGALRM, old)
-            root.removeHandler(handler)
         return code, out.getvalue(), err.getvalue(), crash, dt
 
     def __call__(self, cls: str, argv: list, *, protect=(), absent=(), may_accept: bool = False,
                  note: object = "") -> tuple[int, str]:
-        """Judge ``argv``: ``protect`` paths must keep their bytes, ``absent`` paths must not appear;
+        """Judge ``argv``: ``protect`` paths must keep their bytes, ``absent`` paths must not appear
+        (but for a failed start's ``rig.log``);
         unless ``may_accept``, the input is malformed and must be refused."""
         before = snapshot(*protect)
         code, out, err, crash, dt = self.call(argv)
@@ -132,7 +139,7 @@ class Judge:
             lines = [ln for ln in err.splitlines() if ln.strip()]
             if len(lines) != 1:
                 problems.append("not one line")
-        if snapshot(*protect) != before or any(Path(a).exists() for a in absent):
+        if snapshot(*protect) != before or any(_left(Path(a)) for a in absent):
             problems.append("files changed")
         c = self.counts[cls]
         c["inputs tried"] += 1
