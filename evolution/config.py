@@ -53,6 +53,7 @@ class Experiment:
     record: str = "all"             # all | best | none episodes to MCAP
     link_cost: float = 0.0          # fitness cost per link (off in the paper)
     genetic_receptors: bool = False # receptor count and directions under genetic control (§3.2.1)
+    robust: float = 0.0             # Jakobi-style widened, per-trial-varied sim (sim.robust); 0 = plain
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:
@@ -75,6 +76,9 @@ class Experiment:
         need(self.initial_genes >= 1, f"initial_genes must be at least 1, got {self.initial_genes}")
         need(self.record in RECORD_MODES, f"record must be one of {', '.join(RECORD_MODES)}, got {self.record!r}")
         need(self.link_cost >= 0, f"link_cost must be >= 0, got {self.link_cost}")
+        need(0.0 <= self.robust <= 5.0, f"robust must be in [0, 5] (0 = the plain sim), got {self.robust}")
+        need(not (self.robust and self.backend != "sim"),
+             "robust widens and varies the simulation: it needs --backend sim (the gantry is the real thing)")
 
     def replace(self, **changes: Any) -> "Experiment":
         return dataclasses.replace(self, **changes)

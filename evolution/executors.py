@@ -46,6 +46,7 @@ class Job:
     network: dict[str, Any] = field(default_factory=dict)
     backend_options: dict[str, Any] = field(default_factory=dict)
     task: str = ""                         # a named task (evolution.tasks); "" = the paper's room
+    robust: float = 0.0                    # strength of the robust sim (sim.robust); 0 = the plain sim
 
 
 def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
@@ -65,7 +66,11 @@ def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
     genotypes = [genotype_from_json(g, f"<genotype {i}>") for i, g in enumerate(job.genotypes)]
     specs = [EpisodeSpec(*s) for s in job.specs]
     own = rig is None
-    if own:
+    if own and job.robust:
+        from sim import SimParams
+        from sim.robust import RobustSimRig
+        rig = RobustSimRig(len(specs), SimParams(robot=robot), strength=job.robust, **job.backend_options)
+    elif own:
         from sim import SimParams, SimRig
         rig = SimRig(len(specs), SimParams(robot=robot), **job.backend_options)
     try:

@@ -230,7 +230,7 @@ class Evolution:
             steps=self.exp.steps, fitness=self.exp.fitness, generation=self.generation,
             record=self.exp.record != "none", link_cost=self.exp.link_cost,
             robot=dict(self.robot.__dict__), network=dict(self.network.__dict__),
-            backend_options=self.backend_options, task=self.exp.task,
+            backend_options=self.backend_options, task=self.exp.task, robust=self.exp.robust,
         )
 
     def step(self, executor, progress: Callable[[float], None] | None = None) -> GenerationReport:

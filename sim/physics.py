@@ -79,15 +79,19 @@ def drive(
     params: RobotParams,
     wheel_noise: np.ndarray | None = None,
     heading_noise: np.ndarray | None = None,
+    speed_scale: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The poses after one control period at wheel ``rates`` (n, 2), ignoring walls, and
     the forward speeds (n,) m/s the wheels drove at (their mean; negative = backward).
 
     ``wheel_noise`` (n, 2) and ``heading_noise`` (n,) are standard normal draws (or
     None for a noiseless drive); they are scaled here by ``params.wheel_noise`` and
-    ``params.heading_noise``.
+    ``params.heading_noise``. ``speed_scale`` (n, 2), if given, multiplies each wheel's
+    speed before its noise (a per-trial wheel calibration, ``sim.robust``).
     """
     speeds = rates * params.full_speed
+    if speed_scale is not None:
+        speeds = speeds * speed_scale
     if wheel_noise is not None:
         speeds = speeds * (1.0 + params.wheel_noise * wheel_noise)
     out = wheel_kinematics(poses, speeds[:, 0], speeds[:, 1], params.control_period, params)
@@ -112,11 +116,12 @@ def _wrap(a):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def drive_compiled(poses, motors, wheel, noisy, c, rates, out, sin_cos, forward):
+def drive_compiled(poses, motors, wheel, noisy, c, rates, out, sin_cos, forward, scale):
     """``quantise_motors(as_motor_array(motors))`` → ``rates`` (n, 2), then ``drive`` up to
     its final heading: ``out[:, :2]`` the new centre, ``sin_cos`` (2, n) the sine and
     cosine of the new heading (numpy's ``arctan2`` of them is ``out[:, 2]``) and
-    ``forward`` (n,). ``wheel`` (n, 2) standard normals, read when ``noisy``."""
+    ``forward`` (n,). ``wheel`` (n, 2) standard normals, read when ``noisy``; ``scale``
+    (n, 2) each wheel's speed scale (ones: the plain drive; ``x * 1.0`` is exact)."""
     full_speed, wheel_noise, wheel_base, a, dt = c[0], c[1], c[2], c[3], c[4]
     for r in range(poses.shape[0]):
         left = 0.0
@@ -130,6 +135,7 @@ def drive_compiled(poses, motors, wheel, noisy, c, rates, out, sin_cos, forward)
             rate = math.copysign(mag, m) * (1.0 if mag > 0.0 else 0.0)
             rates[r, w] = rate
             v = rate * full_speed
+            v = v * scale[r, w]
             if noisy:
                 v = v * (1.0 + wheel_noise * wheel[r, w])
             if w == 0:

@@ -56,7 +56,10 @@ class SimRig(RigBase):
     (``sim.collision.NONE``/``REFLECT``/``TO_NORMAL``/``SKID``/``BLOCK``), on a wall or an
     object. ``time`` is the scene time (s) since reset, where moving objects are.
     ``backend`` "numba" (default) or "numpy" picks the implementation of a step; both
-    give the same results bit for bit (module docstring).
+    give the same results bit for bit (module docstring). ``wheel_scale`` (robots, 2),
+    if set, multiplies each wheel's speed (``sim.robust``'s per-trial variation); after a
+    step ``struck`` (robots,) holds the angle of the outward normal of what each body
+    struck, NaN if nothing (for ``rig.swap``, which feeds it to another touch model).
     """
 
     def __init__(self, robots: int, params: SimParams | None = None, *, noise: bool = True,
@@ -73,6 +76,8 @@ class SimRig(RigBase):
         self.rates = np.zeros((self.robots, 2))
         self.contact = np.zeros(self.robots, dtype=bool)
         self.collision = np.zeros(self.robots, dtype=np.int8)
+        self.wheel_scale: np.ndarray | None = None
+        self.struck = np.full(self.robots, np.nan)
         self._scene: Scene | None = None
         self._poses = np.zeros((self.robots, 3))
         self._rng: NoiseStreams | None = None
@@ -136,6 +141,7 @@ class SimRig(RigBase):
         self.rates = np.zeros((self.robots, 2))
         self.contact = np.zeros(self.robots, dtype=bool)
         self.collision = np.zeros(self.robots, dtype=np.int8)
+        self.struck = np.full(self.robots, np.nan)
         touch = touch_sensors(scene.arena, p, self.params)
         if obstacles is not None:
             touch = np.maximum(touch, obstacles.touch(p))
@@ -161,7 +167,7 @@ class SimRig(RigBase):
         else:
             wheel = heading = bounce = None
         before = self._poses
-        proposed, forward = drive(before, rates, self.params.robot, wheel, heading)
+        proposed, forward = drive(before, rates, self.params.robot, wheel, heading, self.wheel_scale)
         poses, impact = collide(self._scene.arena, proposed, forward, self.params, bounce)
         obstacles = self._obstacles
         if obstacles is not None:
@@ -174,6 +180,7 @@ class SimRig(RigBase):
         self._steps += 1
         self.rates = rates
         self.collision = impact.kind
+        self.struck = np.where(impact.kind != NONE, impact.normal, np.nan)
         self.contact = (impact.kind != NONE) | (touch[:, 0] > 0) | (touch[:, 1] > 0)
         return Observation(self._eyes(), touch, self._steps * self.params.robot.control_period)
 
@@ -246,6 +253,7 @@ class CompiledStep:
         self.block_steps = 0
         self.zeros = np.zeros((n, max(k, 2)))
         self.zeros1 = np.zeros(n)
+        self.ones = np.ones((n, 2))
 
     @staticmethod
     def handles(scene: Scene, grid: int) -> bool:
@@ -282,7 +290,8 @@ class CompiledStep:
         poses = np.empty((n, 3))
         sin_cos = np.empty((2, n))
         forward = np.empty(n)
-        drive_compiled(rig._poses, m, wheel, self.noisy, self.drive, rates, poses, sin_cos, forward)
+        scale = self.ones if rig.wheel_scale is None else rig.wheel_scale
+        drive_compiled(rig._poses, m, wheel, self.noisy, self.drive, rates, poses, sin_cos, forward, scale)
         poses[:, 2] = np.arctan2(sin_cos[0], sin_cos[1])
         if self.noisy:
             heading = poses[:, 2].copy()
@@ -310,6 +319,7 @@ class CompiledStep:
         rig._steps += 1
         rig.rates = rates
         rig.collision = kind
+        rig.struck = np.where(kind != NONE, angle, np.nan)
         rig.contact = (kind != NONE) | (touch[:, 0] > 0) | (touch[:, 1] > 0)
         return Observation(eyes, touch, rig._steps * rig.params.robot.control_period)
 

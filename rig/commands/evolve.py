@@ -39,6 +39,8 @@ def default_run_dir(fitness: str, blind: bool) -> Path:
 @click.option("--link-cost", type=click.FloatRange(min=0), default=None, help="Fitness cost per network link [0].")
 @click.option("--genetic-receptors", is_flag=True, default=None,
               help="Put the receptor count and directions under genetic control (1-6 eyes).")
+@click.option("--robust", type=click.FloatRange(min=0, max=5), default=None,
+              help="Evolve in a widened sim whose uncertain parameters vary per trial (sim.robust): strength [0 = off].")
 @click.option("--record", type=click.Choice(["all", "best", "none"]), default=None, help="Episodes written to MCAP [all].")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None, help="New run directory.")
 @click.option("--resume", type=click.Path(file_okay=False, path_type=Path), default=None, help="Continue this run.")
