@@ -32,6 +32,7 @@ COMMANDS: dict[str, str] = {
     "bench": "rig.commands.bench",
     "mock-gantry": "rig.commands.mock_gantry",
     "reproduce": "rig.commands.reproduce",
+    "transfer": "rig.commands.transfer",
 }
 """Command name → module holding ``command``. A name whose module is absent is not listed."""
 

@@ -113,6 +113,8 @@ class GantryRig(RigBase):
         self._retina: Retina | None = None
         self.panorama: np.ndarray | None = None
         """The panorama (elevation × azimuth, grey levels) the receptors were last sampled from."""
+        self.struck = np.full(1, np.nan)
+        """(1,) angle of the direction to what stopped the body in the last step; NaN if nothing (``rig.swap``)."""
         self._seeds = np.random.SeedSequence(seed)
         self._rng = np.random.default_rng(self._seeds.spawn(1)[0])
         self._camera_checked = False
@@ -151,6 +153,7 @@ class GantryRig(RigBase):
             seed = int(np.asarray(seed).reshape(-1)[0])
         self._rng = np.random.default_rng(seed if seed is not None else self._seeds.spawn(1)[0])
         self._steps = 0
+        self.struck = np.full(1, np.nan)
         with self._guard("reset"):
             self.camera.stage(scene)
             self._pose = p[0]
@@ -176,8 +179,37 @@ class GantryRig(RigBase):
             pose, normal = self._stop_at_walls(self._pose, proposed, (self._steps + 1) * self.params.control_period)
             self._pose = pose
             self._steps += 1
+            self.struck = np.array([np.nan if normal is None else normal])
             self._move(pose, rapid=False)
             obs = self._observe(normal)
+        self.watchdog.arm()
+        return obs
+
+    def sense_at(self, pose: np.ndarray, struck_normal: float | None = None, *, move: bool = True) -> Observation:
+        """One step's senses with the body put at ``pose`` (x, y, heading) by another backend's
+        motion (``rig.swap``): the carriage moves there (``move``; through the soft-limit check
+        like every move) and the receptors and touch are read there; ``struck_normal`` as in
+        ``virtual_touch``. Without ``move`` only virtual touch is read (no frame, no board)."""
+        self.watchdog.disarm()
+        self._check_usable()
+        if self._scene is None:
+            raise RigError(f"{self.name}: sense_at before reset")
+        p = np.array(pose, dtype=float).reshape(-1)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise RigError(f"{self.name}: sense_at needs one finite pose (x, y, heading), got {pose!r}")
+        p[2] = math.atan2(math.sin(p[2]), math.cos(p[2]))
+        normal = None if struck_normal is None or not math.isfinite(struck_normal) else float(struck_normal)
+        with self._guard(f"sense at step {self._steps + 1}"):
+            self._pose = p
+            self._steps += 1
+            self.struck = np.array([np.nan if normal is None else normal])
+            if not move:
+                t = self._steps * self.params.control_period
+                touch = virtual_touch(self._scene.arena, p, self.params, normal, objects=self._objects, time=t)
+                obs = Observation(np.zeros((1, 0)), touch[None].astype(float), t)
+            else:
+                self._move(p, rapid=False)
+                obs = self._observe(normal)
         self.watchdog.arm()
         return obs
 

@@ -1,0 +1,141 @@
+"""The sim-to-rig transfer report (issue 19): ``reports/transfer/report.md`` from one command.
+
+    python reports/scripts/transfer_report.py [--out reports/transfer] [--trials 8] [--ingredient-trials 2]
+        [--champion-trials 4] [--steps 300] [--seeds 6] [--generations 100] [--workers 2]
+
+1. the reproduction's E3 sighted winners (``reports/reproduce/runs/e3-sighted-seed1..8/best.json``)
+   on the sim and the simulated gantry, ``--trials`` paired trials each (``rig transfer``);
+2. the gap taken apart on the first ``--ingredient-trials`` of those trials per winner: the six
+   mixed configurations of motion, eyes and touch (``evolution.transfer.decompose``);
+3. E3 champions evolved ``--seeds`` times without and with the robust setting
+   (``rig evolve --robust 0|1 --generations G --record none``, in ``OUT/runs/``; complete runs
+   are reused), each transferred over ``--champion-trials`` trials.
+
+Each winner or champion is one job on a simulated gantry of its own (``mockgrbl://reportN``);
+``--workers`` jobs run at once. Every figure in the report comes from ``OUT/data.json``, which
+this script writes; the same command with the same options gives the same numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+WINNERS = ROOT / "reports" / "reproduce" / "runs"
+
+
+def _slice(ev, k):
+    from evolution.transfer import Evaluation
+    return Evaluation(ev.name, ev.scores[:k], ev.poses[:k], ev.seconds * k / len(ev.scores), None)
+
+
+def _rel(path) -> str:
+    p = Path(path).resolve()
+    return str(p.relative_to(ROOT)) if p.is_relative_to(ROOT) else str(p)
+
+
+def job(args) -> dict:
+    """One genotype: the transfer over ``trials``, and (if ``k``) the decomposition on the first ``k``."""
+    idx, label, genotype_path, trials, k, steps = args
+    from controller import NetworkParams
+    from evolution.genotype import load_genotype
+    from evolution.transfer import INGREDIENTS, config_name, decompose, trial_specs, transfer
+    from rig.commands.transfer import open_backends
+    from rig.interface import RobotParams
+    from rig.scene import cylinder
+
+    robot, network, scene = RobotParams(), NetworkParams(), cylinder()
+    g = load_genotype(genotype_path)
+    t0 = time.process_time()
+    gantry, make = open_backends(f"mockgrbl://report{idx}", f"sim://report{idx}", None, None, scene, motor_noise=0.0,
+                                 mode="stepped", seed=1, trials=trials, robot=robot)
+    try:
+        kw = dict(steps=steps, fitness="e3", robot=robot, network=network)
+        specs = trial_specs(trials, 1)
+        tr = transfer(make, g, scene, specs, **kw)
+        net, optics = g.decode(network)
+        out = {"label": label, "genotype": _rel(genotype_path), "alpha": optics.acceptance,
+               "beta": optics.eccentricity, "links": net.n_links, "sim": tr.sim.scores.tolist(),
+               "gantry": tr.gantry.scores.tolist(), "parting": tr.parting.tolist(), "configurations": {}}
+        if k:
+            known = {frozenset(): _slice(tr.sim, k), frozenset(INGREDIENTS): _slice(tr.gantry, k)}
+            d = decompose(make, g, scene, specs[:k], known=known, **kw)
+            out["configurations"] = {config_name(c): r.scores.tolist() for c, r in d.runs.items()}
+            diff = d.runs[frozenset({"eyes"})].receptor_diff
+            if diff is not None and diff.size:
+                out["receptor_diff"] = {"mean": float(diff.mean()), "sd": float(diff.std()),
+                                        "mean_abs": float(np.abs(diff).mean()), "n": int(diff.size)}
+    finally:
+        gantry.close()
+    out["cpu_seconds"] = time.process_time() - t0
+    return out
+
+
+def evolve(out: Path, seeds: int, generations: int) -> list[dict]:
+    """The plain and robust runs (made if missing or short), their champions."""
+    runs = []
+    for seed in range(1, seeds + 1):
+        for cond, strength in (("plain", 0), ("robust", 1)):
+            d = out / "runs" / f"{cond}-seed{seed}"
+            done = (d / "fitness.csv").is_file() and len((d / "fitness.csv").read_text().splitlines()) - 1 >= generations
+            if not done:
+                cmd = [sys.executable, "-m", "rig.cli", "evolve", "--robust", str(strength), "--generations",
+                       str(generations), "--seed", str(seed), "--record", "none", "--quiet"]
+                cmd += ["--resume", str(d), "--allow-config-change"] if (d / "checkpoint.json").is_file() else ["--out", str(d)]
+                print(" ".join(cmd), flush=True)
+                subprocess.run(cmd, check=True, cwd=ROOT)
+            rows = (d / "fitness.csv").read_text().splitlines()[1:]
+            runs.append({"condition": cond, "seed": seed, "dir": d, "evolved_best": max(float(r.split(",")[1]) for r in rows)})
+    return runs
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=ROOT / "reports" / "transfer")
+    ap.add_argument("--trials", type=int, default=8)
+    ap.add_argument("--ingredient-trials", type=int, default=2)
+    ap.add_argument("--champion-trials", type=int, default=4)
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--generations", type=int, default=100)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--winners", type=int, default=8, help="E3 winners of the reproduction (seeds 1..N)")
+    a = ap.parse_args()
+    a.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    runs = evolve(a.out, a.seeds, a.generations)
+    jobs = [(i, f"e3-sighted-seed{s}", str(WINNERS / f"e3-sighted-seed{s}" / "best.json"), a.trials,
+             a.ingredient_trials, a.steps) for i, s in enumerate(range(1, a.winners + 1))]
+    jobs += [(100 + i, f"{r['condition']}-seed{r['seed']}", str(r["dir"] / "best.json"), a.champion_trials, 0, a.steps)
+             for i, r in enumerate(runs)]
+    with ProcessPoolExecutor(a.workers, mp_context=get_context("spawn")) as pool:
+        results = []
+        for r in pool.map(job, jobs):
+            print(f"{r['label']}: sim {np.mean(r['sim']):.4g} gantry {np.mean(r['gantry']):.4g} "
+                  f"({r['cpu_seconds']:.0f} s cpu)", flush=True)
+            results.append(r)
+    for r, run in zip(results[a.winners:], runs):
+        r["condition"], r["seed"], r["evolved_best"] = run["condition"], run["seed"], run["evolved_best"]
+    data = {"options": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(a).items()},
+            "command": "python reports/scripts/transfer_report.py " + " ".join(sys.argv[1:]),
+            "wall_seconds": time.perf_counter() - t0, "cpu_seconds_transfer": sum(r["cpu_seconds"] for r in results),
+            "winners": results[:a.winners], "champions": results[a.winners:]}
+    (a.out / "data.json").write_text(json.dumps(data, indent=1) + "\n")
+    from transfer_markdown import write_report
+    write_report(data, a.out / "report.md")
+    print(f"written {a.out / 'report.md'} in {data['wall_seconds']:.0f} s", flush=True)
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    main()
