@@ -1,6 +1,6 @@
 """The sim-to-rig transfer report (issue 19): ``reports/transfer/report.md`` from one command.
 
-    python reports/scripts/transfer_report.py [--out reports/transfer] [--trials 8] [--ingredient-trials 2]
+    python reports/scripts/transfer_report.py [--out reports/transfer] [--trials 6] [--ingredient-trials 2]
         [--champion-trials 4] [--steps 300] [--seeds 6] [--generations 100] [--workers 2]
 
 1. the reproduction's E3 sighted winners (``reports/reproduce/runs/e3-sighted-seed1..8/best.json``)
@@ -102,7 +102,7 @@ def evolve(out: Path, seeds: int, generations: int) -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "transfer")
-    ap.add_argument("--trials", type=int, default=8)
+    ap.add_argument("--trials", type=int, default=6)
     ap.add_argument("--ingredient-trials", type=int, default=2)
     ap.add_argument("--champion-trials", type=int, default=4)
     ap.add_argument("--steps", type=int, default=300)

@@ -22,14 +22,18 @@ INGREDIENT_NOTE = ("motion = drive, motor noise and wall model; eyes = receptors
 
 def open_backends(port: str, camera: str, calibration, touch_port, scene, *, motor_noise: float, mode: str,
                   seed: int, trials: int, robot):
-    """The connected gantry and a factory ``make(ingredients from the gantry) -> Rig`` (see ``rig.swap``)."""
+    """The connected gantry and a factory ``make(ingredients from the gantry) -> Rig`` (see ``rig.swap``).
+
+    ``calibration``: a file, a ``Calibration``, or None (a simulated bench's known truth)."""
     from rig.commands.mock_gantry import gantry_calibration
     from rig.gantry import open_gantry_rig
     from rig.swap import GantrySenses, SwapRig
     from sim import SimParams, SimRig
     from sim.senses import SimSenses
 
-    cal = gantry_calibration(port, camera, calibration)
+    from rig.gantry.calibration import Calibration
+
+    cal = calibration if isinstance(calibration, Calibration) else gantry_calibration(port, camera, calibration)
     gantry = open_gantry_rig(port, camera, cal, scene, touch_port=touch_port, mode=mode, motor_noise=motor_noise,
                              params=robot, seed=seed)
     params = SimParams(robot=robot)
