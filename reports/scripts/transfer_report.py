@@ -81,22 +81,22 @@ def job(args) -> dict:
     return out
 
 
-def evolve(out: Path, seeds: int, generations: int) -> list[dict]:
-    """The plain and robust runs (made if missing or short), their champions."""
-    runs = []
-    for seed in range(1, seeds + 1):
-        for cond, strength in (("plain", 0), ("robust", 1)):
-            d = out / "runs" / f"{cond}-seed{seed}"
-            done = (d / "fitness.csv").is_file() and len((d / "fitness.csv").read_text().splitlines()) - 1 >= generations
-            if not done:
-                cmd = [sys.executable, "-m", "rig.cli", "evolve", "--robust", str(strength), "--generations",
-                       str(generations), "--seed", str(seed), "--record", "none", "--quiet"]
-                cmd += ["--resume", str(d), "--allow-config-change"] if (d / "checkpoint.json").is_file() else ["--out", str(d)]
-                print(" ".join(cmd), flush=True)
-                subprocess.run(cmd, check=True, cwd=ROOT)
-            rows = (d / "fitness.csv").read_text().splitlines()[1:]
-            runs.append({"condition": cond, "seed": seed, "dir": d, "evolved_best": max(float(r.split(",")[1]) for r in rows)})
-    return runs
+def evolve_one(args) -> dict:
+    """One plain or robust run (made if missing, resumed if short) and its champion's record."""
+    out, cond, strength, seed, generations = args
+    d = Path(out) / "runs" / f"{cond}-seed{seed}"
+
+    def rows():
+        f = d / "fitness.csv"
+        return f.read_text().splitlines()[1:] if f.is_file() else []
+
+    if len(rows()) < generations:
+        cmd = [sys.executable, "-m", "rig.cli", "evolve", "--robust", str(strength), "--generations", str(generations),
+               "--seed", str(seed), "--record", "none", "--quiet"]
+        cmd += ["--resume", str(d)] if (d / "checkpoint.json").is_file() else ["--out", str(d)]
+        print(" ".join(cmd), flush=True)
+        subprocess.run(cmd, check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
+    return {"condition": cond, "seed": seed, "dir": str(d), "evolved_best": max(float(r.split(",")[1]) for r in rows())}
 
 
 def main() -> None:
@@ -113,17 +113,25 @@ def main() -> None:
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    runs = evolve(a.out, a.seeds, a.generations)
-    jobs = [(i, f"e3-sighted-seed{s}", str(WINNERS / f"e3-sighted-seed{s}" / "best.json"), a.trials,
-             a.ingredient_trials, a.steps) for i, s in enumerate(range(1, a.winners + 1))]
-    jobs += [(100 + i, f"{r['condition']}-seed{r['seed']}", str(r["dir"] / "best.json"), a.champion_trials, 0, a.steps)
-             for i, r in enumerate(runs)]
+    winners = [(i, f"e3-sighted-seed{s}", str(WINNERS / f"e3-sighted-seed{s}" / "best.json"), a.trials,
+                a.ingredient_trials, a.steps) for i, s in enumerate(range(1, a.winners + 1))]
+    evolutions = [(str(a.out), cond, strength, seed, a.generations) for seed in range(1, a.seeds + 1)
+                  for cond, strength in (("plain", 0), ("robust", 1))]
+
+    def done(r):
+        print(f"{r['label']}: sim {np.mean(r['sim']):.4g} gantry {np.mean(r['gantry']):.4g} "
+              f"({r['cpu_seconds']:.0f} s cpu)", flush=True)
+        return r
+
+    # one pool of --workers processes: the evolution runs (each a `rig evolve` its worker waits
+    # for) and the winners' transfers share it; the champions' transfers follow their runs
     with ProcessPoolExecutor(a.workers, mp_context=get_context("spawn")) as pool:
-        results = []
-        for r in pool.map(job, jobs):
-            print(f"{r['label']}: sim {np.mean(r['sim']):.4g} gantry {np.mean(r['gantry']):.4g} "
-                  f"({r['cpu_seconds']:.0f} s cpu)", flush=True)
-            results.append(r)
+        evo = [pool.submit(evolve_one, e) for e in evolutions]
+        win = [pool.submit(job, w) for w in winners]
+        runs = [f.result() for f in evo]
+        champ = [pool.submit(job, (100 + i, f"{r['condition']}-seed{r['seed']}", str(Path(r["dir"]) / "best.json"),
+                                   a.champion_trials, 0, a.steps)) for i, r in enumerate(runs)]
+        results = [done(f.result()) for f in win + champ]
     for r, run in zip(results[a.winners:], runs):
         r["condition"], r["seed"], r["evolved_best"] = run["condition"], run["seed"], run["evolved_best"]
     data = {"options": {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(a).items()},

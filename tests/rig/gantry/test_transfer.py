@@ -16,6 +16,7 @@ from evolution.fitness import e1_distance, e3_distance_centre
 from evolution.genotype import Genotype, genotype_to_json
 from evolution.tasks import Task
 from evolution.transfer import INGREDIENTS, decompose, trial_specs, transfer
+from rig.check import check_rig
 from rig.cli import cli
 from rig.commands.mock_gantry import gantry_calibration
 from rig.commands.transfer import open_backends
@@ -116,3 +117,13 @@ def test_transfer_refuses_a_run_without_a_champion_and_too_few_trials(tmp_path):
     g.write_text(genotype_to_json(STILL))
     r = CliRunner().invoke(cli, ["transfer", str(g), "--trials", "1"])
     assert r.exit_code == 2 and "--trials" in r.output
+
+
+@pytest.mark.parametrize("from_gantry", [{"eyes"}, {"motion"}, {"touch"}, {"motion", "touch"}], ids=str)
+def test_every_composed_rig_passes_the_rig_conformance_check(make_bench, from_gantry):
+    gantry, make = _backends(make_bench(), trials=1)
+    try:
+        rig = make(frozenset(from_gantry))
+        assert "determinism" in check_rig(rig, steps=6)
+    finally:
+        gantry.close()
