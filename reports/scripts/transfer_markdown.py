@@ -15,6 +15,10 @@ from evolution.reproduce import permutation_test
 from evolution.transfer import INGREDIENTS, Decomposition, Evaluation, configurations, config_name, paired
 
 
+def _camera(o) -> str:
+    return "640×480 (full-size)" if o.get("camera", "full") == "full" else o["camera"].replace("x", "×")
+
+
 def _ci(p, digits=3) -> str:
     lo, hi = p.ci
     return f"{p.diff:+.{digits}g} [{lo:+.{digits}g}, {hi:+.{digits}g}]"
@@ -28,6 +32,37 @@ def _decomposition(rows) -> Decomposition:
     return Decomposition(runs)
 
 
+def _summary(data: dict) -> list[str]:
+    """The findings in a few sentences, each with its statistic (computed, so a rerun keeps them true)."""
+    W, C = data["winners"], data["champions"]
+    rel = np.array([(np.mean(r["gantry"]) - np.mean(r["sim"])) / np.mean(r["sim"]) for r in W])
+    r = paired(np.zeros(rel.size), rel)
+    sig = sum(paired(x["sim"], x["gantry"]).excludes_zero for x in W)
+    L = ["## Summary", "",
+         f"- **Transfer**: the simulated gantry scores the reproduction's E3 winners "
+         f"{100 * r.diff:+.1f} % [{100 * r.ci[0]:+.1f}, {100 * r.ci[1]:+.1f}] relative to the sim (mean over "
+         f"{rel.size} winners, t interval over winners); lower for {int((rel < 0).sum())} of {rel.size}, and the "
+         f"per-winner paired interval excludes zero for {sig} of them."]
+    d = _decomposition(W)
+    parts = []
+    for i in INGREDIENTS:
+        s = d.share(i)
+        parts.append(f"{i} {100 * s.diff / d.gap.diff:.0f} % ({_ci(s, 3)})" if d.gap.diff else f"{i} {_ci(s, 3)}")
+    L.append(f"- **The gap taken apart** (gap {_ci(d.gap, 3)} on {d.gap.n} pooled trials; shares with their paired "
+             f"95 % CI): " + "; ".join(parts) + ".")
+    by = {c: np.array([(np.mean(x["gantry"]) - np.mean(x["sim"])) / np.mean(x["sim"]) for x in C if x["condition"] == c])
+          for c in ("plain", "robust")}
+    g = {c: np.array([np.mean(x["gantry"]) for x in C if x["condition"] == c]) for c in ("plain", "robust")}
+    if by["plain"].size > 1 and by["robust"].size > 1:
+        p1 = permutation_test(list(by["robust"]), list(by["plain"]))
+        p2 = permutation_test(list(g["robust"]), list(g["plain"]))
+        L.append(f"- **Robust vs plain evolution** ({by['plain'].size} seeds each): relative transfer "
+                 f"{100 * by['plain'].mean():+.1f} % (plain) against {100 * by['robust'].mean():+.1f} % (robust), "
+                 f"permutation p = {p1:.3g}; mean gantry score {g['plain'].mean():.1f} against {g['robust'].mean():.1f}, "
+                 f"p = {p2:.3g}.")
+    return L + [""]
+
+
 def write_report(data: dict, path: Path) -> None:
     o = data["options"]
     W, C = data["winners"], data["champions"]
@@ -35,18 +70,24 @@ def write_report(data: dict, path: Path) -> None:
          f"Made by `{data['command']}` ({data['wall_seconds'] / 60:.1f} min wall; "
          f"{data['cpu_seconds_transfer'] / 60:.1f} CPU-min of transfer runs, plus the evolution runs). "
          f"Every number below is in [data.json](data.json). The gantry is the simulated one "
-         f"(`mockgrbl://` + `sim://`, the default bench: its known-truth calibration, stepped moves, no motor "
-         f"noise, virtual touch), the sim the default `SimRig`; E3, {o['steps']} steps of 0.1 s per trial, the "
+         f"(`mockgrbl://` + `sim://`: the default bench with its known-truth calibration, stepped moves, no motor "
+         f"noise, virtual touch, and a {_camera(o)} camera), the sim the default `SimRig`; E3, {o['steps']} steps of 0.1 s per trial, the "
          f"trials of `rig transfer --seed 1` (trial t has the same start pose and noise seeds on both).", "",
          "**±/CI**: the 95 % Student-t interval of a mean of paired differences (gantry − sim, per trial; "
-         "negative = the rig scores less). Run it larger with "
-         "`python reports/scripts/transfer_report.py --trials 16 --ingredient-trials 8 --champion-trials 8 "
-         "--seeds 8 --generations 200` (about 8× the CPU).", ""]
+         "negative = the rig scores less). **Size**: the CPU budget was about 25 CPU-minutes on a machine "
+         "loaded 6-9× over its 2 cores; one gantry episode of 300 steps costs about 5 CPU-s with the default "
+         "bench's 640×480 camera (most of it rendering the frame) and about 1.4 CPU-s at 160×120 (the tests' "
+         "bench: the same mirror, a sixteenth of the pixels), hence the camera size, "
+         f"{o['trials']} trials per winner, {o['ingredient_trials']} of them for the ingredients, "
+         f"{o['champion_trials']} per champion, {o['seeds']} seeds × {o['generations']} generations per setting. "
+         "Run it larger with `python reports/scripts/transfer_report.py --trials 16 --ingredient-trials 8 "
+         "--champion-trials 8 --seeds 8 --generations 200 --camera full` (about 15× the CPU).", ""]
+    L += _summary(data)
 
     # 1. the winners
     L += ["## 1. The reproduction's E3 winners on both backends", "",
-          f"{o['trials']} paired trials per winner (`rig transfer reports/reproduce/runs/e3-sighted-seedN "
-          f"--trials {o['trials']}` gives the same figures). Paths part = the first step at which the two bodies' "
+          f"{o['trials']} paired trials per winner (the trials of `rig transfer reports/reproduce/runs/e3-sighted-seedN "
+          f"--trials {o['trials']}`, which on a bench with the same camera gives the same figures). Paths part = the first step at which the two bodies' "
           f"centres are more than 0.05 m apart (median over the trials that part).", "",
           "| seed | α | β | sim mean | gantry mean | gantry − sim [95% CI] | relative | sim worst | gantry worst | paths part at step |",
           "|---|---|---|---|---|---|---|---|---|---|"]

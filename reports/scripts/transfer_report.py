@@ -46,7 +46,13 @@ def _rel(path) -> str:
 
 def job(args) -> dict:
     """One genotype: the transfer over ``trials``, and (if ``k``) the decomposition on the first ``k``."""
-    idx, label, genotype_path, trials, k, steps = args
+    idx, label, genotype_path, trials, k, steps, camera, cache = args
+    key = {"genotype": _rel(genotype_path), "trials": trials, "ingredient_trials": k, "steps": steps, "camera": camera}
+    cached = Path(cache) / f"{label}.json"
+    if cached.is_file():
+        old = json.loads(cached.read_text())
+        if old.get("key") == key:
+            return old
     from controller import NetworkParams
     from evolution.genotype import load_genotype
     from evolution.transfer import INGREDIENTS, config_name, decompose, trial_specs, transfer
@@ -54,7 +60,15 @@ def job(args) -> dict:
     from rig.interface import RobotParams
     from rig.scene import cylinder
 
+    import sim.gantry as sg
+    from rig.commands.mock_gantry import enable_simulated_gantry
+
     robot, network, scene = RobotParams(), NetworkParams(), cylinder()
+    enable_simulated_gantry()
+    mirror = sg.MirrorGeometry()
+    if camera:
+        mirror = mirror.sized(*camera)
+    sg.new_bench(f"report{idx}", sg.BenchConfig(mirror=mirror))
     g = load_genotype(genotype_path)
     t0 = time.process_time()
     gantry, make = open_backends(f"mockgrbl://report{idx}", f"sim://report{idx}", None, None, scene, motor_noise=0.0,
@@ -78,6 +92,9 @@ def job(args) -> dict:
     finally:
         gantry.close()
     out["cpu_seconds"] = time.process_time() - t0
+    out["key"] = key
+    cached.parent.mkdir(parents=True, exist_ok=True)
+    cached.write_text(json.dumps(out) + "\n")
     return out
 
 
@@ -110,11 +127,15 @@ def main() -> None:
     ap.add_argument("--generations", type=int, default=100)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--winners", type=int, default=8, help="E3 winners of the reproduction (seeds 1..N)")
+    ap.add_argument("--camera", default="160x120",
+                    help="the simulated camera's frame size WxH ('full': the default bench's 640x480)")
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    camera = None if a.camera == "full" else tuple(int(v) for v in a.camera.lower().split("x"))
+    cache = str(a.out / "jobs")
     winners = [(i, f"e3-sighted-seed{s}", str(WINNERS / f"e3-sighted-seed{s}" / "best.json"), a.trials,
-                a.ingredient_trials, a.steps) for i, s in enumerate(range(1, a.winners + 1))]
+                a.ingredient_trials, a.steps, camera, cache) for i, s in enumerate(range(1, a.winners + 1))]
     evolutions = [(str(a.out), cond, strength, seed, a.generations) for seed in range(1, a.seeds + 1)
                   for cond, strength in (("plain", 0), ("robust", 1))]
 
@@ -130,7 +151,7 @@ def main() -> None:
         win = [pool.submit(job, w) for w in winners]
         runs = [f.result() for f in evo]
         champ = [pool.submit(job, (100 + i, f"{r['condition']}-seed{r['seed']}", str(Path(r["dir"]) / "best.json"),
-                                   a.champion_trials, 0, a.steps)) for i, r in enumerate(runs)]
+                                   a.champion_trials, 0, a.steps, camera, cache)) for i, r in enumerate(runs)]
         results = [done(f.result()) for f in win + champ]
     for r, run in zip(results[a.winners:], runs):
         r["condition"], r["seed"], r["evolved_best"] = run["condition"], run["seed"], run["evolved_best"]
