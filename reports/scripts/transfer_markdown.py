@@ -174,7 +174,39 @@ def write_report(data: dict, path: Path) -> None:
         L.append(f"| {what} (mean ± s.d. over seeds) | {f(a.mean())} ± {f(sd(a)).lstrip('+')} | {f(b.mean())} ± "
                  f"{f(sd(b)).lstrip('+')} | {f(b.mean() - a.mean())} | {pval:.3g} |")
     L += ["", "The permutation test is two-sided, on the difference of the means over seeds (exact for these counts).", ""]
+    L += _cross_check(path.parent / "full-camera" / "data.json")
+    L += ["## Caveats", "",
+          "- A champion is the best-ever individual of its run (`best.json`), picked on its worst of four noisy "
+          "trials among thousands of evaluations, so its re-evaluated score is often far below its evolved best "
+          "(the winner's curse): compare the columns *evolved best* and *sim mean* above. The transfer figures "
+          "compare the same genotype on both backends, so they are not biased by it; the absolute scores are.",
+          "- The gantry here is simulated: its camera renders the same scene model as the ray cast, so the eyes "
+          "ingredient measures the optics (conical mirror, unwarp, the camera's resolution and noise), not real "
+          "light; a real rig adds lighting, lens and mechanical error on top.",
+          "- The simulated gantry has no touch board: its touch is the virtual model, which implements the sim's "
+          "rules; " + ("on every trial here swapping it changed nothing." if not np.any(d.shapley("touch"))
+                       else "the touch share above is what their differences (strike bookkeeping) cost."), ""]
     path.write_text("\n".join(L) + "\n")
+
+
+def _cross_check(p: Path) -> list[str]:
+    """A smaller run at the default bench's full camera size, if it was made (``--camera full``)."""
+    if not p.is_file():
+        return []
+    data = json.loads(p.read_text())
+    o = data["options"]
+    L = ["## Cross-check at the full camera size", "",
+         f"`{data['command']}` ([full-camera/](full-camera/)): the same trials at 640×480.", "",
+         "| winner | sim mean | gantry mean | gantry − sim [95% CI] | eyes share | motion share | camera − ray cast |",
+         "|---|---|---|---|---|---|---|"]
+    for r in data["winners"]:
+        p_ = paired(r["sim"], r["gantry"])
+        d = _decomposition([r]) if r.get("configurations") else None
+        rd = r.get("receptor_diff")
+        L.append(f"| {r['label']} | {p_.mean_a:.1f} | {p_.mean_b:.1f} | {_ci(p_, 3)} | "
+                 + (f"{_ci(d.share('eyes'), 3)} | {_ci(d.share('motion'), 3)}" if d else "– | –")
+                 + (f" | {rd['mean']:+.4f} (mean abs {rd['mean_abs']:.4f}) |" if rd else " | – |"))
+    return L + [""]
 
 
 if __name__ == "__main__":

@@ -47,7 +47,8 @@ def _rel(path) -> str:
 def job(args) -> dict:
     """One genotype: the transfer over ``trials``, and (if ``k``) the decomposition on the first ``k``."""
     idx, label, genotype_path, trials, k, steps, camera, cache = args
-    key = {"genotype": _rel(genotype_path), "trials": trials, "ingredient_trials": k, "steps": steps, "camera": camera}
+    key = {"genotype": _rel(genotype_path), "trials": trials, "ingredient_trials": k, "steps": steps,
+           "camera": list(camera) if camera else None}     # as JSON gives it back
     cached = Path(cache) / f"{label}.json"
     if cached.is_file():
         old = json.loads(cached.read_text())
