@@ -1,7 +1,7 @@
 """The sim-to-rig transfer report (issue 19): ``reports/transfer/report.md`` from one command.
 
-    python reports/scripts/transfer_report.py [--out reports/transfer] [--trials 6] [--ingredient-trials 2]
-        [--champion-trials 4] [--steps 300] [--seeds 6] [--generations 100] [--workers 2]
+    python reports/scripts/transfer_report.py [--out reports/transfer] [--trials 6] [--ingredient-trials 3]
+        [--champion-trials 4] [--steps 300] [--seeds 8] [--generations 100] [--workers 2] [--camera 160x120|full]
 
 1. the reproduction's E3 sighted winners (``reports/reproduce/runs/e3-sighted-seed1..8/best.json``)
    on the sim and the simulated gantry, ``--trials`` paired trials each (``rig transfer``);
@@ -11,7 +11,8 @@
    (``rig evolve --robust 0|1 --generations G --record none``, in ``OUT/runs/``; complete runs
    are reused), each transferred over ``--champion-trials`` trials.
 
-Each winner or champion is one job on a simulated gantry of its own (``mockgrbl://reportN``);
+Each winner or champion is one job on a simulated gantry of its own (``mockgrbl://reportN``, the
+default bench with a ``--camera`` of that frame size; each finished job is kept in ``OUT/jobs/``);
 ``--workers`` jobs run at once. Every figure in the report comes from ``OUT/data.json``, which
 this script writes; the same command with the same options gives the same numbers.
 """
@@ -121,10 +122,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=ROOT / "reports" / "transfer")
     ap.add_argument("--trials", type=int, default=6)
-    ap.add_argument("--ingredient-trials", type=int, default=2)
+    ap.add_argument("--ingredient-trials", type=int, default=3)
     ap.add_argument("--champion-trials", type=int, default=4)
     ap.add_argument("--steps", type=int, default=300)
-    ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--seeds", type=int, default=8)
     ap.add_argument("--generations", type=int, default=100)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--winners", type=int, default=8, help="E3 winners of the reproduction (seeds 1..N)")
