@@ -40,8 +40,8 @@ def _summary(data: dict) -> list[str]:
     sig = sum(paired(x["sim"], x["gantry"]).excludes_zero for x in W)
     L = ["## Summary", "",
          f"- **Transfer**: the simulated gantry scores the reproduction's E3 winners "
-         f"{100 * r.diff:+.1f} % [{100 * r.ci[0]:+.1f}, {100 * r.ci[1]:+.1f}] relative to the sim (mean over "
-         f"{rel.size} winners, t interval over winners); lower for {int((rel < 0).sum())} of {rel.size}, and the "
+         f"{100 * r.diff:+.1f} %" + (f" [{100 * r.ci[0]:+.1f}, {100 * r.ci[1]:+.1f}]" if rel.size > 1 else "")
+         + f" relative to the sim (mean over {rel.size} winner(s), t interval over winners); lower for {int((rel < 0).sum())} of {rel.size}, and the "
          f"per-winner paired interval excludes zero for {sig} of them."]
     d = _decomposition(W)
     parts = []
