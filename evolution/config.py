@@ -57,6 +57,7 @@ class Experiment:
     genetic_receptors: bool = False # receptor count and directions under genetic control (§3.2.1)
     retain: str = "all"             # all | recent: which recorded episodes stay (rig.record.retention)
     retain_generations: int = 10    # recent: the last N generations kept whole
+    robust: float = 0.0             # Jakobi-style widened, per-trial-varied sim (sim.robust); 0 = plain
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:
@@ -84,6 +85,9 @@ class Experiment:
         need(self.link_cost >= 0, f"link_cost must be >= 0, got {self.link_cost}")
         need(self.retain in ("all", "recent"), f"retain must be all or recent, got {self.retain!r}")
         need(self.retain_generations >= 1, f"retain_generations must be at least 1, got {self.retain_generations}")
+        need(0.0 <= self.robust <= 5.0, f"robust must be in [0, 5] (0 = the plain sim), got {self.robust}")
+        need(not (self.robust and self.backend != "sim"),
+             "robust widens and varies the simulation: it needs --backend sim (the gantry is the real thing)")
         _check_round_trip(self)
 
     def replace(self, **changes: Any) -> "Experiment":

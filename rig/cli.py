@@ -37,6 +37,7 @@ COMMANDS: dict[str, str] = {
     "mock-gantry": "rig.commands.mock_gantry",
     "reproduce": "rig.commands.reproduce",
     "devices": "rig.commands.devices",
+    "transfer": "rig.commands.transfer",
 }
 """Command name → module holding ``command``. A name whose module is absent is not listed."""
 
