@@ -27,6 +27,9 @@ import procs  # noqa: E402
 
 EXP = Experiment(fitness="e3", population=8, generations=1, trials=2, steps=150, seed=11, initial_genes=24,
                  record="all")
+# long enough a share (about half a second of one core, when the workers are warm) that the
+# killer below sees it running on a quiet machine too, not only on a loaded one
+KILL_EXP = EXP.replace(population=16, trials=4, steps=3000)
 
 
 def raylet_of(node):
@@ -55,8 +58,8 @@ def cluster():
         procs.kill_all(mine)  # nothing of the cluster outlives the tests, even when one fails
 
 
-def generation(root, executor):
-    ev = Evolution(EXP, RunDir(root), cylinder())
+def generation(root, executor, exp=EXP):
+    ev = Evolution(exp, RunDir(root), cylinder())
     ev.start()
     rep = ev.step(executor)
     ev.close()
@@ -82,7 +85,7 @@ def test_a_two_node_cluster_gives_the_in_process_fitness_and_its_episodes_reach_
 
 def test_a_worker_node_killed_mid_generation_has_its_episodes_re_run_and_the_result_is_unchanged(tmp_path, cluster):
     c, worker, ex = cluster
-    local, _ = generation(tmp_path / "local", LocalExecutor())
+    local, _ = generation(tmp_path / "local", LocalExecutor(), KILL_EXP)
     raylet = raylet_of(worker)
     killed = {}
 
@@ -101,7 +104,7 @@ def test_a_worker_node_killed_mid_generation_has_its_episodes_re_run_and_the_res
 
     t = threading.Thread(target=kill_when_busy, daemon=True)
     t.start()
-    remote, _ = generation(tmp_path / "ray", ex)
+    remote, _ = generation(tmp_path / "ray", ex, KILL_EXP)
     t.join(10)
     assert killed, "the worker node never ran a share"
     assert not procs.alive(raylet) and not procs.alive(killed["pid"])
