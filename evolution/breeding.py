@@ -1,7 +1,8 @@
 """One generation's breeding: rank selection, SAGA crossover and mutation (paper §5).
 
 The network and optics chromosomes are crossed and mutated separately: each child
-takes its network from a SAGA crossover of its two parents' networks and its optics
+takes its network from a SAGA crossover of its two parents' networks (gene-framed by
+default, ``framing="bit"`` for the bit-level variant; ``evolution.saga``) and its optics
 from a one-point crossover of their optics, then every bit of both is flipped with the
 per-bit probability that gives ``mutation`` expected flips over the whole genotype.
 """
@@ -14,7 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from evolution.genotype import Genotype
-from evolution.saga import mutate, one_point_crossover, per_bit_rate, rank_select, saga_crossover
+from evolution.saga import CROSSOVERS, mutate, one_point_crossover, per_bit_rate, rank_select
 
 
 def _bits(s: str) -> np.ndarray:
@@ -25,18 +26,19 @@ def _str(b: np.ndarray) -> str:
     return (b.astype(np.uint8) + 48).tobytes().decode("ascii")
 
 
-def make_child(a: Genotype, b: Genotype, rng: np.random.Generator, *, crossover: float, mutation: float) -> Genotype:
+def make_child(a: Genotype, b: Genotype, rng: np.random.Generator, *, crossover: float, mutation: float,
+               framing: str = "gene") -> Genotype:
     na, nb = _bits(a.network), _bits(b.network)
     oa, ob = _bits(a.optics), _bits(b.optics)
     if rng.random() < crossover:
-        net = saga_crossover(na, nb, rng)
+        net = CROSSOVERS[framing](na, nb, rng)
         opt = one_point_crossover(oa, ob, rng) if len(oa) == len(ob) and len(oa) else oa.copy()
     else:
         net, opt = na.copy(), oa.copy()
     rate = per_bit_rate(mutation, len(net) + len(opt))
     net = mutate(net, rate, rng)
     opt = mutate(opt, rate, rng)
-    return dataclasses.replace(a, network=_str(net), optics=_str(opt))
+    return dataclasses.replace(a, network=_str(net), optics=_str(opt), framing=framing)
 
 
 def next_generation(
@@ -48,11 +50,16 @@ def next_generation(
     mutation: float = 1.0,
     pressure: float = 2.0,
     elitism: int = 0,
+    framing: str = "gene",
 ) -> list[Genotype]:
-    """The next population, the same size: ``elitism`` best kept, the rest bred."""
+    """The next population, the same size: ``elitism`` best kept, the rest bred with the
+    network crossover of ``framing`` ("gene" or "bit", ``evolution.saga.CROSSOVERS``)."""
+    if framing not in CROSSOVERS:
+        raise ValueError(f"crossover framing must be one of {', '.join(CROSSOVERS)}, got {framing!r}")
     n = len(population)
     f = np.nan_to_num(np.asarray(fitness, dtype=float), nan=-np.inf)
     elite = [population[i] for i in np.argsort(-f, kind="stable")[:elitism]]
     parents = rank_select(f, 2 * (n - elitism), rng, pressure).reshape(-1, 2)
-    children = [make_child(population[i], population[j], rng, crossover=crossover, mutation=mutation) for i, j in parents]
+    children = [make_child(population[i], population[j], rng, crossover=crossover, mutation=mutation, framing=framing)
+                for i, j in parents]
     return elite + children

@@ -8,6 +8,14 @@ Choices the paper does not name are off by default (``elitism = 0``) or stated h
 generation-0 network chromosomes of ``initial_genes`` (30) random genes — about 17
 expressed links; with 12 genes most first networks cannot move and runs stall in the
 one-wheel spin that any jammed output unit gives.
+
+The paper's open choices are named settings (``OPEN_CHOICES``; the README gives each
+its reading of the paper): ``crossover_framing`` ("gene": cut at gene boundaries,
+or "bit"), ``wall_response`` ("reflect": a fast near-normal hit reflects the motion,
+or "mirror": the heading is mirrored about the normal), ``distance_point`` (D(t) of
+the body "centre" or the "axle" midpoint) and ``initial_genes``. ``reevaluate``
+champions (the best by noisy fitness) are scored again each generation on
+``reevaluate_trials`` fresh trials, and ``best.json`` is the best re-evaluated one.
 """
 
 from __future__ import annotations
@@ -29,6 +37,19 @@ class ConfigError(ToytownError, ValueError):
 BACKENDS = ("sim", "gantry")
 FITNESS_NAMES = ("e1", "e2", "e3")
 RECORD_MODES = ("all", "best", "none")
+CROSSOVER_FRAMINGS = ("gene", "bit")
+WALL_RESPONSES = ("reflect", "mirror")
+DISTANCE_POINTS = ("centre", "axle")
+OPEN_CHOICES: dict[str, tuple] = {
+    "wall_response": WALL_RESPONSES,
+    "distance_point": DISTANCE_POINTS,
+    "crossover_framing": CROSSOVER_FRAMINGS,
+    "initial_genes": (30, 12),
+}
+"""The paper's open choices: each setting's values, the default first (``rig reproduce --ablate``)."""
+LEGACY_SETTINGS: dict[str, Any] = {"crossover_framing": "bit", "wall_response": "mirror", "distance_point": "centre",
+                                   "reevaluate": 0}
+"""What a stored experiment without these keys ran with (runs made before they existed)."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +74,11 @@ class Experiment:
     record: str = "all"             # all | best | none episodes to MCAP
     link_cost: float = 0.0          # fitness cost per link (off in the paper)
     genetic_receptors: bool = False # receptor count and directions under genetic control (§3.2.1)
+    crossover_framing: str = "gene" # network crossover cuts at gene boundaries ("gene") or any bit ("bit")
+    wall_response: str = "reflect"  # fast near-normal wall hit: "reflect" the motion or "mirror" the heading
+    distance_point: str = "centre"  # D(t) measured at the body "centre" or the "axle" midpoint
+    reevaluate: int = 3             # champions (best by noisy fitness) re-evaluated per generation; 0 = none
+    reevaluate_trials: int = 8      # fresh trials per re-evaluated champion
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:
@@ -75,6 +101,12 @@ class Experiment:
         need(self.initial_genes >= 1, f"initial_genes must be at least 1, got {self.initial_genes}")
         need(self.record in RECORD_MODES, f"record must be one of {', '.join(RECORD_MODES)}, got {self.record!r}")
         need(self.link_cost >= 0, f"link_cost must be >= 0, got {self.link_cost}")
+        for name, values in (("crossover_framing", CROSSOVER_FRAMINGS), ("wall_response", WALL_RESPONSES),
+                             ("distance_point", DISTANCE_POINTS)):
+            need(getattr(self, name) in values,
+                 f"{name} must be one of {', '.join(values)}, got {getattr(self, name)!r}")
+        need(self.reevaluate >= 0, f"reevaluate must be >= 0 (0 = no re-evaluation), got {self.reevaluate}")
+        need(self.reevaluate_trials >= 2, f"reevaluate_trials must be at least 2, got {self.reevaluate_trials}")
 
     def replace(self, **changes: Any) -> "Experiment":
         return dataclasses.replace(self, **changes)
@@ -104,6 +136,14 @@ def experiment_from_dict(d: dict[str, Any], source: str) -> Experiment:
         return Experiment(**kw)
     except ConfigError as e:
         raise ConfigError(f"{source}: {e}") from None
+
+
+def stored_experiment(d: dict[str, Any], source: str) -> Experiment:
+    """A run's stored experiment (checkpoint): keys it lacks take ``LEGACY_SETTINGS``, what
+    the code that wrote it did, so an old run resumes as it began."""
+    if isinstance(d, dict):
+        d = {**{k: v for k, v in LEGACY_SETTINGS.items() if k not in d}, **d}
+    return experiment_from_dict(d, source)
 
 
 def load_experiment(path: Path) -> Experiment:

@@ -85,6 +85,7 @@ def run_batch(
     progress: Callable[[float], None] | None = None,
     task=None,
     on_chunk: Callable[[list], None] | None = None,
+    distance_point: str = "centre",
 ) -> BatchResult:
     """Run ``specs`` (episodes of ``genotypes[spec.individual]``) in chunks of ``rig.robots``.
 
@@ -92,6 +93,7 @@ def run_batch(
     poses, its motor polarity per episode, and its score instead of ``fitness``.
     ``on_chunk`` receives each chunk's recorded episodes as soon as the chunk ends (the
     gantry runs one episode per chunk, and a fault later must not cost the earlier ones).
+    ``distance_point`` ("centre" or "axle") is where the paper's D(t) is measured.
     """
     decoded = {i: genotypes[i].decode(network) for i in sorted({s.individual for s in specs})}
     scores = np.empty(len(specs))
@@ -103,7 +105,7 @@ def run_batch(
         tick = None if progress is None else (lambda f, d=done, s=share: progress(d + s * f))
         res = _run_chunk(rig, scene, genotypes, decoded, chunk, steps=steps, fitness=fitness, robot=robot,
                          network=network, generation=generation, record=record, link_cost=link_cost,
-                         score_fn=score_fn, progress=tick, task=task)
+                         score_fn=score_fn, progress=tick, task=task, distance_point=distance_point)
         scores[lo: lo + len(chunk)] = res.scores
         if record:
             episodes.extend(res.episodes)
@@ -113,7 +115,7 @@ def run_batch(
 
 
 def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, network, generation, record,
-               link_cost, score_fn, progress=None, task=None) -> BatchResult:
+               link_cost, score_fn, progress=None, task=None, distance_point="centre") -> BatchResult:
     n = len(chunk)
     if n < rig.robots:
         raise ValueError(f"a chunk of {n} episodes cannot fill a rig of {rig.robots} robots")
@@ -160,7 +162,8 @@ def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, 
         scores = np.asarray(task.score(all_poses, all_eyes, scene, mask), dtype=float)
     else:
         fn = score_fn or FITNESS[fitness]
-        scores = np.asarray(fn(all_poses, all_eyes, scene.arena.inscribed(), mask=mask), dtype=float)
+        offset = robot.axle_offset if distance_point == "axle" else 0.0
+        scores = np.asarray(fn(all_poses, all_eyes, scene.arena.inscribed(), mask=mask, offset=offset), dtype=float)
     if link_cost:
         scores = scores - link_cost * np.array([net.n_links for net in nets])
     if record:

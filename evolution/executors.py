@@ -46,6 +46,8 @@ class Job:
     network: dict[str, Any] = field(default_factory=dict)
     backend_options: dict[str, Any] = field(default_factory=dict)
     task: str = ""                         # a named task (evolution.tasks); "" = the paper's room
+    wall_response: str = "mirror"          # sim.SimParams.wall_response (the open choice of §3.2.2)
+    distance_point: str = "centre"         # where D(t) is measured (evolution.fitness.DISTANCE_POINTS)
 
 
 def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
@@ -67,11 +69,11 @@ def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
     own = rig is None
     if own:
         from sim import SimParams, SimRig
-        rig = SimRig(len(specs), SimParams(robot=robot), **job.backend_options)
+        rig = SimRig(len(specs), SimParams(robot=robot, wall_response=job.wall_response), **job.backend_options)
     try:
         res = run_batch(rig, scene, genotypes, specs, steps=job.steps, fitness=job.fitness, robot=robot,
                         network=network, generation=job.generation, record=job.record, link_cost=job.link_cost,
-                        progress=progress, task=task, on_chunk=on_chunk)
+                        progress=progress, task=task, on_chunk=on_chunk, distance_point=job.distance_point)
     finally:
         if own:
             rig.close()

@@ -4,7 +4,9 @@ One convention throughout: higher is fitter. Each function scores one trial from
 experimenter's view of it — the poses after every step and, for E2, the receptor
 values the robot saw — never from anything the robot could not have been scored on.
 
-- ``D(t)``: distance travelled on step t, |p(t) − p(t−1)| of the body centre.
+- ``D(t)``: distance travelled on step t, |p(t) − p(t−1)| of the body centre, or of a
+  point ``offset`` m ahead of it on the robot's axis (the axle midpoint, for the
+  experiment setting ``distance_point = "axle"``: ``DISTANCE_POINTS``).
 - ``B(t)``: mean brightness of the robot's photoreceptors at step t.
 - ``G(t) = exp(−d²/c)``: d the distance from the floor's centre; c is set so that
   G(2r/3) = 0.01 (``e3_width``), i.e. G ≈ 0 beyond about two thirds of the radius r.
@@ -23,9 +25,18 @@ G_AT_TWO_THIRDS = 0.01
 """The value of G at d = 2r/3: the paper's "G ≈ 0 for d > ~2r/3"."""
 
 
-def step_distances(poses: np.ndarray) -> np.ndarray:
-    """D(t) for t = 1..T from poses (..., T+1, 3): shape (..., T)."""
-    d = np.diff(poses[..., :2], axis=-2)
+DISTANCE_POINTS = ("centre", "axle")
+"""Where D(t) is measured: the body's centre, or the midpoint of the wheel axle."""
+
+
+def step_distances(poses: np.ndarray, offset: float = 0.0) -> np.ndarray:
+    """D(t) for t = 1..T from poses (..., T+1, 3): shape (..., T), of the point ``offset``
+    m ahead of the centre along the heading (0 = the centre)."""
+    p = poses[..., :2]
+    if offset:
+        h = poses[..., 2]
+        p = p + offset * np.stack([np.cos(h), np.sin(h)], axis=-1)
+    d = np.diff(p, axis=-2)
     return np.hypot(d[..., 0], d[..., 1])
 
 
@@ -52,19 +63,21 @@ def mean_brightness(eyes: np.ndarray, mask: np.ndarray | None = None) -> np.ndar
     return (e * m).sum(axis=-1) / np.maximum(m.sum(axis=-1), 1.0)
 
 
-def e1_distance(poses: np.ndarray, eyes: np.ndarray, radius: float, **_) -> np.ndarray:
+def e1_distance(poses: np.ndarray, eyes: np.ndarray, radius: float, offset: float = 0.0, **_) -> np.ndarray:
     """E1 = Σ D(t)."""
-    return step_distances(poses).sum(axis=-1)
+    return step_distances(poses, offset).sum(axis=-1)
 
 
-def e2_distance_brightness(poses: np.ndarray, eyes: np.ndarray, radius: float, mask=None, **_) -> np.ndarray:
+def e2_distance_brightness(poses: np.ndarray, eyes: np.ndarray, radius: float, mask=None, offset: float = 0.0,
+                           **_) -> np.ndarray:
     """E2 = (Σ D(t)) · (Σ B(t))."""
-    return step_distances(poses).sum(axis=-1) * mean_brightness(eyes, mask).sum(axis=-1)
+    return step_distances(poses, offset).sum(axis=-1) * mean_brightness(eyes, mask).sum(axis=-1)
 
 
-def e3_distance_centre(poses: np.ndarray, eyes: np.ndarray, radius: float, centre=(0.0, 0.0), **_) -> np.ndarray:
-    """E3 = (Σ D(t)) · (Σ G(t))."""
-    return step_distances(poses).sum(axis=-1) * e3_centre_gaussian(poses, radius, centre).sum(axis=-1)
+def e3_distance_centre(poses: np.ndarray, eyes: np.ndarray, radius: float, centre=(0.0, 0.0), offset: float = 0.0,
+                       **_) -> np.ndarray:
+    """E3 = (Σ D(t)) · (Σ G(t)); G is always of the body centre's distance from the floor's centre."""
+    return step_distances(poses, offset).sum(axis=-1) * e3_centre_gaussian(poses, radius, centre).sum(axis=-1)
 
 
 FITNESS: dict[str, Callable[..., np.ndarray]] = {

@@ -28,6 +28,12 @@ photoreceptors to be placed under genetic control"). Its optics chromosome has 3
 
 so mutation can add or remove a receptor, and every bit string is a valid eye. Files
 of format 1 stay valid; a genotype is written as format 2 only when its optics are.
+
+Either format records the crossover framing that wrote the network chromosome,
+``"framing": "gene"`` (cut only at gene boundaries; generation 0 is gene-framed too)
+or ``"bit"`` (cut at any bit, ``evolution.saga``). It is provenance, not phenotype:
+it does not take part in equality. A file without it predates gene framing and loads
+as ``"bit"``.
 """
 
 from __future__ import annotations
@@ -35,7 +41,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +61,8 @@ DEFAULT_GENES = 30
 """Genes (12 bits each) in a generation-0 network chromosome: ~17 expressed links."""
 
 _KEYS = {"format", "network", "optics", "blind"}
+FRAMINGS = ("gene", "bit")
+"""Crossover framings a network chromosome can have been written by (``evolution.saga``)."""
 
 
 class GenotypeError(ToytownError, ValueError):
@@ -78,6 +86,7 @@ class Genotype:
     network: str
     optics: str = ""
     blind: bool = False
+    framing: str = field(default="gene", compare=False)   # the crossover that wrote it: gene | bit
 
     def __post_init__(self) -> None:
         _check_bits(self.network, "network")
@@ -86,6 +95,8 @@ class Genotype:
             raise GenotypeError("network chromosome is empty")
         if not isinstance(self.blind, bool):
             raise GenotypeError(f"blind must be true or false, got {self.blind!r}")
+        if self.framing not in FRAMINGS:
+            raise GenotypeError(f"framing must be one of {', '.join(FRAMINGS)}, got {self.framing!r}")
         allowed = (0, OPTICS_BITS, GENETIC_OPTICS_BITS) if self.blind else (OPTICS_BITS, GENETIC_OPTICS_BITS)
         if len(self.optics) not in allowed:
             raise GenotypeError(f"optics chromosome must have {OPTICS_BITS} bits (paired eyes) or "
@@ -144,7 +155,7 @@ def random_genotype(rng: np.random.Generator, blind: bool = False, genes: int = 
 
 def genotype_to_dict(g: Genotype, info: dict | None = None) -> dict:
     fmt = GENOTYPE_FORMAT_2 if len(g.optics) == GENETIC_OPTICS_BITS else GENOTYPE_FORMAT
-    d = {"format": fmt, "network": g.network, "optics": g.optics, "blind": g.blind}
+    d = {"format": fmt, "network": g.network, "optics": g.optics, "blind": g.blind, "framing": g.framing}
     if info is not None:
         d["info"] = info
     return d
@@ -160,11 +171,11 @@ def genotype_from_dict(d: object, source: str = "<genotype>") -> Genotype:
     missing = sorted(_KEYS - d.keys())
     if missing:
         raise GenotypeError(f"{source}: missing key(s) {', '.join(missing)}")
-    extra = sorted(d.keys() - _KEYS - {"info"})
+    extra = sorted(d.keys() - _KEYS - {"info", "framing"})
     if extra:
         raise GenotypeError(f"{source}: unknown key(s) {', '.join(extra)}")
     try:
-        g = Genotype(d["network"], d["optics"], d["blind"])
+        g = Genotype(d["network"], d["optics"], d["blind"], d.get("framing", "bit"))
     except GenotypeError as e:
         raise GenotypeError(f"{source}: {e}") from None
     if (fmt == GENOTYPE_FORMAT_2) != (len(g.optics) == GENETIC_OPTICS_BITS) and g.optics:

@@ -7,8 +7,11 @@ generation count, NaN as worst, files), the operators are the small pure functio
 1. draw an episode seed for every (individual, trial) from the run's RNG;
 2. evaluate every episode (one batch, or shares across workers) and score each
    individual by its worst trial;
-3. write the generation's episodes (``episodes/gen-NNNN.mcap``), its rows of
-   ``fitness.csv`` and ``population.csv``, and ``best.json`` when the best improves;
+3. re-evaluate the ``reevaluate`` best by noisy fitness on fresh trials (seeds drawn
+   next from the run's RNG) and keep as ``best.json`` the individual with the best
+   re-evaluated mean (``evolution.champions``);
+   write the generation's episodes (``episodes/gen-NNNN.mcap``), its rows of
+   ``fitness.csv`` and ``population.csv``;
 4. breed the next population and write the checkpoint atomically.
 
 Writing the episodes (3) and then the checkpoint (4) is handed to a writer thread
@@ -33,7 +36,8 @@ import numpy as np
 
 from controller import NetworkParams
 from evolution.breeding import next_generation
-from evolution.config import ConfigError, Experiment, dump_toml, experiment_from_dict
+from evolution.champions import best_file_info, confirm, reevaluate
+from evolution.config import ConfigError, Experiment, dump_toml, stored_experiment
 from evolution.episode import genotype_summary
 from evolution.executors import Job
 from evolution.fitness import worst_of_trials
@@ -120,7 +124,7 @@ class Evolution:
         ``generations`` may always grow (continuing a run for longer is the point).
         """
         state = run.read_checkpoint()
-        stored = experiment_from_dict(state["experiment"], str(run.checkpoint))
+        stored = stored_experiment(state["experiment"], str(run.checkpoint))
         exp = stored
         if requested is not None:
             diff = {k: (v, getattr(requested, k)) for k, v in stored.to_dict().items()
@@ -231,6 +235,7 @@ class Evolution:
             record=self.exp.record != "none", link_cost=self.exp.link_cost,
             robot=dict(self.robot.__dict__), network=dict(self.network.__dict__),
             backend_options=self.backend_options, task=self.exp.task,
+            wall_response=self.exp.wall_response, distance_point=self.exp.distance_point,
         )
 
     def step(self, executor, progress: Callable[[float], None] | None = None) -> GenerationReport:
@@ -269,26 +274,56 @@ class Evolution:
             summary=summaries[best_i], wall_time=0.0, episodes_file=str(path) if path else None,
             best_episode=best_episode,
         )
-        if self.best is None or report.best > self.best["fitness"]:
-            self.best = {"fitness": report.best, "generation": g, "individual": best_i,
-                         "genotype": genotype_to_json(self.population[best_i])}
-            atomic_write(self.run.best, genotype_to_json(self.population[best_i]) + "\n")
+        champion = self._update_best(executor, fitness, best_i, g)
         self.population = next_generation(
             self.population, fitness, self.rng, crossover=self.exp.crossover, mutation=self.exp.mutation,
-            pressure=self.exp.selection_pressure, elitism=self.exp.elitism)
+            pressure=self.exp.selection_pressure, elitism=self.exp.elitism, framing=self.exp.crossover_framing)
         self.generation = g + 1
         report.wall_time = time.perf_counter() - t0
         s = report.summary
         self.run.append_rows(self.run.fitness_csv, [[
             g, f"{report.best:.6g}", f"{report.median:.6g}", f"{report.worst:.6g}", f"{report.mean:.6g}", best_i,
             f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"], f"{report.wall_time:.3f}",
-            s["receptors"]]])
+            s["receptors"], "" if champion is None else f"{champion:.6g}"]])
         if path is not None:
             self._queue(self._write_generation, path, g, {"seed": self.exp.seed, "fitness": self.exp.fitness}, keep,
                         self._checkpoint_state(), partial)
         else:
             self._checkpoint()
         return report
+
+    def _update_best(self, executor, fitness: np.ndarray, best_i: int, g: int) -> float | None:
+        """Re-evaluate this generation's champions and keep the run's best (``best.json``);
+        returns the best re-evaluated mean of the generation (None without re-evaluation).
+
+        The seeds of both re-evaluations are drawn from the run's RNG every generation, in
+        a fixed number, so the run (and its resume) does not depend on whether the best
+        improved. Without re-evaluation the best is the best noisy fitness, as before."""
+        k = min(self.exp.reevaluate, self.exp.population)
+        if k == 0:
+            if self.best is None or fitness[best_i] > self.best["fitness"]:
+                self.best = {"fitness": float(fitness[best_i]), "generation": g, "individual": best_i,
+                             "genotype": genotype_to_json(self.population[best_i])}
+                self._write_best()
+            return None
+        n = self.exp.reevaluate_trials
+        seeds = self.rng.integers(0, 2**63 - 1, size=(k, n), dtype=np.int64)
+        confirm_seeds = self.rng.integers(0, 2**63 - 1, size=2 * n, dtype=np.int64)
+        picked = reevaluate(self, executor, fitness, seeds)
+        held = None if self.best is None else self.best.get("selected_on")
+        if held is None or picked["selected_on"] > held:
+            stated = confirm(self, executor, picked["individual"], confirm_seeds)
+            i = picked["individual"]
+            self.best = {"fitness": float(fitness[i]), "generation": g, "individual": i,
+                         "genotype": genotype_to_json(self.population[i]), "selected_on": picked["selected_on"],
+                         "selection_trials": n, "reevaluated": stated}
+            self._write_best()
+        return picked["selected_on"]
+
+    def _write_best(self) -> None:
+        g = genotype_from_json(self.best["genotype"], "<best>")
+        info = best_file_info(self.best, self.exp, self.scene, self.robot, self.network)
+        atomic_write(self.run.best, genotype_to_json(g, info))
 
     def run_all(self, executor, on_generation: Callable[[GenerationReport], None] | None = None) -> list[GenerationReport]:
         reports = []

@@ -25,7 +25,7 @@ from typing import Any, Iterable
 from rig.interface import ToytownError
 
 FITNESS_HEADER = ["generation", "best", "median", "worst", "mean", "best_individual", "best_acceptance",
-                  "best_eccentricity", "best_hidden", "best_links", "wall_time", "best_receptors"]
+                  "best_eccentricity", "best_hidden", "best_links", "wall_time", "best_receptors", "reevaluated"]
 POPULATION_HEADER = ["generation", "individual", "fitness", "acceptance", "eccentricity", "hidden", "links",
                      "receptors"]
 CHECKPOINT_FORMAT = "toytown-checkpoint/1"

@@ -10,6 +10,14 @@ two left-hand parts plus that of the two right-hand parts. The child is the firs
 parent's left part joined to the second's right part. Matching the cut this way keeps
 homologous material aligned, so a child's length stays close to its parents' and
 changes only gradually; two identical parents give that parent back.
+
+Two framings of that crossover (``CROSSOVERS``): ``"gene"`` (the default,
+``gene_crossover``) cuts only at gene boundaries of both parents and matches the cut
+by the LCS over whole genes, so a child's genes are a left part of one parent's and a
+right part of the other's: it never holds a link found in neither parent (paper §4.1:
+length changes gradually, and so does the network). ``"bit"`` (``saga_crossover``)
+cuts at any bit and matches over bits, Harvey's string-level operator; a cut inside a
+gene shifts the reading frame of the second parent's part and can make many new links.
 """
 
 from __future__ import annotations
@@ -83,6 +91,29 @@ def saga_crossover(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> np
     cut = int(rng.integers(0, len(a) + 1))
     j, _ = matching_cut(a, cut, b)
     return np.concatenate([a[:cut], b[j:]]).astype(np.uint8)
+
+
+def gene_tokens(bits: np.ndarray, gene_bits: int = 12) -> np.ndarray:
+    """The whole genes of a chromosome as integers (a trailing partial gene left out)."""
+    n = len(bits) // gene_bits
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    weights = 1 << np.arange(gene_bits - 1, -1, -1, dtype=np.int64)
+    return bits[: n * gene_bits].astype(np.int64).reshape(n, gene_bits) @ weights
+
+
+def gene_crossover(a: np.ndarray, b: np.ndarray, rng: np.random.Generator, gene_bits: int = 12) -> np.ndarray:
+    """One child by gene-framed SAGA crossover: a random gene boundary in ``a``, the gene
+    boundary in ``b`` that maximises the LCS over genes on both sides; the child is
+    ``a``'s genes before the cut and ``b``'s from its cut on (with ``b``'s trailing bits)."""
+    ga, gb = gene_tokens(a, gene_bits), gene_tokens(b, gene_bits)
+    cut = int(rng.integers(0, len(ga) + 1))
+    j, _ = matching_cut(ga, cut, gb)
+    return np.concatenate([a[: cut * gene_bits], b[j * gene_bits:]]).astype(np.uint8)
+
+
+CROSSOVERS = {"gene": gene_crossover, "bit": saga_crossover}
+"""Network crossover by framing name (the experiment's ``crossover_framing``)."""
 
 
 def one_point_crossover(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> np.ndarray:

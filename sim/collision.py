@@ -11,7 +11,10 @@ between the leading end's direction and n (0 = square on, π/2 = parallel), and 
   wall ≥ ``fast_speed``, φ ≤ ``reflect_angle``): a noisy reflection. The overshoot
   into the wall is undone and ``restitution`` of it bounced back, and the heading is
   reflected about the normal (an axis at n + δ turns to n − δ: a rotation of −2δ set
-  by the original direction of motion) plus ``reflect_noise``·N(0, 1).
+  by the original direction of motion) plus ``reflect_noise``·N(0, 1). That is
+  ``wall_response = "mirror"``; with ``"reflect"`` the direction of motion is reflected
+  instead (the component along n reversed, a rotation of π − 2δ), so the robot leaves
+  the wall with its leading end pointing away from it, as a ball bounces.
 - Leading end driven into the wall, otherwise, φ ≤ ``normal_angle``: the overshoot
   is removed (the robot slides along the wall by the tangential part of its motion)
   and it rotates toward the normal.
@@ -164,6 +167,8 @@ def respond(
     turn = np.where(to_normal, -np.sign(delta) * np.minimum(phi, mt), 0.0)
     turn = np.where(skid, np.sign(delta) * np.minimum(math.pi / 2 - phi, mt), turn)
     bounce = -2.0 * delta
+    if params.wall_response == "reflect":
+        bounce = bounce + math.pi
     if reflect_noise is not None:
         bounce = bounce + params.reflect_noise * reflect_noise
     turn = np.where(reflect, bounce, turn)
@@ -187,7 +192,8 @@ def arena_constants(arena: Arena, params: SimParams) -> tuple[int, np.ndarray]:
         shape, a, b = RECTANGLE, arena.width / 2, arena.depth / 2
     return shape, np.array([a, b, rp.radius, params.fast_speed, params.reflect_angle, params.normal_angle,
                             params.restitution, params.max_turn, params.reflect_noise, rp.radius + params.contact_gap,
-                            rp.radius + rp.whisker_reach, rp.whisker_angle])
+                            rp.radius + rp.whisker_reach, rp.whisker_angle,
+                            1.0 if params.wall_response == "reflect" else 0.0])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -281,6 +287,8 @@ def respond_compiled(shape, c, poses, pen, normal, angle, forward, bounce, noisy
             turn = _sign(delta) * min(half_pi - phi, mt)
         if reflect:
             turn = -2.0 * delta
+            if c[12] != 0.0:
+                turn = turn + math.pi
             if noisy:
                 turn = turn + reflect_noise * bounce[r]
         heading[r] = th

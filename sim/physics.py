@@ -30,6 +30,10 @@ from numba import njit
 from rig.interface import RobotParams, wheel_kinematics
 
 
+WALL_RESPONSES = ("mirror", "reflect")
+"""The fast, near-normal wall hit (``sim.collision``): the paper's "noisy reflection", two readings."""
+
+
 @dataclass(frozen=True)
 class SimParams:
     """Every constant of the simulated robot: its body (``robot``) and its collisions.
@@ -49,6 +53,8 @@ class SimParams:
     restitution: float = 0.5                   # fraction of the overshoot a reflection bounces back
     reflect_noise: float = 0.1                 # rad s.d. added to the heading in a reflection
     contact_gap: float = 0.002                 # m, a body this close to a wall touches it
+    wall_response: str = "mirror"              # fast hit: "mirror" the heading about the normal, or
+                                               # "reflect" the motion so the robot leaves the wall
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, RobotParams):
@@ -58,6 +64,9 @@ class SimParams:
                 raise ValueError(f"SimParams.{name} must be >= 0, got {getattr(self, name)!r}")
         if not 0.0 <= self.restitution <= 1.0:
             raise ValueError(f"SimParams.restitution must be in [0, 1], got {self.restitution!r}")
+        if self.wall_response not in WALL_RESPONSES:
+            raise ValueError(f"SimParams.wall_response must be one of {', '.join(WALL_RESPONSES)}, "
+                             f"got {self.wall_response!r}")
         for name in ("reflect_angle", "normal_angle"):
             if not 0.0 <= getattr(self, name) <= math.pi / 2:
                 raise ValueError(f"SimParams.{name} must be in [0, pi/2], got {getattr(self, name)!r}")

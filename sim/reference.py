@@ -148,7 +148,8 @@ def ref_collide(a: Arena, pose, forward: float, params: SimParams, bounce: float
     driven = forward != 0 and phi < HALF_PI
     turn, kind = 0.0, 4
     if driven and speed >= params.fast_speed and phi <= params.reflect_angle:
-        kind, turn = 1, -2.0 * delta + (params.reflect_noise * bounce if bounce is not None else 0.0)
+        turn = -2.0 * delta + (math.pi if params.wall_response == "reflect" else 0.0)
+        kind, turn = 1, turn + (params.reflect_noise * bounce if bounce is not None else 0.0)
         pen *= 1.0 + params.restitution
     elif driven and phi <= params.normal_angle:
         kind, turn = 2, -math.copysign(min(phi, params.max_turn), delta)

@@ -70,8 +70,8 @@ def command(config_file, resume, out, allow_config_change, executor, workers, ra
     if resume is not None:
         run = RunDir(resume)
         state = run.read_checkpoint()
-        from evolution.config import experiment_from_dict
-        stored = experiment_from_dict(state["experiment"], str(run.checkpoint))
+        from evolution.config import stored_experiment
+        stored = stored_experiment(state["experiment"], str(run.checkpoint))
         base = load_experiment(config_file) if config_file else stored
         requested = base.replace(**flags) if flags or config_file else None
         exp = requested or stored

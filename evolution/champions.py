@@ -1,0 +1,73 @@
+"""Champions re-evaluated: the run's best is the best robot on fresh trials, not the luckiest noisy score.
+
+Each generation the ``reevaluate`` best individuals by noisy fitness (worst of the
+generation's trials) are run again on ``reevaluate_trials`` fresh trials each; the one
+with the highest mean trial score is the generation's champion, and it replaces the
+run's best when its mean beats the mean the best was selected on. A new best is then
+scored once more on ``2 × reevaluate_trials`` further fresh trials, and that score —
+independent of both selections, so free of their winner's curse — is what
+``best.json`` states. Every seed comes from the run's RNG (``evolution.loop``).
+
+``best.json`` is a genotype file whose ``info`` object says what it is::
+
+    info.what          "best re-evaluated individual" (or "best noisy fitness" without re-evaluation)
+    info.score         {"measure": "mean trial score", "mean", "ci95": [lo, hi] (Student t), "sd",
+                        "worst", "trials", "fitness"}: the stated score, on trials not used to pick it
+    info.selection     {"noisy_fitness": worst of the generation's trials it was bred on,
+                        "reevaluated_mean": the mean it was picked on, "reevaluated_trials"}
+    info.generation, info.individual, info.run_seed, info.fitness, info.task, info.scene (name)
+    info.config        {"experiment": …, "robot": …, "network": …, "scene": the scene table}:
+                       everything ``rig run`` needs to score it again in the setting that made it
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from evolution.stats import mean_interval
+
+
+def _job(ev, specs):
+    base = ev.make_job(np.zeros((ev.exp.population, ev.exp.trials), dtype=np.int64))
+    return dataclasses.replace(base, specs=tuple(specs), record=False)
+
+
+def reevaluate(ev, executor, fitness: np.ndarray, seeds: np.ndarray) -> dict:
+    """Score the ``len(seeds)`` best by ``fitness`` on ``seeds`` (k, n); the champion:
+    {"individual", "selected_on" (its mean), "means" (all k), "candidates"}."""
+    f = np.nan_to_num(np.asarray(fitness, dtype=float), nan=-np.inf)
+    k, n = seeds.shape
+    cand = [int(i) for i in np.argsort(-f, kind="stable")[:k]]
+    specs = [(i, t, int(seeds[c, t])) for c, i in enumerate(cand) for t in range(n)]
+    scores, _ = executor.evaluate(_job(ev, specs))
+    means = np.asarray(scores, float).reshape(k, n).mean(axis=1)
+    means = np.where(np.isfinite(means), means, -np.inf)
+    c = int(np.argmax(means))
+    return {"individual": cand[c], "selected_on": float(means[c]), "means": means.tolist(), "candidates": cand}
+
+
+def confirm(ev, executor, individual: int, seeds: np.ndarray) -> dict:
+    """The stated score of a new best: its mean, 95 % interval, sd and worst over ``seeds``."""
+    specs = [(individual, t, int(s)) for t, s in enumerate(seeds)]
+    scores, _ = executor.evaluate(_job(ev, specs))
+    iv = mean_interval(scores)
+    return {"measure": "mean trial score", "mean": iv.mean, "ci95": [iv.lo, iv.hi], "sd": iv.sd,
+            "worst": float(np.min(scores)), "trials": iv.n}
+
+
+def best_file_info(best: dict, exp, scene, robot, network) -> dict:
+    """The ``info`` object of ``best.json`` (module docstring)."""
+    stated = best.get("reevaluated")
+    info = {
+        "what": "best re-evaluated individual" if stated else "best noisy fitness (not re-evaluated)",
+        "score": ({**stated, "fitness": exp.task or exp.fitness} if stated else None),
+        "selection": {"noisy_fitness": best["fitness"], "reevaluated_mean": best.get("selected_on"),
+                      "reevaluated_trials": best.get("selection_trials")},
+        "generation": best["generation"], "individual": best["individual"], "run_seed": exp.seed,
+        "fitness": exp.fitness, "task": exp.task, "scene": scene.name,
+        "config": {"experiment": exp.to_dict(), "robot": dict(robot.__dict__), "network": dict(network.__dict__),
+                   "scene": scene.to_dict()},
+    }
+    return info

@@ -1,0 +1,132 @@
+"""The small statistics the reports and ``rig run`` state: intervals and tests that could refute a claim.
+
+- ``mean_interval``: a mean with its Student-t 95 % confidence interval (trials of one
+  genotype are independent, so t applies).
+- ``bootstrap_interval``: a percentile bootstrap 95 % interval of a mean (seeds of a
+  condition; no normality assumed).
+- ``permutation_test``: two unpaired groups (different seeds, or different conditions).
+- ``paired_permutation_test``: a sign-flip test for paired samples (the same seeds early
+  and late in their runs).
+- ``circular_shift_null``: a null distribution for a correlation between two time series
+  that keeps each series' own autocorrelation: one is shifted circularly against the other.
+
+No SciPy: the t quantiles are tabulated (exact to 3 decimals).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from itertools import combinations
+from typing import Callable
+
+import numpy as np
+
+_T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
+         11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 16: 2.120, 17: 2.110, 18: 2.101, 19: 2.093,
+         20: 2.086, 21: 2.080, 22: 2.074, 23: 2.069, 24: 2.064, 25: 2.060, 26: 2.056, 27: 2.052, 28: 2.048,
+         29: 2.045, 30: 2.042, 40: 2.021, 60: 2.000, 120: 1.980}
+
+
+def t975(df: int) -> float:
+    """The 97.5 % quantile of Student's t with ``df`` degrees of freedom (two-sided 95 %)."""
+    if df < 1:
+        raise ValueError("a t interval needs at least two samples")
+    if df in _T975:
+        return _T975[df]
+    if df > 120:
+        return 1.960 + (1.980 - 1.960) * 120 / df
+    lo = max(k for k in _T975 if k < df)
+    hi = min(k for k in _T975 if k > df)
+    w = (1 / df - 1 / hi) / (1 / lo - 1 / hi)  # interpolate in 1/df, where t is nearly linear
+    return _T975[hi] + w * (_T975[lo] - _T975[hi])
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A mean, its 95 % interval [lo, hi], the standard deviation and the sample size."""
+
+    mean: float
+    lo: float
+    hi: float
+    sd: float
+    n: int
+
+    def contains(self, x: float) -> bool:
+        return self.lo <= x <= self.hi
+
+    def text(self, digits: int = 3) -> str:
+        return f"{self.mean:.{digits}g} [{self.lo:.{digits}g}, {self.hi:.{digits}g}]"
+
+
+def mean_interval(xs) -> Interval:
+    """Mean and Student-t 95 % interval of independent samples ``xs`` (n ≥ 2)."""
+    x = np.asarray(list(xs), float)
+    if len(x) < 2:
+        raise ValueError("a confidence interval needs at least two samples")
+    m, sd = float(x.mean()), float(x.std(ddof=1))
+    h = t975(len(x) - 1) * sd / math.sqrt(len(x))
+    return Interval(m, m - h, m + h, sd, len(x))
+
+
+def bootstrap_interval(xs, rounds: int = 4000, seed: int = 0) -> Interval:
+    """Mean and percentile-bootstrap 95 % interval of the mean of ``xs``."""
+    x = np.asarray(list(xs), float)
+    if len(x) == 0:
+        raise ValueError("no samples")
+    sd = float(x.std(ddof=1)) if len(x) > 1 else 0.0
+    if len(x) == 1:
+        return Interval(float(x[0]), float(x[0]), float(x[0]), 0.0, 1)
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, len(x), size=(rounds, len(x)))].mean(axis=1)
+    lo, hi = np.quantile(means, [0.025, 0.975])
+    return Interval(float(x.mean()), float(lo), float(hi), sd, len(x))
+
+
+def permutation_test(a, b, rounds: int = 20000, seed: int = 0) -> float:
+    """Two-sided p-value that the means of unpaired ``a`` and ``b`` differ (exact when small)."""
+    a, b = np.asarray(list(a), float), np.asarray(list(b), float)
+    pooled = np.concatenate([a, b])
+    obs = abs(a.mean() - b.mean())
+    n = len(a)
+    if math.comb(len(pooled), n) <= rounds:
+        idx = np.arange(len(pooled))
+        diffs = []
+        for c in combinations(idx, n):
+            m = np.zeros(len(pooled), bool)
+            m[list(c)] = True
+            diffs.append(abs(pooled[m].mean() - pooled[~m].mean()))
+        diffs = np.array(diffs)
+    else:
+        rng = np.random.default_rng(seed)
+        diffs = np.array([abs(np.subtract(*[x.mean() for x in np.split(rng.permutation(pooled), [n])]))
+                          for _ in range(rounds)])
+    return float((diffs >= obs - 1e-12).mean())
+
+
+def paired_permutation_test(a, b, rounds: int = 20000, seed: int = 0) -> float:
+    """Two-sided p-value that paired ``a`` and ``b`` differ in mean: each pair's difference
+    has its sign flipped at random (exact over all 2^n flips when n ≤ 14)."""
+    d = np.asarray(list(a), float) - np.asarray(list(b), float)
+    if len(d) == 0:
+        raise ValueError("no pairs")
+    obs = abs(d.mean())
+    if len(d) <= 14:
+        signs = np.array([[1 - 2 * ((k >> i) & 1) for i in range(len(d))] for k in range(2 ** len(d))])
+    else:
+        signs = np.random.default_rng(seed).choice([-1, 1], size=(rounds, len(d)))
+    null = np.abs((signs * d).mean(axis=1))
+    return float((null >= obs - 1e-12).mean())
+
+
+def circular_shift_null(a: np.ndarray, b: np.ndarray, stat: Callable[[np.ndarray, np.ndarray], float],
+                        shifts: int = 200, min_shift: int = 10, seed: int = 0) -> np.ndarray:
+    """``stat(a, roll(b, s))`` for ``shifts`` random circular shifts s of ``b`` against ``a``
+    (at least ``min_shift`` steps from zero either way): what the statistic reaches when
+    the two series keep their own structure but are not aligned in time."""
+    n = len(b)
+    if n <= 2 * min_shift:
+        return np.zeros(0)
+    rng = np.random.default_rng(seed)
+    ks = rng.integers(min_shift, n - min_shift + 1, size=shifts)
+    return np.array([stat(a, np.roll(b, int(k), axis=0)) for k in ks])
