@@ -5,6 +5,12 @@ seed) is an ordinary run directory under ``DIR/runs/``; runs go in parallel, one
 worker process. ``analyse`` reads them back and measures, for each run, the final
 fitness and the behaviour (``evolution.behaviour``) of an early and the last winner;
 ``evolution.report`` turns that into the Markdown report.
+
+An ablation (``rig reproduce --ablate CHOICE[,CHOICE]``) runs every condition again
+under each other value of each named open choice (``evolution.config.OPEN_CHOICES``),
+the others at their defaults: one ``Plan`` per setting, each in its own directory, all
+runs in one pool. Only the episode files the analysis reads (the early and the last
+generation) are kept once a run is done; the same command makes the others again.
 """
 
 from __future__ import annotations
@@ -40,13 +46,43 @@ class Plan:
     trials: int = 4
     steps: int = 300
     workers: int = 0            # 0 = all cores
+    settings: tuple = ()        # (name, value) of open choices set away from their defaults
+    quick: bool = False         # a smoke test (``--quick``): the report says so
 
     def experiment(self, condition: str, seed: int) -> Experiment:
         return Experiment(population=self.population, generations=self.generations, trials=self.trials,
-                          steps=self.steps, seed=seed, record="best", **CONDITIONS[condition])
+                          steps=self.steps, seed=seed, record="best", **CONDITIONS[condition], **dict(self.settings))
+
+    @property
+    def early_generation(self) -> int:
+        """The generation whose winners stand for "early" (10 % into the run)."""
+        return max(1, round(0.1 * self.generations)) - 1
+
+    @property
+    def label(self) -> str:
+        return setting_label(self.settings)
 
 
-QUICK = Plan(seeds=2, generations=3, population=8, trials=2, steps=60)
+QUICK = Plan(seeds=2, generations=3, population=8, trials=2, steps=60, quick=True)
+
+
+def setting_label(settings) -> str:
+    """A setting's name: "default", or e.g. "wall_response=mirror"."""
+    return ",".join(f"{k}={v}" for k, v in settings) or "default"
+
+
+def ablation_settings(choices: list[str]) -> list[tuple]:
+    """The default setting, then each other value of each named choice (others at default)."""
+    from evolution.config import OPEN_CHOICES
+
+    bad = [c for c in choices if c not in OPEN_CHOICES]
+    if bad:
+        raise ValueError(f"unknown choice(s) {', '.join(bad)} (choose from {', '.join(OPEN_CHOICES)})")
+    out = [()]
+    for c in choices:
+        default = getattr(Experiment(), c)
+        out += [((c, v),) for v in OPEN_CHOICES[c] if v != default]
+    return out
 
 
 def run_one(root: str, condition: str, seed: int, plan: Plan) -> str:
@@ -64,6 +100,10 @@ def run_one(root: str, condition: str, seed: int, plan: Plan) -> str:
         ev = Evolution(exp, run, cylinder())
         ev.start()
     ev.run_all(LocalExecutor())
+    keep = {run.episode_file(plan.early_generation), run.episode_file(plan.generations - 1)}
+    for f in run.episodes.glob("gen-*.mcap"):
+        if f not in keep:
+            f.unlink()
     return str(run.root)
 
 
@@ -93,15 +133,23 @@ def _ignore_sigint() -> None:
 
 def run_all(root: Path, plan: Plan, progress: Callable[[str], None] | None = None) -> list[Path]:
     """Every condition × seed, in parallel worker processes."""
-    jobs = [(c, s) for c in CONDITIONS for s in range(1, plan.seeds + 1)]
-    workers = plan.workers or os.cpu_count() or 1
+    return run_settings([(root, plan)], progress)
+
+
+def run_settings(pairs: list[tuple[Path, Plan]], progress: Callable[[str], None] | None = None) -> list[Path]:
+    """Every condition × seed of every (directory, plan), in one pool of worker processes."""
+    # seed by seed across every setting and condition: a stop part-way leaves whole seeds of every setting
+    jobs = [(str(root), c, s, plan) for s in range(1, max(p.seeds for _, p in pairs) + 1)
+            for root, plan in pairs for c in CONDITIONS if s <= plan.seeds]
+    workers = pairs[0][1].workers or os.cpu_count() or 1
     out = []
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_ignore_sigint) as pool:
-        futures = {pool.submit(run_one, str(root), c, s, plan): (c, s) for c, s in jobs}
+        futures = {pool.submit(run_one, *job): job for job in jobs}
         for f in as_completed(futures):
             out.append(Path(f.result()))
             if progress:
-                progress(f"{futures[f][0]} seed {futures[f][1]} done ({len(out)}/{len(jobs)})")
+                _, c, s, plan = futures[f]
+                progress(f"{plan.label}: {c} seed {s} done ({len(out)}/{len(jobs)})")
     return sorted(out)
 
 
