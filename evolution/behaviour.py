@@ -13,8 +13,12 @@ with the thresholds named here so the report can state them:
 - ``reversal``: the direction of travel along the robot's axis changes sign, with at
   least ``REVERSE_RUN`` steps of steady travel on each side (Figure 10's "reversing").
 - ``vision_motor_correlation``: the largest |Pearson r| between a visual signal (each
-  receptor, their mean, their difference) and a wheel's rate; vision is "used" when it
-  is at least ``USES_VISION``. Constant signals (no variance) give 0.
+  receptor, their mean, their difference) and a wheel's rate. Constant signals (no
+  variance) give 0. Whether that is evidence of vision in use is judged against
+  ``vision_motor_null``: the same statistic with the motors shifted circularly against
+  the eyes, which keeps each signal's own rhythm (a circling robot's eyes and wheels both
+  oscillate) but breaks their alignment in time; vision is "used" when |r| exceeds the
+  null's 95th percentile. ``USES_VISION`` is only the old fixed threshold, for comparison.
 """
 
 from __future__ import annotations
@@ -29,7 +33,9 @@ TIGHT_RADIUS = 0.15     # m: radius of gyration of a tight circle (1.5 body radi
 MIN_TURNS = 2.0         # full turns of the heading over the episode
 REVERSE_RUN = 10        # steps of steady travel each side of a reversal
 MOVING = 1e-3           # m per step: slower counts as standing still
-USES_VISION = 0.3       # |r| from which vision and motors are "clearly correlated"
+USES_VISION = 0.3       # the old fixed |r| threshold (no null baseline), kept for comparison
+NULL_SHIFTS = 200       # circular shifts in the vision–motor null
+NULL_MIN_SHIFT = 10     # steps: the smallest shift (shorter ones keep the alignment)
 
 
 def turns(poses: np.ndarray) -> float:
@@ -103,3 +109,18 @@ def vision_motor_correlation(eyes: np.ndarray, motors: np.ndarray) -> float:
         signals.append(e[:, 0] - e[:, 1])
     rates = quantise_motors(motors)
     return max(abs(_corr(s, rates[:, w])) for s in signals for w in range(2))
+
+
+def vision_motor_null(eyes: list, motors: list, shifts: int = NULL_SHIFTS, seed: int = 0) -> np.ndarray:
+    """The null distribution of the mean over trials of ``vision_motor_correlation``: each
+    trial's motors rolled by a random shift (≥ ``NULL_MIN_SHIFT`` steps either way) against
+    its eyes, ``shifts`` times. Empty when there are no eyes or the trials are too short."""
+    if not eyes or eyes[0].shape[1] == 0:
+        return np.zeros(0)
+    n = min(len(m) for m in motors)
+    if n <= 2 * NULL_MIN_SHIFT:
+        return np.zeros(0)
+    rng = np.random.default_rng(seed)
+    ks = rng.integers(NULL_MIN_SHIFT, n - NULL_MIN_SHIFT + 1, size=(shifts, len(eyes)))
+    return np.array([np.mean([vision_motor_correlation(e, np.roll(m, int(k), axis=0))
+                              for e, m, k in zip(eyes, motors, row)]) for row in ks])

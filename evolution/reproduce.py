@@ -28,6 +28,7 @@ import numpy as np
 
 from evolution import behaviour as bh
 from evolution.config import Experiment
+from evolution.stats import permutation_test  # noqa: F401  (the report's test, kept importable here)
 
 CONDITIONS: dict[str, dict] = {
     "e1-sighted": {"fitness": "e1", "blind": False},
@@ -167,7 +168,13 @@ class Winner:
     on_off: float            # mean share of steps with one motor full on, one off
     reversing: float         # share of its trials with at least one reversal
     correlation: float       # mean |r| of vision and motors over its trials
+    null95: float = 0.0      # 95th percentile of that mean under the circular-shift null
+    steps: int = 0           # steps per trial
 
+    @property
+    def uses_vision(self) -> bool:
+        """Its vision–motor |r| beats the 95th percentile of its own circular-shift null."""
+        return self.correlation > self.null95 and self.null95 > 0
 
     @property
     def eccentricity_travel(self) -> float:
@@ -185,6 +192,7 @@ class RunResult:
     median: list[float] = field(default_factory=list)
     early: Winner | None = None
     final: Winner | None = None
+    champion: float = float("nan")   # best.json's stated re-evaluated mean (the last noisy best without one)
 
 
 def winner(path: Path) -> Winner:
@@ -206,6 +214,9 @@ def winner(path: Path) -> Winner:
         on_off=float(np.mean([bh.one_motor_on_one_off(e.motors) for e in mine])),
         reversing=float(np.mean([bh.reversals(e.poses) > 0 for e in mine])),
         correlation=float(np.mean([bh.vision_motor_correlation(e.eyes, e.motors) for e in mine])),
+        null95=float(np.percentile(null, 95)) if len(null := bh.vision_motor_null(
+            [e.eyes for e in mine], [e.motors for e in mine], seed=m.generation)) else 0.0,
+        steps=int(len(mine[0].motors)),
     )
 
 
@@ -220,30 +231,19 @@ def analyse(root: Path, plan: Plan) -> list[RunResult]:
             r.best = [float(x["best"]) for x in rows]
             r.median = [float(x["median"]) for x in rows]
             last = len(rows) - 1
-            early = max(1, round(0.1 * len(rows))) - 1
-            r.early = winner(p / "episodes" / f"gen-{early:04d}.mcap")
+            r.early = winner(p / "episodes" / f"gen-{plan.early_generation:04d}.mcap")
             r.final = winner(p / "episodes" / f"gen-{last:04d}.mcap")
+            r.champion = champion_score(p, r.best[-1])
             results.append(r)
     return results
 
 
-def permutation_test(a: list[float], b: list[float], rounds: int = 20000, seed: int = 0) -> float:
-    """Two-sided p-value that the means of ``a`` and ``b`` differ (exact when small)."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    pooled = np.concatenate([a, b])
-    obs = abs(a.mean() - b.mean())
-    n = len(a)
-    if math.comb(len(pooled), n) <= rounds:
-        from itertools import combinations
-        idx = np.arange(len(pooled))
-        diffs = []
-        for c in combinations(idx, n):
-            m = np.zeros(len(pooled), bool)
-            m[list(c)] = True
-            diffs.append(abs(pooled[m].mean() - pooled[~m].mean()))
-        diffs = np.array(diffs)
-    else:
-        rng = np.random.default_rng(seed)
-        diffs = np.array([abs(np.subtract(*[x.mean() for x in np.split(rng.permutation(pooled), [n])]))
-                          for _ in range(rounds)])
-    return float((diffs >= obs - 1e-12).mean())
+def champion_score(run: Path, fallback: float) -> float:
+    """The stated re-evaluated mean of a run's ``best.json`` (``fallback`` without one)."""
+    import json
+
+    try:
+        score = json.loads((Path(run) / "best.json").read_text()).get("info", {}).get("score")
+        return float(score["mean"]) if isinstance(score, dict) else fallback
+    except (OSError, ValueError, KeyError, TypeError):
+        return fallback

@@ -7,8 +7,7 @@
 - ``permutation_test``: two unpaired groups (different seeds, or different conditions).
 - ``paired_permutation_test``: a sign-flip test for paired samples (the same seeds early
   and late in their runs).
-- ``circular_shift_null``: a null distribution for a correlation between two time series
-  that keeps each series' own autocorrelation: one is shifted circularly against the other.
+- ``wilson_interval``: a proportion's 95 % interval (share of seeds showing a behaviour).
 
 No SciPy: the t quantiles are tabulated (exact to 3 decimals).
 """
@@ -18,8 +17,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from itertools import combinations
-from typing import Callable
-
 import numpy as np
 
 _T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228,
@@ -119,14 +116,12 @@ def paired_permutation_test(a, b, rounds: int = 20000, seed: int = 0) -> float:
     return float((null >= obs - 1e-12).mean())
 
 
-def circular_shift_null(a: np.ndarray, b: np.ndarray, stat: Callable[[np.ndarray, np.ndarray], float],
-                        shifts: int = 200, min_shift: int = 10, seed: int = 0) -> np.ndarray:
-    """``stat(a, roll(b, s))`` for ``shifts`` random circular shifts s of ``b`` against ``a``
-    (at least ``min_shift`` steps from zero either way): what the statistic reaches when
-    the two series keep their own structure but are not aligned in time."""
-    n = len(b)
-    if n <= 2 * min_shift:
-        return np.zeros(0)
-    rng = np.random.default_rng(seed)
-    ks = rng.integers(min_shift, n - min_shift + 1, size=shifts)
-    return np.array([stat(a, np.roll(b, int(k), axis=0)) for k in ks])
+def wilson_interval(k: int, n: int) -> tuple[float, float]:
+    """Wilson score 95 % interval of a proportion k/n (sensible at 0/n and n/n)."""
+    if n == 0:
+        return 0.0, 1.0
+    z = 1.959964
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)

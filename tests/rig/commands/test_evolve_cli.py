@@ -113,3 +113,27 @@ def test_rig_run_refuses_malformed_genotype_files_in_one_line(tmp_path, text, me
     err = r.stderr.strip().splitlines()
     assert len(err) == 1 and "g.json" in err[0] and "Traceback" not in r.stderr, r.stderr
     assert message.lower() in err[0].lower()
+
+
+def test_rig_run_scores_in_the_runs_setting_with_run_and_on_a_task_with_task(tmp_path):
+    r = rig("evolve", *QUICK, "--generations", "1", "--fitness", "e1", "--out", tmp_path / "run", "--quiet",
+            "--record", "none")
+    assert r.returncode == 0, r.stderr
+    g = tmp_path / "g.json"
+    save_genotype(g, Genotype(network="0100000110" * 8, optics="01110100"))
+    r = rig("run", g, "--run", tmp_path / "run", "--trials", "3")
+    assert r.returncode == 0, r.stderr
+    assert "E1 over 3 trials of 40 steps" in r.stdout and "setting from --run" in r.stdout
+    assert "mean:" in r.stdout and "95% CI" in r.stdout
+    r = rig("run", g, "--task", "approach-mark", "--trials", "2", "--steps", "20")
+    assert r.returncode == 0, r.stderr
+    assert "task approach-mark over 2 trials of 20 steps" in r.stdout
+
+
+def test_rig_run_refuses_a_directory_that_is_not_a_run_in_one_line(tmp_path):
+    g = tmp_path / "g.json"
+    save_genotype(g, Genotype(network="0100000110" * 8, optics="01110100"))
+    r = rig("run", g, "--run", tmp_path, "--trials", "1", "--steps", "5")
+    assert r.returncode != 0
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and "not a run directory" in err[0], r.stderr
