@@ -9,7 +9,8 @@ from pathlib import Path
 import click
 
 OPTION_FIELDS = ("backend", "fitness", "blind", "population", "generations", "trials", "steps", "seed", "record",
-                 "elitism", "scene", "task", "link_cost", "genetic_receptors")
+                 "elitism", "scene", "task", "link_cost", "genetic_receptors", "crossover_framing", "wall_response",
+                 "distance_point", "initial_genes", "reevaluate", "reevaluate_trials")
 
 
 def default_run_dir(fitness: str, blind: bool) -> Path:
@@ -39,6 +40,16 @@ def default_run_dir(fitness: str, blind: bool) -> Path:
 @click.option("--link-cost", type=click.FloatRange(min=0), default=None, help="Fitness cost per network link [0].")
 @click.option("--genetic-receptors", is_flag=True, default=None,
               help="Put the receptor count and directions under genetic control (1-6 eyes).")
+@click.option("--crossover-framing", type=click.Choice(["gene", "bit"]), default=None,
+              help="Network crossover cuts at gene boundaries or at any bit [gene].")
+@click.option("--wall-response", type=click.Choice(["reflect", "mirror"]), default=None,
+              help="A fast near-normal wall hit reflects the motion or mirrors the heading [reflect].")
+@click.option("--distance-point", type=click.Choice(["centre", "axle"]), default=None,
+              help="Where D(t) is measured: the body centre or the axle midpoint [centre].")
+@click.option("--initial-genes", type=click.IntRange(min=1), default=None, help="Genes per generation-0 network [30].")
+@click.option("--reevaluate", type=click.IntRange(min=0), default=None,
+              help="Champions re-evaluated on fresh trials per generation (0 = none) [3].")
+@click.option("--reevaluate-trials", type=click.IntRange(min=2), default=None, help="Fresh trials per champion [8].")
 @click.option("--record", type=click.Choice(["all", "best", "none"]), default=None, help="Episodes written to MCAP [all].")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None, help="New run directory.")
 @click.option("--resume", type=click.Path(file_okay=False, path_type=Path), default=None, help="Continue this run.")
