@@ -28,9 +28,10 @@ number of hidden units is the number of distinct hidden addresses in use (at mos
 Repeated genes for the same (kind, source, target) give one link. Self-links and links
 into input units are allowed (evolution uses input units as internal nodes, §5).
 
-So any bit string (the empty one too) decodes to a valid network, and 12 more or fewer
-bits add or remove at most one link and at most two hidden units: SAGA's gradual
-length changes are gradual changes of the network.
+So any bit string (the empty one too) decodes to a valid network, and a gene more or
+fewer at a gene boundary adds or removes at most one link and at most two hidden units:
+SAGA's gradual length changes are gradual changes of the network when crossover keeps
+the frame (``evolution.saga.gene_crossover``; 12 bits inserted inside a gene shift it).
 
 In the decoded ``Network`` units are numbered: inputs first (6 touch, then k eyes), then
 the outputs S1..S4, then the hidden units in increasing address (their names keep the

@@ -119,8 +119,9 @@ def add_run_time(root: Path, plan: Plan, seconds: float) -> float:
         d = json.loads(path.read_text())
     except (FileNotFoundError, ValueError):
         d = {}
-    if d.get("plan") != dataclasses.asdict(plan):
-        d = {"plan": dataclasses.asdict(plan), "seconds": 0.0}
+    want = json.loads(json.dumps(dataclasses.asdict(plan)))  # as stored: tuples become lists
+    if d.get("plan") != want:
+        d = {"plan": want, "seconds": 0.0}
     d["seconds"] = float(d["seconds"]) + seconds
     from evolution.rundir import atomic_write
     atomic_write(path, json.dumps(d, indent=1))
