@@ -15,7 +15,9 @@ or "bit"), ``wall_response`` ("reflect": a fast near-normal hit reflects the mot
 or "mirror": the heading is mirrored about the normal), ``distance_point`` (D(t) of
 the body "centre" or the "axle" midpoint) and ``initial_genes``. ``reevaluate``
 champions (the best by noisy fitness) are scored again each generation on
-``reevaluate_trials`` fresh trials, and ``best.json`` is the best re-evaluated one.
+``reevaluate_trials`` fresh trials, and ``best.json`` is the best re-evaluated one — on the
+sim; on the gantry, where that would be 40 real episodes a generation, only with
+``reevaluate_on_gantry``.
 """
 
 from __future__ import annotations
@@ -79,6 +81,7 @@ class Experiment:
     distance_point: str = "centre"  # D(t) measured at the body "centre" or the "axle" midpoint
     reevaluate: int = 3             # champions (best by noisy fitness) re-evaluated per generation; 0 = none
     reevaluate_trials: int = 8      # fresh trials per re-evaluated champion
+    reevaluate_on_gantry: bool = False  # the gantry's episodes take real time: re-evaluate there only if asked
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:

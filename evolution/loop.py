@@ -300,6 +300,8 @@ class Evolution:
         a fixed number, so the run (and its resume) does not depend on whether the best
         improved. Without re-evaluation the best is the best noisy fitness, as before."""
         k = min(self.exp.reevaluate, self.exp.population)
+        if self.exp.backend == "gantry" and not self.exp.reevaluate_on_gantry:
+            k = 0
         if k == 0:
             if self.best is None or fitness[best_i] > self.best["fitness"]:
                 self.best = {"fitness": float(fitness[best_i]), "generation": g, "individual": best_i,
