@@ -9,8 +9,8 @@ the report, never by hand, and from an interval, never a bare mean against a thr
   Wilson 95 % interval against one half;
 - a comparison (sighted better than blind; later more than early): *held* when the
   permutation test gives p < 0.05 in the claimed direction, *did not hold* when p < 0.05
-  the other way or the claimed direction is absent, else *inconclusive*; pairs (the
-  same seeds early and late) get the paired sign-flip test.
+  the other way, else *inconclusive* (no difference shown either way); pairs (the same
+  seeds early and late) get the paired sign-flip test.
 
 A claim of several parts is *held* when every part held, *did not hold* when no part
 held and one failed, *inconclusive* when none held or failed, else *partly held*.
@@ -115,7 +115,8 @@ def better(a, b, name_a: str, name_b: str, what: str, paired: bool = False) -> P
     a, b = list(a), list(b)
     p = paired_permutation_test(a, b) if paired else permutation_test(a, b)
     up = np.mean(a) > np.mean(b)
-    v = HELD if up and p < ALPHA else (FAILED if not up else UNSURE)
+    down = np.mean(a) < np.mean(b)
+    v = HELD if up and p < ALPHA else (FAILED if down and p < ALPHA else UNSURE)
     test = "paired sign-flip test over seeds" if paired else "permutation test"
     return Part(v, f"{what}: {name_a} {_iv(a)} vs {name_b} {_iv(b)} (n = {len(a)} and {len(b)}; {test} p = {p:.3g})",
                 p)
@@ -193,6 +194,18 @@ def _claim_lines(c: Claim) -> list[str]:
     return lines + [""]
 
 
+def _size_banner(plan: Plan) -> list[str]:
+    """A warning when a (non-quick) report is smaller than the full size of ``Plan()``."""
+    full = Plan()
+    if plan.quick or (plan.seeds >= full.seeds and plan.generations >= full.generations):
+        return []
+    return [f"> **Smaller than the full size ({full.seeds} seeds × {full.generations} generations): "
+            f"{plan.seeds} seeds × {plan.generations} generations, for lack of machine time. With so few seeds a "
+            "share of seeds can reach *held* only when nearly every seed shows it, so *inconclusive* here often "
+            "means too few seeds, not a contrary result. The full size: the same command without `--seeds` and "
+            "`--generations`.**", ""]
+
+
 def write_report(root: Path, results: list[RunResult], plan: Plan, figures: list[Path], wall_time: float) -> Path:
     """DIR/report.md: the claims, a table per condition, how each thing is measured, the figures."""
     root = Path(root)
@@ -203,6 +216,7 @@ def write_report(root: Path, results: list[RunResult], plan: Plan, figures: list
     if plan.quick:
         lines += ["> **Smoke test (`--quick`): a tiny population for a few generations. These verdicts test the "
                   "machinery, not the paper.**", ""]
+    lines += _size_banner(plan)
     lines += [
         f"{len(CONDITIONS)} conditions × {plan.seeds} seeds, population {plan.population}, {plan.trials} trials × "
         f"{plan.steps} steps, {plan.generations} generations each, setting **{plan.label}**; "
@@ -262,8 +276,8 @@ def write_report(root: Path, results: list[RunResult], plan: Plan, figures: list
               "- **verdicts**: a mean against a threshold holds when its bootstrap interval lies on the claimed side "
               "(fails when wholly on the other, else inconclusive); a share of seeds, the same with its Wilson "
               f"interval against one half; a comparison holds at p < {ALPHA} in the claimed direction (permutation "
-              "test; paired sign-flip test for the same seeds early and late) and fails when the direction is absent "
-              "or significantly reversed.",
+              "test; paired sign-flip test for the same seeds early and late), fails when significantly reversed, and "
+              "is otherwise inconclusive.",
               "", "## Figures", ""]
     for f in figures:
         rel = f.relative_to(root) if f.is_relative_to(root) else f
@@ -346,6 +360,7 @@ def write_ablation(root: Path, runs: list[tuple[Plan, list[RunResult]]], choices
     lines = ["# Which claims depend on which reading: the open choices ablated", ""]
     if plan.quick:
         lines += ["> **Smoke test (`--quick`): these verdicts test the machinery, not the paper.**", ""]
+    lines += _size_banner(plan)
     lines += [f"Every condition of the reproduction under each setting: {plan.seeds} seeds × {plan.generations} "
               f"generations, population {plan.population}, {plan.trials} trials × {plan.steps} steps per setting; "
               f"each column changes one choice ({', '.join(choices)}) from the default (the first column). "
