@@ -122,6 +122,24 @@ def better(a, b, name_a: str, name_b: str, what: str, paired: bool = False) -> P
                 p)
 
 
+def straight_e1(steps: int) -> float:
+    """E1 of a straight run at full speed for ``steps`` steps (what no collision costs)."""
+    from rig.interface import RobotParams
+    r = RobotParams()
+    return r.full_speed * steps * r.control_period
+
+
+def _e1_hypothesis(e1b, e1s, plan: Plan, spin: float, speed: float, point: str) -> str:
+    scores = f"winners' E1 here: blind {_iv([r.champion for r in e1b])}, sighted {_iv([r.champion for r in e1s])}"
+    straight = straight_e1(plan.steps)
+    if e1b and np.mean([r.champion for r in e1b]) >= 0.9 * straight:
+        return (f"a robot driven straight at full speed loses almost nothing at the walls under this wall response "
+                f"(a straight run scores {straight:.2f} m over {plan.steps} steps), so nothing pays for a loop; "
+                + scores)
+    return (f"a spin with one wheel full on and the other stopped scores {spin:.2f} m over {plan.steps} steps (D(t) at "
+            f"the {point} moves at {speed:.3f} m/s) and is found at once; " + scores)
+
+
 def _by(results: list[RunResult], cond: str) -> list[RunResult]:
     return [r for r in results if r.condition == cond]
 
@@ -137,9 +155,7 @@ def claims(results: list[RunResult], plan: Plan) -> list[Claim]:
     out = [
         Claim("E1 blind loop", "Under E1, blind robots evolve looping elliptical paths.",
               [most([r.final.looping >= 0.5 for r in e1b], "blind E1 winners loop in at least half their trials")],
-              hypothesis=(f"a spin with one wheel full on and the other stopped scores {spin:.2f} m over {plan.steps} "
-                          f"steps (D(t) at the {point} moves at {speed:.3f} m/s) and is found at once; winners' E1 "
-                          f"here: blind {_iv([r.champion for r in e1b])}, sighted {_iv([r.champion for r in e1s])}")),
+              hypothesis=_e1_hypothesis(e1b, e1s, plan, spin, speed, point)),
         Claim("E1 sighted better", "Under E1, sighted robots do better than blind ones.",
               [better([r.champion for r in e1s], [r.champion for r in e1b], "sighted", "blind", score)]),
         Claim("E2 high α", "Under E2, the fit robots have a high acceptance angle.",

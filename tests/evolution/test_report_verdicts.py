@@ -121,8 +121,17 @@ def test_combining_parts():
 def test_the_spin_figure_is_computed_for_the_steps_actually_run_and_the_point_measured():
     assert spin_e1(300)[0] == pytest.approx(2 * spin_e1(150)[0])
     assert spin_e1(300, "axle")[0] < spin_e1(300, "centre")[0]
-    cl = claims(runs(True), Plan(seeds=8, generations=50, steps=60))
+    rs = runs(True)
+    for r in rs:
+        if r.condition == "e1-blind":
+            r.champion = 0.6         # a spinner's score over 60 steps, half a straight run's
+    cl = claims(rs, Plan(seeds=8, generations=50, steps=60))
     assert f"{spin_e1(60)[0]:.2f} m over 60 steps" in next(c for c in cl if c.key == "E1 blind loop").hypothesis
+    for r in rs:
+        if r.condition == "e1-blind":
+            r.champion = 1.19        # nearly a straight run's 1.2 m: the spin is not the explanation
+    cl = claims(rs, Plan(seeds=8, generations=50, steps=60))
+    assert "straight run scores 1.20 m" in next(c for c in cl if c.key == "E1 blind loop").hypothesis
 
 
 def test_the_headline_gives_each_comparisons_p_value_and_the_ablation_table_marks_a_reading_dependence():
