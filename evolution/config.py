@@ -8,6 +8,16 @@ Choices the paper does not name are off by default (``elitism = 0``) or stated h
 generation-0 network chromosomes of ``initial_genes`` (30) random genes — about 17
 expressed links; with 12 genes most first networks cannot move and runs stall in the
 one-wheel spin that any jammed output unit gives.
+
+The paper's open choices are named settings (``OPEN_CHOICES``; the README gives each
+its reading of the paper): ``crossover_framing`` ("gene": cut at gene boundaries,
+or "bit"), ``wall_response`` ("reflect": a fast near-normal hit reflects the motion,
+or "mirror": the heading is mirrored about the normal), ``distance_point`` (D(t) of
+the body "centre" or the "axle" midpoint) and ``initial_genes``. ``reevaluate``
+champions (the best by noisy fitness) are scored again each generation on
+``reevaluate_trials`` fresh trials, and ``best.json`` is the best re-evaluated one — on the
+sim; on the gantry, where that would be 40 real episodes a generation, only with
+``reevaluate_on_gantry``.
 """
 
 from __future__ import annotations
@@ -31,6 +41,19 @@ FITNESS_NAMES = ("e1", "e2", "e3")
 TASK_FITNESS = "task"
 """``fitness`` of a run with a ``task``: the task's own score (``evolution.tasks``)."""
 RECORD_MODES = ("all", "best", "none")
+CROSSOVER_FRAMINGS = ("gene", "bit")
+WALL_RESPONSES = ("reflect", "mirror")
+DISTANCE_POINTS = ("centre", "axle")
+OPEN_CHOICES: dict[str, tuple] = {
+    "wall_response": WALL_RESPONSES,
+    "distance_point": DISTANCE_POINTS,
+    "crossover_framing": CROSSOVER_FRAMINGS,
+    "initial_genes": (30, 12),
+}
+"""The paper's open choices: each setting's values, the default first (``rig reproduce --ablate``)."""
+LEGACY_SETTINGS: dict[str, Any] = {"crossover_framing": "bit", "wall_response": "mirror", "distance_point": "centre",
+                                   "reevaluate": 0}
+"""What a stored experiment without these keys ran with (runs made before they existed)."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +81,12 @@ class Experiment:
     retain: str = "all"             # all | recent: which recorded episodes stay (rig.record.retention)
     retain_generations: int = 10    # recent: the last N generations kept whole
     robust: float = 0.0             # Jakobi-style widened, per-trial-varied sim (sim.robust); 0 = plain
+    crossover_framing: str = "gene" # network crossover cuts at gene boundaries ("gene") or any bit ("bit")
+    wall_response: str = "reflect"  # fast near-normal wall hit: "reflect" the motion or "mirror" the heading
+    distance_point: str = "centre"  # D(t) measured at the body "centre" or the "axle" midpoint
+    reevaluate: int = 3             # champions (best by noisy fitness) re-evaluated per generation; 0 = none
+    reevaluate_trials: int = 8      # fresh trials per re-evaluated champion
+    reevaluate_on_gantry: bool = False  # the gantry's episodes take real time: re-evaluate there only if asked
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:
@@ -88,6 +117,12 @@ class Experiment:
         need(0.0 <= self.robust <= 5.0, f"robust must be in [0, 5] (0 = the plain sim), got {self.robust}")
         need(not (self.robust and self.backend != "sim"),
              "robust widens and varies the simulation: it needs --backend sim (the gantry is the real thing)")
+        for name, values in (("crossover_framing", CROSSOVER_FRAMINGS), ("wall_response", WALL_RESPONSES),
+                             ("distance_point", DISTANCE_POINTS)):
+            need(getattr(self, name) in values,
+                 f"{name} must be one of {', '.join(values)}, got {getattr(self, name)!r}")
+        need(self.reevaluate >= 0, f"reevaluate must be >= 0 (0 = no re-evaluation), got {self.reevaluate}")
+        need(self.reevaluate_trials >= 2, f"reevaluate_trials must be at least 2, got {self.reevaluate_trials}")
         _check_round_trip(self)
 
     def replace(self, **changes: Any) -> "Experiment":
@@ -148,6 +183,14 @@ def experiment_from_dict(d: dict[str, Any], source: str) -> Experiment:
         return Experiment(**kw)
     except ConfigError as e:
         raise ConfigError(f"{source}: {e}") from None
+
+
+def stored_experiment(d: dict[str, Any], source: str) -> Experiment:
+    """A run's stored experiment (checkpoint): keys it lacks take ``LEGACY_SETTINGS``, what
+    the code that wrote it did, so an old run resumes as it began."""
+    if isinstance(d, dict):
+        d = {**{k: v for k, v in LEGACY_SETTINGS.items() if k not in d}, **d}
+    return experiment_from_dict(d, source)
 
 
 MAX_CONFIG_BYTES = 1 << 20

@@ -56,6 +56,8 @@ class Job:
     task: str = ""                         # a named task (evolution.tasks); "" = the paper's room
     pack: bool = False                     # ship recorded episodes encoded (rig.record.PackedEpisode)
     robust: float = 0.0                    # strength of the robust sim (sim.robust); 0 = the plain sim
+    wall_response: str = "mirror"          # sim.SimParams.wall_response (the open choice of §3.2.2)
+    distance_point: str = "centre"         # where D(t) is measured (evolution.fitness.DISTANCE_POINTS)
 
 
 def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
@@ -78,14 +80,14 @@ def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
     if own and job.robust:
         from sim import SimParams
         from sim.robust import RobustSimRig
-        rig = RobustSimRig(len(specs), SimParams(robot=robot), strength=job.robust, **job.backend_options)
+        rig = RobustSimRig(len(specs), SimParams(robot=robot, wall_response=job.wall_response), strength=job.robust, **job.backend_options)
     elif own:
         from sim import SimParams, SimRig
-        rig = SimRig(len(specs), SimParams(robot=robot), **job.backend_options)
+        rig = SimRig(len(specs), SimParams(robot=robot, wall_response=job.wall_response), **job.backend_options)
     try:
         res = run_batch(rig, scene, genotypes, specs, steps=job.steps, fitness=job.fitness, robot=robot,
                         network=network, generation=job.generation, record=job.record, link_cost=job.link_cost,
-                        progress=progress, task=task, on_chunk=on_chunk)
+                        progress=progress, task=task, on_chunk=on_chunk, distance_point=job.distance_point)
     finally:
         if own:
             rig.close()

@@ -5,6 +5,12 @@ seed) is an ordinary run directory under ``DIR/runs/``; runs go in parallel, one
 worker process. ``analyse`` reads them back and measures, for each run, the final
 fitness and the behaviour (``evolution.behaviour``) of an early and the last winner;
 ``evolution.report`` turns that into the Markdown report.
+
+An ablation (``rig reproduce --ablate CHOICE[,CHOICE]``) runs every condition again
+under each other value of each named open choice (``evolution.config.OPEN_CHOICES``),
+the others at their defaults: one ``Plan`` per setting, each in its own directory, all
+runs in one pool. Only the episode files the analysis reads (the early and the last
+generation) are kept once a run is done; the same command makes the others again.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import numpy as np
 
 from evolution import behaviour as bh
 from evolution.config import Experiment
+from evolution.stats import permutation_test  # noqa: F401  (the report's test, kept importable here)
 
 CONDITIONS: dict[str, dict] = {
     "e1-sighted": {"fitness": "e1", "blind": False},
@@ -40,13 +47,43 @@ class Plan:
     trials: int = 4
     steps: int = 300
     workers: int = 0            # 0 = all cores
+    settings: tuple = ()        # (name, value) of open choices set away from their defaults
+    quick: bool = False         # a smoke test (``--quick``): the report says so
 
     def experiment(self, condition: str, seed: int) -> Experiment:
         return Experiment(population=self.population, generations=self.generations, trials=self.trials,
-                          steps=self.steps, seed=seed, record="best", **CONDITIONS[condition])
+                          steps=self.steps, seed=seed, record="best", **CONDITIONS[condition], **dict(self.settings))
+
+    @property
+    def early_generation(self) -> int:
+        """The generation whose winners stand for "early" (10 % into the run)."""
+        return max(1, round(0.1 * self.generations)) - 1
+
+    @property
+    def label(self) -> str:
+        return setting_label(self.settings)
 
 
-QUICK = Plan(seeds=2, generations=3, population=8, trials=2, steps=60)
+QUICK = Plan(seeds=2, generations=3, population=8, trials=2, steps=60, quick=True)
+
+
+def setting_label(settings) -> str:
+    """A setting's name: "default", or e.g. "wall_response=mirror"."""
+    return ",".join(f"{k}={v}" for k, v in settings) or "default"
+
+
+def ablation_settings(choices: list[str]) -> list[tuple]:
+    """The default setting, then each other value of each named choice (others at default)."""
+    from evolution.config import OPEN_CHOICES
+
+    bad = [c for c in choices if c not in OPEN_CHOICES]
+    if bad:
+        raise ValueError(f"unknown choice(s) {', '.join(bad)} (choose from {', '.join(OPEN_CHOICES)})")
+    out = [()]
+    for c in choices:
+        default = getattr(Experiment(), c)
+        out += [((c, v),) for v in OPEN_CHOICES[c] if v != default]
+    return out
 
 
 def run_one(root: str, condition: str, seed: int, plan: Plan) -> str:
@@ -64,6 +101,10 @@ def run_one(root: str, condition: str, seed: int, plan: Plan) -> str:
         ev = Evolution(exp, run, cylinder())
         ev.start()
     ev.run_all(LocalExecutor())
+    keep = {run.episode_file(plan.early_generation), run.episode_file(plan.generations - 1)}
+    for f in run.episodes.glob("gen-*.mcap"):
+        if f not in keep:
+            f.unlink()
     return str(run.root)
 
 
@@ -78,8 +119,9 @@ def add_run_time(root: Path, plan: Plan, seconds: float) -> float:
         d = json.loads(path.read_text())
     except (FileNotFoundError, ValueError):
         d = {}
-    if d.get("plan") != dataclasses.asdict(plan):
-        d = {"plan": dataclasses.asdict(plan), "seconds": 0.0}
+    want = json.loads(json.dumps(dataclasses.asdict(plan)))  # as stored: tuples become lists
+    if d.get("plan") != want:
+        d = {"plan": want, "seconds": 0.0}
     d["seconds"] = float(d["seconds"]) + seconds
     from evolution.rundir import atomic_write
     atomic_write(path, json.dumps(d, indent=1))
@@ -93,15 +135,23 @@ def _ignore_sigint() -> None:
 
 def run_all(root: Path, plan: Plan, progress: Callable[[str], None] | None = None) -> list[Path]:
     """Every condition × seed, in parallel worker processes."""
-    jobs = [(c, s) for c in CONDITIONS for s in range(1, plan.seeds + 1)]
-    workers = plan.workers or os.cpu_count() or 1
+    return run_settings([(root, plan)], progress)
+
+
+def run_settings(pairs: list[tuple[Path, Plan]], progress: Callable[[str], None] | None = None) -> list[Path]:
+    """Every condition × seed of every (directory, plan), in one pool of worker processes."""
+    # seed by seed across every setting and condition: a stop part-way leaves whole seeds of every setting
+    jobs = [(str(root), c, s, plan) for s in range(1, max(p.seeds for _, p in pairs) + 1)
+            for root, plan in pairs for c in CONDITIONS if s <= plan.seeds]
+    workers = pairs[0][1].workers or os.cpu_count() or 1
     out = []
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn"), initializer=_ignore_sigint) as pool:
-        futures = {pool.submit(run_one, str(root), c, s, plan): (c, s) for c, s in jobs}
+        futures = {pool.submit(run_one, *job): job for job in jobs}
         for f in as_completed(futures):
             out.append(Path(f.result()))
             if progress:
-                progress(f"{futures[f][0]} seed {futures[f][1]} done ({len(out)}/{len(jobs)})")
+                _, c, s, plan = futures[f]
+                progress(f"{plan.label}: {c} seed {s} done ({len(out)}/{len(jobs)})")
     return sorted(out)
 
 
@@ -119,7 +169,13 @@ class Winner:
     on_off: float            # mean share of steps with one motor full on, one off
     reversing: float         # share of its trials with at least one reversal
     correlation: float       # mean |r| of vision and motors over its trials
+    null95: float = 0.0      # 95th percentile of that mean under the circular-shift null
+    steps: int = 0           # steps per trial
 
+    @property
+    def uses_vision(self) -> bool:
+        """Its vision–motor |r| beats the 95th percentile of its own circular-shift null."""
+        return self.correlation > self.null95 and self.null95 > 0
 
     @property
     def eccentricity_travel(self) -> float:
@@ -137,6 +193,7 @@ class RunResult:
     median: list[float] = field(default_factory=list)
     early: Winner | None = None
     final: Winner | None = None
+    champion: float = float("nan")   # best.json's stated re-evaluated mean (the last noisy best without one)
 
 
 def winner(path: Path) -> Winner:
@@ -158,6 +215,9 @@ def winner(path: Path) -> Winner:
         on_off=float(np.mean([bh.one_motor_on_one_off(e.motors) for e in mine])),
         reversing=float(np.mean([bh.reversals(e.poses) > 0 for e in mine])),
         correlation=float(np.mean([bh.vision_motor_correlation(e.eyes, e.motors) for e in mine])),
+        null95=float(np.percentile(null, 95)) if len(null := bh.vision_motor_null(
+            [e.eyes for e in mine], [e.motors for e in mine], seed=m.generation)) else 0.0,
+        steps=int(len(mine[0].motors)),
     )
 
 
@@ -172,30 +232,19 @@ def analyse(root: Path, plan: Plan) -> list[RunResult]:
             r.best = [float(x["best"]) for x in rows]
             r.median = [float(x["median"]) for x in rows]
             last = len(rows) - 1
-            early = max(1, round(0.1 * len(rows))) - 1
-            r.early = winner(p / "episodes" / f"gen-{early:04d}.mcap")
+            r.early = winner(p / "episodes" / f"gen-{plan.early_generation:04d}.mcap")
             r.final = winner(p / "episodes" / f"gen-{last:04d}.mcap")
+            r.champion = champion_score(p, r.best[-1])
             results.append(r)
     return results
 
 
-def permutation_test(a: list[float], b: list[float], rounds: int = 20000, seed: int = 0) -> float:
-    """Two-sided p-value that the means of ``a`` and ``b`` differ (exact when small)."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    pooled = np.concatenate([a, b])
-    obs = abs(a.mean() - b.mean())
-    n = len(a)
-    if math.comb(len(pooled), n) <= rounds:
-        from itertools import combinations
-        idx = np.arange(len(pooled))
-        diffs = []
-        for c in combinations(idx, n):
-            m = np.zeros(len(pooled), bool)
-            m[list(c)] = True
-            diffs.append(abs(pooled[m].mean() - pooled[~m].mean()))
-        diffs = np.array(diffs)
-    else:
-        rng = np.random.default_rng(seed)
-        diffs = np.array([abs(np.subtract(*[x.mean() for x in np.split(rng.permutation(pooled), [n])]))
-                          for _ in range(rounds)])
-    return float((diffs >= obs - 1e-12).mean())
+def champion_score(run: Path, fallback: float) -> float:
+    """The stated re-evaluated mean of a run's ``best.json`` (``fallback`` without one)."""
+    import json
+
+    try:
+        score = json.loads((Path(run) / "best.json").read_text()).get("info", {}).get("score")
+        return float(score["mean"]) if isinstance(score, dict) else fallback
+    except (OSError, ValueError, KeyError, TypeError):
+        return fallback

@@ -36,7 +36,7 @@ from rig.interface import ToytownError
 log = logging.getLogger(__name__)
 
 FITNESS_HEADER = ["generation", "best", "median", "worst", "mean", "best_individual", "best_acceptance",
-                  "best_eccentricity", "best_hidden", "best_links", "wall_time", "best_receptors"]
+                  "best_eccentricity", "best_hidden", "best_links", "wall_time", "best_receptors", "reevaluated"]
 POPULATION_HEADER = ["generation", "individual", "fitness", "acceptance", "eccentricity", "hidden", "links",
                      "receptors"]
 CHECKPOINT_FORMAT = "toytown-checkpoint/1"

@@ -1,6 +1,6 @@
 """Sim to rig, measured: one genotype on two backends over the same trials, and the gap taken apart.
 
-Every trial is fixed by its seed (``trial_specs``: the same seeds ``rig run`` draws), which
+Every trial is fixed by its seed (``trial_specs``: drawn from ``--seed`` alone), which
 gives its start pose and the seeds of the robot's and the network's noise on any
 backend, so trial t on the sim and trial t on the gantry start alike and differ only by
 what the backends do. The comparison is paired: per trial, gantry − sim (negative = the
@@ -92,7 +92,8 @@ def paired(a: np.ndarray, b: np.ndarray) -> Paired:
 
 
 def trial_specs(trials: int, seed: int) -> list[EpisodeSpec]:
-    """The trials of ``rig run``/``rig transfer`` with ``--seed``: trial t's seed, drawn in order."""
+    """The trials of ``rig transfer`` with ``--seed``: trial t's seed, drawn in order (``rig run``
+    draws its own from ``[seed, RUN_STREAM]``, so its trials are not a run's own)."""
     seeds = np.random.default_rng(seed).integers(0, 2**63 - 1, size=trials)
     return [EpisodeSpec(0, t, int(s)) for t, s in enumerate(seeds)]
 

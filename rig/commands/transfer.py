@@ -79,7 +79,7 @@ def resolve(path: Path):
 @click.option("--scene", default=None, help="Scene name or TOML file [the run's, or cylinder].")
 @click.option("--trials", type=click.IntRange(min=2), default=8, show_default=True)
 @click.option("--steps", type=click.IntRange(min=1), default=300, show_default=True)
-@click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True, help="Seed of the trials (as rig run).")
+@click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True, help="Seed of the trials (both backends run the same ones).")
 @click.option("--distance", type=click.FloatRange(min=0, min_open=True), default=0.05, show_default=True,
               help="m apart at which two paths count as parted.")
 @click.option("--ingredients", is_flag=True, help="Also run the mixed configurations: the gap per ingredient.")
