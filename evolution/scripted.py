@@ -6,12 +6,10 @@ task's level is stated as a fraction of what this controller scores (``evolution
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
-from evolution.arena import positions
-from evolution.panel import ROBOT, Policy, _avoid_then, go_to, shuttle, steer, wrap
+from evolution.panel import Policy, _avoid_then, go_to, steer, wrap
 
 
 def _solids(scene):

@@ -122,7 +122,8 @@ class Evaluation:
 
 
 def evaluate(rig, genotype: Genotype, scene: Scene, specs: Sequence[EpisodeSpec], *, steps: int, fitness: str,
-             robot: RobotParams, network: NetworkParams, task=None, name: str = "") -> Evaluation:
+             robot: RobotParams, network: NetworkParams, task=None, name: str = "",
+             distance_point: str = "centre") -> Evaluation:
     """``specs`` of ``genotype`` on ``rig`` (all at once if it drives that many, else one by one)."""
     t0 = time.perf_counter()
     own = getattr(rig, "own_eyes", None)
@@ -130,7 +131,7 @@ def evaluate(rig, genotype: Genotype, scene: Scene, specs: Sequence[EpisodeSpec]
         rig.own_eyes.clear()
         rig.sensed_eyes.clear()
     res = run_batch(rig, scene, [genotype], list(specs), steps=steps, fitness=fitness, robot=robot, network=network,
-                    record=True, task=task)
+                    record=True, task=task, distance_point=distance_point)
     poses = np.stack([e.poses for e in res.episodes])
     diff = None
     if own is not None and rig.own_eyes and len(rig.own_eyes) == len(rig.sensed_eyes):
@@ -167,9 +168,9 @@ class Transfer:
 
 def transfer(make_rig: Callable[[frozenset], object], genotype: Genotype, scene: Scene, specs, *, steps: int,
              fitness: str, robot: RobotParams, network: NetworkParams, distance: float = PARTING_DISTANCE,
-             task=None) -> Transfer:
+             task=None, distance_point: str = "centre") -> Transfer:
     """``genotype`` on the sim (``make_rig(frozenset())``) and the gantry (all ingredients)."""
-    kw = dict(steps=steps, fitness=fitness, robot=robot, network=network, task=task)
+    kw = dict(steps=steps, fitness=fitness, robot=robot, network=network, task=task, distance_point=distance_point)
     sim = evaluate(make_rig(frozenset()), genotype, scene, specs, name="sim", **kw)
     gantry = evaluate(make_rig(frozenset(INGREDIENTS)), genotype, scene, specs, name="gantry", **kw)
     return Transfer(sim, gantry, distance)
@@ -230,12 +231,12 @@ class Decomposition:
 
 def decompose(make_rig: Callable[[frozenset], object], genotype: Genotype, scene: Scene, specs, *, steps: int,
               fitness: str, robot: RobotParams, network: NetworkParams, task=None,
-              known: dict[frozenset, Evaluation] | None = None) -> Decomposition:
+              known: dict[frozenset, Evaluation] | None = None, distance_point: str = "centre") -> Decomposition:
     """Every configuration of ``configurations()`` over ``specs`` (``known`` ones reused)."""
     runs = dict(known or {})
     for c in configurations():
         if c not in runs:
             runs[c] = evaluate(make_rig(c), genotype, scene, specs, steps=steps, fitness=fitness, robot=robot,
-                               network=network, task=task, name=config_name(c))
+                               network=network, task=task, name=config_name(c), distance_point=distance_point)
             log.info("%s: mean %.4g in %.1f s", config_name(c), runs[c].scores.mean(), runs[c].seconds)
     return Decomposition(runs)

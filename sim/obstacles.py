@@ -19,13 +19,12 @@ walls), a whisker when its tip lies inside an object (``sim.contact.object_touch
 from __future__ import annotations
 
 import logging
-import math
 
 import numpy as np
 
 from rig.scene import Arena
 from sim.collision import NONE, Impact, project_inside, respond
-from sim.physics import SimParams, wrap
+from sim.physics import SimParams
 from sim.contact import deepest_contacts, object_touch
 from sim.raycast import near_solids
 from sim.touch import whisker_bearings

@@ -16,12 +16,10 @@ on the in-process executor; a run already finished is skipped, one under way res
 from __future__ import annotations
 
 import argparse
-import json
 import multiprocessing as mp
 import sys
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "reports" / "curriculum"

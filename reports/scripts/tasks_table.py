@@ -2,7 +2,7 @@
 
 Usage: python reports/scripts/tasks_table.py OUT GENERATIONS task,task,...
 """
-import csv, sys, time, json
+import sys, time
 from pathlib import Path
 import numpy as np
 from evolution.config import Experiment

@@ -86,7 +86,7 @@ def write_report(data: dict, path: Path) -> None:
 
     # 1. the winners
     L += ["## 1. The reproduction's E3 winners on both backends", "",
-          f"{o['trials']} paired trials per winner (the trials of `rig transfer reports/reproduce/runs/e3-sighted-seedN "
+          f"{o['trials']} paired trials per winner (the trials of `rig transfer reports/transfer/winners/e3-sighted-seedN/best.json "
           f"--trials {o['trials']}`, which on a bench with the same camera gives the same figures). Paths part = the first step at which the two bodies' "
           f"centres are more than 0.05 m apart (median over the trials that part).", "",
           "| seed | α | β | sim mean | gantry mean | gantry − sim [95% CI] | relative | sim worst | gantry worst | paths part at step |",

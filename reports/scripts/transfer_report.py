@@ -3,7 +3,8 @@
     python reports/scripts/transfer_report.py [--out reports/transfer] [--trials 6] [--ingredient-trials 3]
         [--champion-trials 4] [--steps 300] [--seeds 8] [--generations 100] [--workers 2] [--camera 160x120|full]
 
-1. the reproduction's E3 sighted winners (``reports/reproduce/runs/e3-sighted-seed1..8/best.json``)
+1. the reproduction's E3 sighted winners (``reports/transfer/winners/e3-sighted-seed1..8/best.json``: the
+   8 seeds x 200 generations reproduction of commit 86e09b1, kept here since reports/reproduce was redone)
    on the sim and the simulated gantry, ``--trials`` paired trials each (``rig transfer``);
 2. the gap taken apart on the first ``--ingredient-trials`` of those trials per winner: the six
    mixed configurations of motion, eyes and touch (``evolution.transfer.decompose``);
@@ -21,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import subprocess
 import sys
 import time
@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-WINNERS = ROOT / "reports" / "reproduce" / "runs"
+WINNERS = ROOT / "reports" / "transfer" / "winners"  # the 8 x 200 reproduction's E3 winners (commit 86e09b1)
 
 
 def _slice(ev, k):

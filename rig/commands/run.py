@@ -12,7 +12,6 @@ interval; for a ``best.json`` it also says whether this mean lies in the stated 
 from __future__ import annotations
 
 import json
-import tomllib
 from pathlib import Path
 
 import click
@@ -25,12 +24,11 @@ def _run_setting(run: Path) -> dict:
     """A run directory's experiment, robot and network tables and its stored scene."""
     from evolution.config import ConfigError
 
-    try:
-        tables = tomllib.loads((run / "config.toml").read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{run}: not a run directory (no config.toml)") from None
-    except (tomllib.TOMLDecodeError, OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{run / 'config.toml'}: cannot read it: {e}") from None
+    from rig import safeio
+
+    if not (run / "config.toml").exists():
+        raise ConfigError(f"{run}: not a run directory (no config.toml)")
+    tables = safeio.load_toml(run / "config.toml", limit=1 << 20, error=ConfigError, what="run config")
     out = {k: tables[k] for k in ("experiment", "robot", "network") if isinstance(tables.get(k), dict)}
     try:
         scene = json.loads((run / "checkpoint.json").read_text(encoding="utf-8")).get("scene")

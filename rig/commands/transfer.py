@@ -21,7 +21,7 @@ INGREDIENT_NOTE = ("motion = drive, motor noise and wall model; eyes = receptors
 
 
 def open_backends(port: str, camera: str, calibration, touch_port, scene, *, motor_noise: float, mode: str,
-                  seed: int, trials: int, robot):
+                  seed: int, trials: int, robot, wall_response: str = "mirror"):
     """The connected gantry and a factory ``make(ingredients from the gantry) -> Rig`` (see ``rig.swap``).
 
     ``calibration``: a file, a ``Calibration``, or None (a simulated bench's known truth)."""
@@ -36,7 +36,7 @@ def open_backends(port: str, camera: str, calibration, touch_port, scene, *, mot
     cal = calibration if isinstance(calibration, Calibration) else gantry_calibration(port, camera, calibration)
     gantry = open_gantry_rig(port, camera, cal, scene, touch_port=touch_port, mode=mode, motor_noise=motor_noise,
                              params=robot, seed=seed)
-    params = SimParams(robot=robot)
+    params = SimParams(robot=robot, wall_response=wall_response)
 
     def make(g: frozenset):
         if not g:
@@ -61,7 +61,6 @@ def open_backends(port: str, camera: str, calibration, touch_port, scene, *, mot
 
 def resolve(path: Path):
     """(genotype file, its run's experiment or None) for a GENOTYPE or a RUN directory."""
-    from evolution.config import load_experiment
     from evolution.genotype import GenotypeError
 
     if path.is_dir():
@@ -69,8 +68,30 @@ def resolve(path: Path):
         if not best.is_file():
             raise GenotypeError(f"{path}: a run directory without best.json (no champion yet)")
         cfg = path / "config.toml"
-        return best, load_experiment(cfg) if cfg.is_file() else None
+        if not cfg.is_file():
+            return best, None
+        from evolution.config import ConfigError, stored_experiment
+        from rig import safeio
+        table = safeio.load_toml(cfg, limit=1 << 20, error=ConfigError, what="run config").get("experiment")
+        return best, stored_experiment(table, str(cfg))  # a run from before a setting existed: what it ran with
     return path, None
+
+
+def _setting(exp, file: Path) -> tuple[str, str]:
+    """The sim's wall response and the D(t) point the genotype was evolved under: from its run's
+    config, else from the config a ``best.json`` carries (``info.config``), else the readings
+    of the runs made before these were settings (mirror, centre)."""
+    from evolution.config import LEGACY_SETTINGS
+    if exp is not None:
+        return exp.wall_response, exp.distance_point
+    import json
+    try:
+        made = json.loads(file.read_text(encoding="utf-8")).get("info", {}).get("config", {}).get("experiment", {})
+    except (AttributeError, ValueError, OSError):
+        made = {}
+    made = made if isinstance(made, dict) else {}
+    return (str(made.get("wall_response", LEGACY_SETTINGS["wall_response"])),
+            str(made.get("distance_point", LEGACY_SETTINGS["distance_point"])))
 
 
 @click.command("transfer")
@@ -111,17 +132,18 @@ def command(genotypes, fitness, scene, trials, steps, seed, distance, ingredient
         Experiment(fitness=fit, blind=g.blind)            # refuses E2 for a blind genotype, in one line
         if exp is not None and exp.task and scene is None:
             raise click.UsageError(f"{p}: a task run ({exp.task}); give --scene to transfer it")
-        items.append((p, file, g, fit, load_scene(scene or (exp.scene if exp else "cylinder"))))
+        setting = _setting(exp, file)
+        items.append((p, file, g, fit, load_scene(scene or (exp.scene if exp else "cylinder")), setting))
     specs = trial_specs(trials, seed)
     out = []
     gantry = None
     try:
-        for p, file, g, fit, sc in items:
+        for p, file, g, fit, sc, (wall_response, distance_point) in items:
             if gantry is not None:
                 gantry.close()
             gantry, make = open_backends(port, camera, calibration, touch_port, sc, motor_noise=motor_noise, mode=mode,
-                                         seed=seed, trials=trials, robot=robot)
-            kw = dict(steps=steps, fitness=fit, robot=robot, network=network)
+                                         seed=seed, trials=trials, robot=robot, wall_response=wall_response)
+            kw = dict(steps=steps, fitness=fit, robot=robot, network=network, distance_point=distance_point)
             tr = transfer(make, g, sc, specs, distance=distance, **kw)
             _print_transfer(p, g, network, fit, trials, steps, seed, port, camera, tr)
             rec = {"genotype": str(file), "fitness": fit, "scene": sc.name, "trials": trials, "steps": steps,

@@ -12,9 +12,9 @@ from evolution.env import ToytownEnv, ToytownVectorEnv, env_ids, make_env, make_
 from evolution.episode import EpisodeSpec, run_batch
 from evolution.genotype import random_genotype
 from evolution.tasks import get_task
-from rig.interface import Optics, RobotParams
+from rig.interface import RobotParams
 from rig.scene import cylinder
-from sim import SimParams, SimRig
+from sim import SimRig
 
 
 @pytest.mark.parametrize("kw", [{}, {"fitness": "e1", "blind": True}, {"task": "approach-mark"}])

@@ -14,7 +14,7 @@ import shutil
 import subprocess
 import sys
 
-from fuzz_strategies import DEEP, DROP, JUNK, NON_FINITE, WRONG_TYPES, bad_int, bad_number, damaged, deep_json
+from fuzz_strategies import DEEP, DROP, JUNK, WRONG_TYPES, bad_int, bad_number, damaged, deep_json
 from fuzzkit import fuzz_settings, scratch
 from hypothesis import given
 from hypothesis import strategies as st

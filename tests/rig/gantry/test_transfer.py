@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 
 import numpy as np
 import pytest
@@ -127,3 +126,22 @@ def test_every_composed_rig_passes_the_rig_conformance_check(make_bench, from_ga
         assert "determinism" in check_rig(rig, steps=6)
     finally:
         gantry.close()
+
+
+def test_a_genotype_is_transferred_under_the_wall_response_and_d_point_it_was_evolved_with(tmp_path):
+    """A run's config (or a best.json's own) names its sim reading; a run from before the
+    readings were settings ran with the mirror and the body centre."""
+    import json
+
+    from rig.commands.transfer import _setting, resolve
+
+    new, old = tmp_path / "new", tmp_path / "old"
+    for d, extra in ((new, 'wall_response = "reflect"\ndistance_point = "axle"\n'), (old, "")):
+        d.mkdir()
+        (d / "best.json").write_text("{}")
+        (d / "config.toml").write_text(f'[experiment]\nfitness = "e3"\n{extra}')
+    assert _setting(resolve(new)[1], new / "best.json") == ("reflect", "axle")
+    assert _setting(resolve(old)[1], old / "best.json") == ("mirror", "centre")
+    g = tmp_path / "g.json"
+    g.write_text(json.dumps({"info": {"config": {"experiment": {"wall_response": "reflect"}}}}))
+    assert _setting(None, g) == ("reflect", "centre")
