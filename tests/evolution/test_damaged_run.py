@@ -1,25 +1,12 @@
 """A damaged run directory is refused in one line, and nothing in it changes (issue 14)."""
 
 import hashlib
-import io
 import json
 import shutil
-from contextlib import redirect_stderr, redirect_stdout
 
 import pytest
 
-from rig.cli import main
-
-
-def rig(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        try:
-            main([str(a) for a in argv])
-            code = 0
-        except SystemExit as e:
-            code = e.code
-    return code, out.getvalue(), err.getvalue()
+from inprocess import rig  # noqa: E402  (tests/inprocess.py)
 
 
 def snapshot(root):

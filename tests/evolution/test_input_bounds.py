@@ -1,8 +1,6 @@
 """Genotype and config files, and CLI numbers, checked against the machine and the round trip."""
 
-import io
 import json
-from contextlib import redirect_stderr, redirect_stdout
 
 import pytest
 
@@ -10,18 +8,7 @@ from evolution.config import ConfigError, Experiment, load_experiment
 from evolution.genotype import GenotypeError, load_genotype
 
 MAX_NETWORK_BITS = 12 * 100_000
-from rig.cli import main
-
-
-def rig(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        try:
-            main([str(a) for a in argv])
-            code = 0
-        except SystemExit as e:
-            code = e.code
-    return code, out.getvalue(), err.getvalue()
+from inprocess import rig  # noqa: E402  (tests/inprocess.py)
 
 
 def one_line(err):

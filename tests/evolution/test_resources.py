@@ -1,26 +1,13 @@
 """CLI numbers the machine cannot hold are refused at once, with the estimate, before anything is written."""
 
-import io
 import time
-from contextlib import redirect_stderr, redirect_stdout
 
 import pytest
 
 from evolution.config import ConfigError, Experiment
 from evolution.genotype import MAX_NETWORK_BITS
 from evolution.resources import check_experiment_fits, check_run_fits, run_memory
-from rig.cli import main
-
-
-def rig(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        try:
-            main([str(a) for a in argv])
-            code = 0
-        except SystemExit as e:
-            code = e.code
-    return code, out.getvalue(), err.getvalue()
+from inprocess import rig  # noqa: E402  (tests/inprocess.py)
 
 
 @pytest.mark.parametrize("args", [

@@ -1,30 +1,16 @@
 """Random starts stand clear of every solid object, whatever the route (`--scene` or `--task`)."""
 
-import io
-from contextlib import redirect_stderr, redirect_stdout
-
 import numpy as np
 import pytest
 
 from evolution.arena import StartPoseError, check_start_room, solid_clearance
 from evolution.episode import START_MARGIN, start_pose
-from rig.cli import main
 from rig.interface import RobotParams
 from rig.scene import Arena, Scene, SceneObject, builtin_scenes, load_scene
+from inprocess import rig  # noqa: E402  (tests/inprocess.py)
 
 ROBOT = RobotParams()
 SOLID_SCENES = [n for n in builtin_scenes() if any(o.kind != "mark" for o in load_scene(n).objects)]
-
-
-def rig(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        try:
-            main([str(a) for a in argv])
-            code = 0
-        except SystemExit as e:
-            code = e.code
-    return code, out.getvalue(), err.getvalue()
 
 
 def test_the_six_builtin_scenes_with_solid_objects_are_the_ones_the_issue_names():

@@ -1,25 +1,12 @@
 """A run's CSVs and config, damaged or replaced, end `rig plot` in one line."""
 
-import io
 import os
-from contextlib import redirect_stderr, redirect_stdout
 
 import pytest
 
-from rig.cli import main
+from inprocess import rig  # noqa: E402  (tests/inprocess.py)
 
 HEADER = "generation,best,median,worst,mean\n"
-
-
-def rig(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        try:
-            main([str(a) for a in argv])
-            code = 0
-        except SystemExit as e:
-            code = e.code
-    return code, out.getvalue(), err.getvalue()
 
 
 @pytest.mark.parametrize("make, message", [

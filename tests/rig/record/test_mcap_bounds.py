@@ -3,28 +3,16 @@
 import io
 import time
 import zlib
-from contextlib import redirect_stderr, redirect_stdout
 
 import pytest
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.records import Chunk, DataEnd, Footer, Header
 
-from rig.cli import main
 from rig.record.bounds import ChunkBoundsError, bounded_chunk
 from rig.record.episode import RecordError
 from rig.record.mcap_io import MAGIC, read_episodes
-
-
-def rig(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        try:
-            main([str(a) for a in argv])
-            code = 0
-        except SystemExit as e:
-            code = e.code
-    return code, out.getvalue(), err.getvalue()
+from inprocess import rig  # noqa: E402  (tests/inprocess.py)
 
 
 def mcap_with_chunk(chunk: Chunk) -> bytes:
