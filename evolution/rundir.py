@@ -32,6 +32,7 @@ from typing import Any, Iterable
 from evolution import runlock
 from evolution.runlock import LOCK_NAME
 from rig.interface import ToytownError
+from rig.safeio import fsync_dir
 
 log = logging.getLogger(__name__)
 
@@ -69,15 +70,6 @@ def atomic_write(path: Path, text: str) -> None:
     finally:
         if tmp is not None:
             Path(tmp).unlink(missing_ok=True)
-
-
-def fsync_dir(path: Path) -> None:
-    """Make a directory's entries (a rename, a new file) durable."""
-    fd = os.open(path, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _is_temporary(name: str) -> bool:

@@ -202,3 +202,12 @@ def _short(v: Any, n: int = 40) -> str:
     except ValueError:  # an int too long to print
         return f"<{type(v).__name__}>"
     return r if len(r) <= n else r[: n - 3] + "..."
+
+
+def fsync_dir(path: str | os.PathLike) -> None:
+    """Make a directory's entries (a rename, a new file) durable."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)

@@ -51,6 +51,7 @@ import numpy as np
 from mcap.records import Channel, Message, Schema
 from mcap.writer import CompressionType, Writer
 
+from rig import safeio
 from rig.record import codec, schemas
 from rig.record.episode import Episode, EpisodeMeta, PackedEpisode, RecordError
 from rig.record.mcap_read import (  # noqa: F401  (re-exported: the reading half of this module's file format)
@@ -254,21 +255,13 @@ class GenerationWriter:
         finally:
             self._file.close()
             self._file = None
-        _fsync_dir(self.path.parent)  # and so does its name
+        safeio.fsync_dir(self.path.parent)  # and so does its name
 
     def __enter__(self) -> "GenerationWriter":
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
-
-
-def _fsync_dir(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _png(img) -> bytes:
