@@ -264,15 +264,7 @@ _NUM_FIELDS = {"x", "y", "radius", "width", "depth", "angle", "x2", "y2", "thick
 
 
 def _num(where: str, key: str, v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise SceneError(f"{where}: '{key}' must be a number, got {type(v).__name__} {safeio._short(v)}")
-    try:
-        f = float(v)
-    except OverflowError:
-        raise SceneError(f"{where}: '{key}' is too large, got {safeio._short(v)}") from None
-    if not math.isfinite(f):
-        raise SceneError(f"{where}: '{key}' must be finite, got {v!r}")
-    return f
+    return safeio.number(v, f"{where}: '{key}'", error=SceneError)
 
 
 def _int(where: str, key: str, v: Any) -> int:

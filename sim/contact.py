@@ -19,6 +19,16 @@ from sim.raycast import _solid_distance, njit
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _cells(px, py, reach, x0, y0, cell, gnx, gny):
+    """The grid cells (ix0, ix1, iy0, iy1, inclusive) a disc of radius ``reach`` round (px, py) overlaps."""
+    ix0 = min(max(int(math.floor((px - reach - x0) / cell)), 0), gnx - 1)
+    ix1 = min(max(int(math.floor((px + reach - x0) / cell)), 0), gnx - 1)
+    iy0 = min(max(int(math.floor((py - reach - y0) / cell)), 0), gny - 1)
+    iy1 = min(max(int(math.floor((py + reach - y0) / cell)), 0), gny - 1)
+    return ix0, ix1, iy0, iy1
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _contact(ob, i, px, py, r):
     """Depth (r less the distance from (px, py) to solid ``i``'s footprint; > 0 overlapping)
     and the unit normal from the body's centre into the solid."""
@@ -79,10 +89,7 @@ def deepest_contacts(x, y, r, solids, gp, sstart, sitems, movers, depth, nx_, ny
             if d > best:
                 best, bx, by, bi = d, ux, uy, m + j
         if m > 0:
-            ix0 = min(max(int(math.floor((px - r - x0) / cell)), 0), gnx - 1)
-            ix1 = min(max(int(math.floor((px + r - x0) / cell)), 0), gnx - 1)
-            iy0 = min(max(int(math.floor((py - r - y0) / cell)), 0), gny - 1)
-            iy1 = min(max(int(math.floor((py + r - y0) / cell)), 0), gny - 1)
+            ix0, ix1, iy0, iy1 = _cells(px, py, r, x0, y0, cell, gnx, gny)
             for ix in range(ix0, ix1 + 1):
                 for iy in range(iy0, iy1 + 1):
                     cc = ix * gny + iy
@@ -129,10 +136,7 @@ def object_touch(x, y, hx, hy, feel, reach, tips, solids, gp, sstart, sitems, mo
         for j in range(movers.shape[0]):
             _touch_one(movers, j, px, py, hx[k], hy[k], feel, tips, out, k)
         if m > 0:
-            ix0 = min(max(int(math.floor((px - reach - x0) / cell)), 0), gnx - 1)
-            ix1 = min(max(int(math.floor((px + reach - x0) / cell)), 0), gnx - 1)
-            iy0 = min(max(int(math.floor((py - reach - y0) / cell)), 0), gny - 1)
-            iy1 = min(max(int(math.floor((py + reach - y0) / cell)), 0), gny - 1)
+            ix0, ix1, iy0, iy1 = _cells(px, py, reach, x0, y0, cell, gnx, gny)
             for ix in range(ix0, ix1 + 1):
                 for iy in range(iy0, iy1 + 1):
                     cc = ix * gny + iy
