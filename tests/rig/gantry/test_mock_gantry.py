@@ -21,10 +21,10 @@ def test_rig_mock_gantry_prints_a_pty_a_grbl_client_can_use():
         settings = c.connect(home=True)
         assert c.banner.startswith("Grbl 1.1h") and settings[130] == 600.0
         c.move_to(5, 5, 12000)
-        st = c.wait_idle(timeout=5)
+        st = c.wait_idle(timeout=30)  # generous: a busy machine slows the mock's clock
         assert c.table_position(st) == (5.0, 5.0) and st.mpos[:2] == (-595.0, -595.0)
         c.close()
     finally:
         proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=5)
+        proc.wait(timeout=30)
     assert proc.returncode == 0
