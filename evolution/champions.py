@@ -36,16 +36,32 @@ def _job(ev, specs):
 
 def reevaluate(ev, executor, fitness: np.ndarray, seeds: np.ndarray) -> dict:
     """Score the ``len(seeds)`` best by ``fitness`` on ``seeds`` (k, n); the champion:
-    {"individual", "selected_on" (its mean), "means" (all k), "candidates"}."""
+    {"individual", "selected_on" (its mean), "means" (all k), "candidates", "fitness" (its
+    ``fresh_fitness``: worst-of-trials on the fresh trials, the noisy fitness's scale)}."""
     f = np.nan_to_num(np.asarray(fitness, dtype=float), nan=-np.inf)
     k, n = seeds.shape
     cand = [int(i) for i in np.argsort(-f, kind="stable")[:k]]
     specs = [(i, t, int(seeds[c, t])) for c, i in enumerate(cand) for t in range(n)]
     scores, _ = executor.evaluate(_job(ev, specs))
-    means = np.asarray(scores, float).reshape(k, n).mean(axis=1)
+    per = np.asarray(scores, float).reshape(k, n)
+    means = per.mean(axis=1)
     means = np.where(np.isfinite(means), means, -np.inf)
     c = int(np.argmax(means))
-    return {"individual": cand[c], "selected_on": float(means[c]), "means": means.tolist(), "candidates": cand}
+    return {"individual": cand[c], "selected_on": float(means[c]), "means": means.tolist(), "candidates": cand,
+            "fitness": fresh_fitness(per[c], ev.exp.trials)}
+
+
+def fresh_fitness(scores, trials: int) -> float:
+    """A fitness on the noisy fitness's own scale from fresh trial scores: the mean, over
+    consecutive groups of ``trials``, of each group's worst (as a generation scores an
+    individual); with fewer scores than ``trials``, their worst. A level set on the fitness
+    (``Task.level``) is judged against this, not against the mean trial score, which a
+    worst-of-trials level would flatter."""
+    s = np.asarray(scores, float)
+    g = len(s) // trials
+    if g == 0:
+        return float(np.min(s))
+    return float(np.mean(s[:g * trials].reshape(g, trials).min(axis=1)))
 
 
 def confirm(ev, executor, individual: int, seeds: np.ndarray) -> dict:

@@ -6,14 +6,24 @@
     CUR/01-a/ CUR/02-b/ ...    an ordinary run directory per task
 
 Each task's generation 0 is the previous task's last population, unchanged; a task
-moves on when its best fitness reaches the task's level (``Task.level`` or one given)
-or its generation budget is spent, whichever comes first; the record says which
-generation moved on and why. A stopped curriculum resumes at the task under way.
+moves on when it reaches the task's level (``Task.level`` or one given) or its
+generation budget is spent, whichever comes first; the record says which generation
+moved on and why. A stopped curriculum resumes at the task under way.
+
+*Reaching* the level is judged on fresh trials, not on the generation's best noisy
+fitness (which is the luckiest of the population's draws: a worst-of-4 that happened to
+miss every bad start). With champion re-evaluation on (the default, ``reevaluate`` ≥ 1)
+a generation reaches the level when its re-evaluated champion's fitness on its fresh
+trials (``evolution.champions.fresh_fitness``: the mean of the worst of each group of
+``trials`` fresh trials, so on the same scale as the level) is at or above it; without
+re-evaluation, when the best noisy fitness is. ``Stage.best`` keeps the best noisy
+fitness, ``Stage.best_fresh`` the best fitness on fresh trials, side by side.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -32,9 +42,10 @@ class Stage:
     level: float
     budget: int
     generations: int = 0          # run so far
-    reached_at: int | None = None  # generation whose best reached the level
-    best: float = float("-inf")
+    reached_at: int | None = None  # generation that reached the level (judged on fresh trials; module docstring)
+    best: float = float("-inf")   # best noisy fitness
     done: bool = False
+    best_fresh: float | None = None  # best champion fitness on fresh trials (None: no re-evaluation)
 
     def stop_reasons(self) -> list[str]:
         """Why this stage stops (empty while it goes on)."""
@@ -96,6 +107,8 @@ class Curriculum:
                 raise RunError(f"{w}.best must be a number, got {safeio._short(st.best)}")
             if not isinstance(st.done, bool):
                 raise RunError(f"{w}.done must be true or false")
+            if st.best_fresh is not None:
+                safeio.number(st.best_fresh, f"{w}.best_fresh", error=RunError)
         return cls(root, plan, experiment_from_dict(d.get("experiment"), f"{path} experiment"))
 
     def save(self) -> None:
@@ -129,7 +142,11 @@ class Curriculum:
                     ev.flush()  # the record never runs ahead of the checkpoint it describes
                     st.generations = ev.generation
                     st.best = max(st.best, rep.best)
-                    if st.reached_at is None and rep.best >= st.level:
+                    judged = rep.best if rep.champion_fitness is None else rep.champion_fitness
+                    if rep.champion_fitness is not None and math.isfinite(rep.champion_fitness):
+                        st.best_fresh = max(st.best_fresh if st.best_fresh is not None else -math.inf,
+                                            rep.champion_fitness)
+                    if st.reached_at is None and judged >= st.level:
                         st.reached_at = rep.generation
                     self.save()
                     if on_generation:

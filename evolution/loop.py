@@ -64,6 +64,8 @@ class GenerationReport:
     wall_time: float
     episodes_file: str | None
     best_episode: object | None = None   # the best individual's worst trial, if recorded
+    champion_mean: float | None = None    # the re-evaluated champion's mean trial score (None: no re-evaluation)
+    champion_fitness: float | None = None  # its worst-of-trials on the fresh trials (evolution.champions.fresh_fitness)
 
 
 def _rng_state(rng: np.random.Generator) -> dict:
@@ -303,6 +305,9 @@ class Evolution:
         )
         held = self.best
         champion = self._update_best(executor, fitness, best_i, g)
+        if champion is not None:
+            report.champion_mean, report.champion_fitness = champion
+            champion = champion[0]
         improved = self.best is not held  # a new best was kept (rig.record.retention keeps its generation)
         self.population = next_generation(
             self.population, fitness, self.rng, crossover=self.exp.crossover, mutation=self.exp.mutation,
@@ -324,7 +329,8 @@ class Evolution:
 
     def _update_best(self, executor, fitness: np.ndarray, best_i: int, g: int) -> float | None:
         """Re-evaluate this generation's champions and keep the run's best (``best.json``);
-        returns the best re-evaluated mean of the generation (None without re-evaluation).
+        returns the champion's re-evaluated mean trial score and its fitness on the same
+        fresh trials (``champions.fresh_fitness``), or None without re-evaluation.
 
         The seeds of both re-evaluations are drawn from the run's RNG every generation, in
         a fixed number, so the run (and its resume) does not depend on whether the best
@@ -350,7 +356,7 @@ class Evolution:
                          "genotype": genotype_to_json(self.population[i]), "selected_on": picked["selected_on"],
                          "selection_trials": n, "reevaluated": stated}
             self._write_best()
-        return picked["selected_on"]
+        return picked["selected_on"], picked["fitness"]
 
     def _write_best(self) -> None:
         g = genotype_from_json(self.best["genotype"], "<best>")

@@ -48,11 +48,24 @@ def score_follow(poses, scene, *, keep: float = 0.3, width: float = 0.15, radius
     return np.exp(-(((d - keep) / width) ** 2)).sum(axis=-1)
 
 
-def score_shapes(poses, scene, *, radius: float = 0.1) -> np.ndarray:
-    """Progress towards the triangle less progress towards the square (each the point
-    0.2 m in front of it): approaching whichever white shape comes first scores below
-    zero in the trials where it is the square."""
-    return progress(poses, _front(scene, "triangle")) - progress(poses, _front(scene, "rectangle"))
+SQUARE_CREDIT = 0.2
+"""The share of the triangle's credit that progress towards the square earns."""
+
+
+def score_shapes(poses, scene, *, radius: float = 0.1, square_credit: float = SQUARE_CREDIT) -> np.ndarray:
+    """Progress towards the triangle plus ``square_credit`` (a fifth) of the progress towards
+    the square (each the point 0.2 m in front of it).
+
+    Why the square earns anything: under worst-of-trials with the shapes swapped, a robot
+    that approaches whichever white shape it sees first meets the square in some trial. When
+    that trial scored progress(triangle) − progress(square) (below zero), standing still (0)
+    beat every approach that did not yet discriminate, and all 8 seeds' populations settled
+    on standing still (45 generations, reports/curriculum). With a fifth of the credit, the
+    slope runs still (0) < approach any white shape (at most a fifth of an arrival, about
+    50 of 300) < go to the triangle in every trial (about 250), and the level (175) still
+    passes only discrimination: an undiscriminating approacher's worst trial is its square.
+    """
+    return progress(poses, _front(scene, "triangle")) + square_credit * progress(poses, _front(scene, "rectangle"))
 
 
 def goal_points(task: Task, scene, seeds, t: float) -> np.ndarray:

@@ -103,8 +103,9 @@ def _curriculum(root, resume, task_list, levels, budget, backend, blind, populat
                                                        for s in cur.stages))
 
     def gen(i, rep):
+        fresh = "" if rep.champion_fitness is None else f"  champion on fresh trials {rep.champion_fitness:9.4g}"
         click.echo(f"[{cur.stages[i].task}] gen {rep.generation:4d}  best {rep.best:9.4g}  median {rep.median:9.4g}  "
-                   f"worst {rep.worst:9.4g}  ({rep.wall_time:.2f} s)")
+                   f"worst {rep.worst:9.4g}{fresh}  ({rep.wall_time:.2f} s)")
 
     def stage(i, st):
         click.echo(f"[{st.task}] moved on after generation {st.generations - 1}: {'; '.join(st.stop_reasons())}")

@@ -95,3 +95,28 @@ def test_a_curriculum_stopped_at_any_stage_resumes_to_exactly_the_uninterrupted_
     assert _fitness_rows(tmp_path / "cut") == _fitness_rows(tmp_path / "whole")
     last = [json.loads(c.run_dir(2).checkpoint.read_text())["population"] for c in (whole, Curriculum.load(tmp_path / "cut"))]
     assert last[0] == last[1]
+
+
+def test_a_stage_reaches_its_level_on_its_champions_fresh_trials_not_on_the_luckiest_noisy_fitness(tmp_path):
+    base = BASE.replace(trials=2, reevaluate=2, reevaluate_trials=4)
+    seen = []
+    Curriculum.plan(tmp_path / "probe", ["wander"], base, budget=4, levels=[1e9]).run(
+        LocalExecutor(), on_generation=lambda i, r: seen.append((r.best, r.champion_fitness)))
+    best, fresh = (list(x) for x in zip(*seen))
+    assert all(f is not None for f in fresh)
+    level = max(fresh)
+    # the same run (same seed) again, with the level at the best fresh fitness it will see
+    cur = Curriculum.plan(tmp_path / "c", ["wander"], base, budget=4, levels=[level])
+    st = cur.run(LocalExecutor())[0]
+    assert st.reached_at == next(g for g, f in enumerate(fresh) if f >= level)
+    assert st.best_fresh == level and st.best == max(best[:st.reached_at + 1])
+    again = Curriculum.load(tmp_path / "c").stages[0]
+    assert again.best_fresh == level and again.reached_at == st.reached_at
+
+
+def test_fresh_fitness_is_the_mean_of_each_group_of_trials_worst():
+    from evolution.champions import fresh_fitness
+    assert fresh_fitness([5, 1, 7, 3, 2, 8, 9, 4], 4) == 1.5
+    assert fresh_fitness([5, 1, 7, 3, 2, 8, 9, 4, 0], 4) == 1.5   # an incomplete group is left out
+    assert fresh_fitness([5, 3], 4) == 3.0
+    assert fresh_fitness([5, 3], 1) == 4.0

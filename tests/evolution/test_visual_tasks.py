@@ -48,18 +48,21 @@ def test_a_trial_with_the_shapes_swapped_looks_like_the_half_turned_start():
     assert np.abs(a - SimRig(20, noise=False).reset(scene, optics, p).eyes).max() > 0.1   # the swap is visible
 
 
-def test_the_triangle_task_swaps_every_odd_trial_and_punishes_going_to_the_nearer_shape():
+def test_the_triangle_task_swaps_every_odd_trial_and_keeps_going_to_the_nearer_shape_below_its_level():
     task = get_task("triangle-not-square")
     scene = task.scene
     p = task.start_pose(3, scene, RobotParams())
     assert np.array_equal(task.trial_start(p, 0), p) and np.array_equal(task.trial_start(p, 2), p)
     q = task.trial_start(p, 1)
     assert np.allclose(q[:2], -p[:2]) and abs(math.remainder(q[2] - p[2] - math.pi, 2 * math.pi)) < 1e-12
-    # a blind "approach whichever white shape is nearer" controller: scores below zero in some trial of most fours
+    # a blind "approach whichever white shape is nearer" controller: its worst trial is its square, so it
+    # stays below the level, yet above standing still (the slope evolution climbs; evolution.visual_tasks)
     shapes = np.array([[s.x - 0.2 * math.cos(s.facing + math.pi), s.y] for s in scene.shapes])
 
     def nearer(p, t, s):
         d = np.hypot(p[:, None, 0] - shapes[None, :, 0], p[:, None, 1] - shapes[None, :, 1])
         return steer(p, shapes[np.argmin(d, axis=1)])
     fit = run_policy(task, nearer, range(64)).reshape(-1, 4).min(axis=1)
-    assert (fit < 0).all()
+    assert (fit < task.level).all() and fit.max() <= 0.3 * task.level
+    still = run_policy(task, lambda p, t, s: np.zeros((len(p), 2)), range(64)).reshape(-1, 4).min(axis=1)
+    assert np.median(fit) > np.median(still) + 20
