@@ -218,7 +218,6 @@ class Navigator:
         x = p[:, :1] + 0.1 * np.cos(ang)
         y = p[:, 1:2] + 0.1 * np.sin(ang)
         v = field[self.index(x, y)]
-        here = field[self.index(p[:, 0], p[:, 1])]
         best = np.argmin(v, axis=1)
         k = np.arange(len(p))
         tgt = np.stack([x[k, best], y[k, best]], axis=1)

@@ -36,14 +36,16 @@ def gather(runs: Path, successions: dict) -> dict:
                 continue
             for st in cur.stages:
                 if st.generations:
-                    inc[st.task][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done)
+                    inc[st.task][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done, st.best_fresh,
+                                                 st.budget)
         scratch = {t: {} for t in tasks}
         for t in tasks:
             for d in sorted(runs.glob(f"scratch-{t}-s*"), key=_seed_of):
                 cur = _load(d)
                 if cur is not None and cur.stages[0].generations:
                     st = cur.stages[0]
-                    scratch[t][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done)
+                    scratch[t][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done, st.best_fresh,
+                                               st.budget)
         out[tag] = {"incremental": inc, "scratch": scratch}
     return out
 
@@ -78,10 +80,20 @@ def _cell(entries: dict, budget_note: bool = True) -> str:
 
 
 def _best(entries: dict) -> str:
+    """The median over seeds of the best fitness on fresh trials (and its largest), then of
+    the best noisy fitness, which overstates what the population can do."""
     if not entries:
         return ""
-    b = [entries[s][1] for s in sorted(entries)]
-    return f"{np.median(b):.3g} (max {max(b):.3g})"
+    seeds = sorted(entries)
+    b = [entries[s][1] for s in seeds]
+    f = [entries[s][4] for s in seeds if entries[s][4] is not None]
+    fresh = f"{np.median(f):.3g} (max {max(f):.3g}); " if f else ""
+    return fresh + f"noisy {np.median(b):.3g} (max {max(b):.3g})"
+
+
+def _budget(entries: dict) -> str:
+    b = sorted({e[5] for e in entries.values()})
+    return "/".join(str(x) for x in b) if b else ""
 
 
 def trajectory_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> list[str]:
@@ -272,7 +284,7 @@ def extended_section(runs: Path) -> list[str]:
     for task, runs_ in by_task.items():
         level = get_task(task).level
         out += [f"## `{task}` continued to {max(len(r) for _, r in runs_)} generations", "",
-                "Each seed's incremental stage (a copy) continued past its budget of 15, stopping at the level: "
+                "Each seed's incremental stage (a copy) continued past its budget, stopping at the level: "
                 "the generation that reached it (— none), the best fitness ever, and the population's median "
                 "fitness over its last 5 generations.", "",
                 "| seed | generations | reached | best | median of the last 5 generations' medians |", "|---|---|---|---|---|"]
@@ -311,15 +323,20 @@ def report(out: Path, runs: Path, successions: dict) -> None:
     for tag, tasks in successions.items():
         r = results[tag]
         lines += [f"## Succession `{tag}`: " + " → ".join(tasks), "",
-                  "Generations to level per seed (the generation whose best reached the level; — = not within the "
-                  "budget), incrementally (each task seeded with the previous task's last population) and from "
-                  "scratch (a random population); best = the median over seeds of the best fitness reached (and "
-                  "the largest).", "",
-                  "| task | level | incremental: reached, gens per seed | best (incr.) | scratch: reached, gens per seed | best (scratch) |",
-                  "|---|---|---|---|---|---|"]
-        for t in tasks:
-            lines.append(f"| {t} | {TASKS[t].level:g} | {_cell(r['incremental'][t])} | {_best(r['incremental'][t])} | "
-                         f"{_cell(r['scratch'][t])} | {_best(r['scratch'][t])} |")
+                  "Generations to level per seed (the generation whose re-evaluated champion reached the level "
+                  "on fresh trials — its worst of 4 averaged over two groups of 4 fresh trials, the level's own "
+                  "scale (`evolution.curriculum`); — = not within the budget), incrementally (each task seeded "
+                  "with the previous task's last population) and from scratch (a random population). Best = the "
+                  "median over seeds of the best champion fitness on fresh trials (and the largest), then the "
+                  "same of the best noisy fitness, the luckiest draw of each generation. The first task's "
+                  "incremental run starts from a random population, so it is its own scratch run.", "",
+                  "| task | level | budget | incremental: reached, gens per seed | best (incr.) | "
+                  "scratch: reached, gens per seed | best (scratch) |",
+                  "|---|---|---|---|---|---|---|"]
+        for i, t in enumerate(tasks):
+            sc, sb = (_cell(r['scratch'][t]), _best(r['scratch'][t])) if i else ("= incremental", "")
+            lines.append(f"| {t} | {TASKS[t].level:g} | {_budget(r['incremental'][t])} | {_cell(r['incremental'][t])} | "
+                         f"{_best(r['incremental'][t])} | {sc} | {sb} |")
         lines += [""]
         try:
             curriculum_figure(runs, out, tag, tasks)

@@ -4,7 +4,7 @@ scratch; the degenerate panel against each level; a trajectory of an evolved sol
 
 Usage (from the repository root)::
 
-    nice -n 10 python reports/scripts/curriculum_report.py run    [--seeds 1-8] [--budget 12] [--population 30]
+    nice -n 10 python reports/scripts/curriculum_report.py run    [--seeds 1-8] [--budget G] [--population 30]
     python reports/scripts/curriculum_report.py report            # tables and figures from the runs
 
 ``extend TASK G`` continues a copy of each incremental run's TASK stage to G generations.
@@ -26,9 +26,13 @@ OUT = ROOT / "reports" / "curriculum"
 RUNS = OUT / "runs"
 SUCCESSIONS = {
     "gantry": ["approach-target", "follow-target", "triangle-not-square"],
-    "paper": ["wander", "approach-mark", "face-moving", "avoid-obstacles"],
+    "paper": ["wander", "approach-mark", "face-moving", "avoid-obstacles", "between-objects", "corridor",
+              "doorway", "maze", "return-to-place", "navigate-points", "dynamic-world"],
 }
-"""The successions run here: the gantry papers' visual tasks, and the paper's first tasks."""
+"""The successions run here: the gantry papers' visual tasks, and the paper's eleven (§6.1, in order)."""
+BUDGETS = {"gantry": 100, "paper": 40}
+"""Generations per stage by default: the visual tasks need more (a pilot of approach-target from
+scratch was still climbing at 100 generations); the paper's eleven get 40 each, for machine time."""
 
 
 def _seeds(spec: str) -> list[int]:
@@ -103,9 +107,12 @@ def run(args) -> None:
     jobs = []
     scratch = [t for t in args.scratch.split(",") if t]
     for tag in args.successions.split(","):
-        jobs += [("inc", tag, s, SUCCESSIONS[tag], args.budget, args.population, args.steps) for s in seeds]
-        jobs += [("scratch", tag, s, [t], args.budget, args.population, args.steps)
-                 for t in SUCCESSIONS[tag] if t in scratch for s in seeds]
+        budget = args.budget or BUDGETS[tag]
+        jobs += [("inc", tag, s, SUCCESSIONS[tag], budget, args.population, args.steps) for s in seeds]
+        # a succession's first stage starts from a random population: its scratch run is that stage
+        jobs += [("scratch", tag, s, [t], budget, args.population, args.steps)
+                 for t in SUCCESSIONS[tag][1:] if t in scratch for s in seeds]
+    jobs.sort(key=lambda j: -len(j[3]) * j[4])  # the longest first, so no long run is left alone at the end
     RUNS.mkdir(parents=True, exist_ok=True)
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_one, jobs):
@@ -117,7 +124,7 @@ def main(argv=None) -> None:
     sub = p.add_subparsers(dest="what", required=True)
     r = sub.add_parser("run")
     r.add_argument("--seeds", default="1-8")
-    r.add_argument("--budget", type=int, default=20)
+    r.add_argument("--budget", type=int, default=0, help="generations per stage [BUDGETS of the succession]")
     r.add_argument("--population", type=int, default=30)
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)

@@ -194,7 +194,6 @@ def _cross_check(p: Path) -> list[str]:
     if not p.is_file():
         return []
     data = json.loads(p.read_text())
-    o = data["options"]
     L = ["## Cross-check at the full camera size", "",
          f"`{data['command']}` ([full-camera/](full-camera/)): the same trials at 640×480.", "",
          "| winner | sim mean | gantry mean | gantry − sim [95% CI] | eyes share | motion share | camera − ray cast |",

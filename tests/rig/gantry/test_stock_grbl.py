@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import serial
 
-import sim.gantry as sg
+import sim.gantry as sg  # noqa: F401  (registers the mockgrbl:// URLs)
 from calibration.gantry import probe_travel
 from rig.gantry import open_gantry_rig
 from rig.gantry.grbl import GrblClient, RigError, parse_status
