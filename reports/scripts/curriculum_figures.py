@@ -269,30 +269,34 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
 
 
 def extended_section(runs: Path) -> list[str]:
-    """The incremental stages continued for longer (``curriculum_report.py extend``)."""
+    """The incremental stages that did not reach their level, continued for longer
+    (``curriculum_report.py extend``), judged on fresh trials as the curriculum judges."""
     import csv
 
-    from evolution.tasks import get_task
 
     by_task: dict = {}
     for d in sorted(runs.glob("extended-*-s*"), key=_seed_of):
         task = d.name[len("extended-"):].rsplit("-s", 1)[0]
         rows = list(csv.DictReader((d / "fitness.csv").read_text().splitlines()))
+        rec = json.loads((d / "extended.json").read_text()) if (d / "extended.json").exists() else {}
         if rows:
-            by_task.setdefault(task, []).append((_seed_of(d), rows))
+            by_task.setdefault(task, []).append((_seed_of(d), rows, rec))
     out = []
     for task, runs_ in by_task.items():
-        level = get_task(task).level
-        out += [f"## `{task}` continued to {max(len(r) for _, r in runs_)} generations", "",
-                "Each seed's incremental stage (a copy) continued past its budget, stopping at the level: "
-                "the generation that reached it (— none), the best fitness ever, and the population's median "
-                "fitness over its last 5 generations.", "",
-                "| seed | generations | reached | best | median of the last 5 generations' medians |", "|---|---|---|---|---|"]
-        for seed, rows in runs_:
+        out += [f"## `{task}` continued to {max(len(r) for _, r, _ in runs_)} generations", "",
+                "Each seed's incremental stage that had not reached the level within its budget, continued (a copy) "
+                "until its champion reached the level on fresh trials: the generation that did (— none), the best "
+                "champion fitness on fresh trials, the best noisy fitness, and the population's median fitness "
+                "over its last 5 generations.", "",
+                "| seed | generations | reached (fresh trials) | best on fresh trials | best noisy | median of the last 5 "
+                "generations' medians |", "|---|---|---|---|---|---|"]
+        for seed, rows, rec in runs_:
             best = [float(r["best"]) for r in rows]
-            reached = next((int(r["generation"]) for r in rows if float(r["best"]) >= level), None)
+            reached = rec.get("reached_at")
+            fresh = rec.get("best_fresh")
             med = float(np.median([float(r["median"]) for r in rows[-5:]]))
-            out.append(f"| {seed} | {len(rows)} | {'—' if reached is None else reached} | {max(best):.3g} | {med:.3g} |")
+            out.append(f"| {seed} | {len(rows)} | {'—' if reached is None else reached} | "
+                       f"{'' if fresh is None else f'{fresh:.3g}'} | {max(best):.3g} | {med:.3g} |")
         out.append("")
     return out
 

@@ -60,43 +60,54 @@ def _one(job) -> str:
 
 
 def _extend(job) -> str:
-    """Continue a copy of one incremental stage's run to ``gens`` generations, stopping at the level."""
+    """Continue a copy of one incremental stage's run to ``gens`` generations, stopping when
+    its champion reaches the level on fresh trials (as ``evolution.curriculum`` judges);
+    ``extended.json`` in the copy records the generation that did (or None), the best
+    champion fitness on fresh trials and the generations run."""
     src, task_name, gens = job
+    import json
+    import math
     import shutil
 
     from evolution.executors import LocalExecutor
     from evolution.loop import Evolution
-    from evolution.rundir import RunDir
+    from evolution.rundir import RunDir, atomic_write
     from evolution.tasks import get_task
 
     task = get_task(task_name)
     dst = RUNS / f"extended-{task_name}-s{src.parent.name.rsplit('-s', 1)[1]}"
     if not dst.exists():
         shutil.copytree(src, dst)
+    rec_path = dst / "extended.json"
+    rec = json.loads(rec_path.read_text()) if rec_path.exists() else {"reached_at": None, "best_fresh": None}
     run = RunDir(dst)
     ev = Evolution.resume(run, task.scene)
     ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens))
-    reached = None
     try:
-        import csv
-        for r in csv.DictReader((dst / "fitness.csv").read_text().splitlines()):
-            if reached is None and float(r["best"]) >= task.level:
-                reached = int(r["generation"])
-        while not ev.done and reached is None:
+        while not ev.done and rec["reached_at"] is None:
             rep = ev.step(LocalExecutor())
             ev.flush()
-            if rep.best >= task.level:
-                reached = rep.generation
+            f = rep.best if rep.champion_fitness is None else rep.champion_fitness
+            if rep.champion_fitness is not None and math.isfinite(rep.champion_fitness):
+                rec["best_fresh"] = max(rec["best_fresh"] if rec["best_fresh"] is not None else -math.inf, f)
+            if f >= task.level:
+                rec["reached_at"] = rep.generation
+            rec["generations"] = ev.generation
+            atomic_write(rec_path, json.dumps(rec))
     finally:
         ev.close()
-    return f"{dst.name}: reached at {reached}, {ev.generation} generations"
+    return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
 
 
 def extend(args) -> None:
+    from evolution.curriculum import Curriculum
+
     jobs = []
     for d in sorted(RUNS.glob("incremental-*-s*")):
-        for st in d.glob(f"*-{args.task}"):
-            jobs.append((st, args.task, args.generations))
+        cur = Curriculum.load(d)
+        for i, st in enumerate(cur.stages):
+            if st.task == args.task and st.done and st.reached_at is None:  # only the stages that did not reach it
+                jobs.append((cur.run_dir(i).root, args.task, args.generations))
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_extend, jobs):
             print(line, flush=True)
