@@ -277,13 +277,17 @@ def extended_section(runs: Path) -> list[str]:
     by_task: dict = {}
     for d in sorted(runs.glob("extended-*-s*"), key=_seed_of):
         task = d.name[len("extended-"):].rsplit("-s", 1)[0]
+        variant, _, rest = task.partition("-")
+        if variant.startswith("elite") and rest:
+            task = f"{rest} (with {variant[5:]} elite, not in the paper)"
         rows = list(csv.DictReader((d / "fitness.csv").read_text().splitlines()))
         rec = json.loads((d / "extended.json").read_text()) if (d / "extended.json").exists() else {}
         if rows:
             by_task.setdefault(task, []).append((_seed_of(d), rows, rec))
     out = []
     for task, runs_ in by_task.items():
-        out += [f"## `{task}` continued to {max(len(r) for _, r, _ in runs_)} generations", "",
+        out += [f"## `{task.split(' ')[0]}` continued to {max(len(r) for _, r, _ in runs_)} generations"
+                + task.partition(" ")[2].replace("(", ", ").replace(")", ""), "",
                 "Each seed's incremental stage that had not reached the level within its budget, continued (a copy) "
                 "until its champion reached the level on fresh trials: the generation that did (— none), the best "
                 "champion fitness on fresh trials, the best noisy fitness, and the population's median fitness "

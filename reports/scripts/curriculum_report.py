@@ -64,7 +64,7 @@ def _extend(job) -> str:
     its champion reaches the level on fresh trials (as ``evolution.curriculum`` judges);
     ``extended.json`` in the copy records the generation that did (or None), the best
     champion fitness on fresh trials and the generations run."""
-    src, task_name, gens = job
+    src, task_name, gens, elitism = job
     import json
     import math
     import shutil
@@ -75,14 +75,16 @@ def _extend(job) -> str:
     from evolution.tasks import get_task
 
     task = get_task(task_name)
-    dst = RUNS / f"extended-{task_name}-s{src.parent.name.rsplit('-s', 1)[1]}"
+    variant = f"elite{elitism}-" if elitism else ""
+    dst = RUNS / f"extended-{variant}{task_name}-s{src.parent.name.rsplit('-s', 1)[1]}"
     if not dst.exists():
         shutil.copytree(src, dst)
     rec_path = dst / "extended.json"
     rec = json.loads(rec_path.read_text()) if rec_path.exists() else {"reached_at": None, "best_fresh": None}
     run = RunDir(dst)
     ev = Evolution.resume(run, task.scene)
-    ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens))
+    ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens, elitism=elitism or ev.exp.elitism),
+                          allow_changes=bool(elitism))
     try:
         while not ev.done and rec["reached_at"] is None:
             rep = ev.step(LocalExecutor())
@@ -107,7 +109,7 @@ def extend(args) -> None:
         cur = Curriculum.load(d)
         for i, st in enumerate(cur.stages):
             if st.task == args.task and st.done and st.reached_at is None:  # only the stages that did not reach it
-                jobs.append((cur.run_dir(i).root, args.task, args.generations))
+                jobs.append((cur.run_dir(i).root, args.task, args.generations, args.elitism))
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_extend, jobs):
             print(line, flush=True)
@@ -146,6 +148,8 @@ def main(argv=None) -> None:
     e.add_argument("task")
     e.add_argument("generations", type=int)
     e.add_argument("--workers", type=int, default=2)
+    e.add_argument("--elitism", type=int, default=0,
+                   help="continue with this many elites (not in the paper; a separate copy, extended-eliteK-...)")
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
