@@ -36,14 +36,16 @@ def gather(runs: Path, successions: dict) -> dict:
                 continue
             for st in cur.stages:
                 if st.generations:
-                    inc[st.task][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done)
+                    inc[st.task][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done, st.best_fresh,
+                                                 st.budget)
         scratch = {t: {} for t in tasks}
         for t in tasks:
             for d in sorted(runs.glob(f"scratch-{t}-s*"), key=_seed_of):
                 cur = _load(d)
                 if cur is not None and cur.stages[0].generations:
                     st = cur.stages[0]
-                    scratch[t][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done)
+                    scratch[t][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done, st.best_fresh,
+                                               st.budget)
         out[tag] = {"incremental": inc, "scratch": scratch}
     return out
 
@@ -78,10 +80,20 @@ def _cell(entries: dict, budget_note: bool = True) -> str:
 
 
 def _best(entries: dict) -> str:
+    """The median over seeds of the best fitness on fresh trials (and its largest), then of
+    the best noisy fitness, which overstates what the population can do."""
     if not entries:
         return ""
-    b = [entries[s][1] for s in sorted(entries)]
-    return f"{np.median(b):.3g} (max {max(b):.3g})"
+    seeds = sorted(entries)
+    b = [entries[s][1] for s in seeds]
+    f = [entries[s][4] for s in seeds if entries[s][4] is not None]
+    fresh = f"{np.median(f):.3g} (max {max(f):.3g}); " if f else ""
+    return fresh + f"noisy {np.median(b):.3g} (max {max(b):.3g})"
+
+
+def _budget(entries: dict) -> str:
+    b = sorted({e[5] for e in entries.values()})
+    return "/".join(str(x) for x in b) if b else ""
 
 
 def trajectory_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> list[str]:
@@ -257,30 +269,38 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
 
 
 def extended_section(runs: Path) -> list[str]:
-    """The incremental stages continued for longer (``curriculum_report.py extend``)."""
+    """The incremental stages that did not reach their level, continued for longer
+    (``curriculum_report.py extend``), judged on fresh trials as the curriculum judges."""
     import csv
 
-    from evolution.tasks import get_task
 
     by_task: dict = {}
     for d in sorted(runs.glob("extended-*-s*"), key=_seed_of):
         task = d.name[len("extended-"):].rsplit("-s", 1)[0]
+        variant, _, rest = task.partition("-")
+        if variant.startswith("elite") and rest:
+            task = f"{rest} (with {variant[5:]} elite, not in the paper)"
         rows = list(csv.DictReader((d / "fitness.csv").read_text().splitlines()))
+        rec = json.loads((d / "extended.json").read_text()) if (d / "extended.json").exists() else {}
         if rows:
-            by_task.setdefault(task, []).append((_seed_of(d), rows))
+            by_task.setdefault(task, []).append((_seed_of(d), rows, rec))
     out = []
     for task, runs_ in by_task.items():
-        level = get_task(task).level
-        out += [f"## `{task}` continued to {max(len(r) for _, r in runs_)} generations", "",
-                "Each seed's incremental stage (a copy) continued past its budget of 15, stopping at the level: "
-                "the generation that reached it (— none), the best fitness ever, and the population's median "
-                "fitness over its last 5 generations.", "",
-                "| seed | generations | reached | best | median of the last 5 generations' medians |", "|---|---|---|---|---|"]
-        for seed, rows in runs_:
+        out += [f"## `{task.split(' ')[0]}` continued to {max(len(r) for _, r, _ in runs_)} generations"
+                + task.partition(" ")[2].replace("(", ", ").replace(")", ""), "",
+                "Each seed's incremental stage that had not reached the level within its budget, continued (a copy) "
+                "until its champion reached the level on fresh trials: the generation that did (— none), the best "
+                "champion fitness on fresh trials, the best noisy fitness, and the population's median fitness "
+                "over its last 5 generations.", "",
+                "| seed | generations | reached (fresh trials) | best on fresh trials | best noisy | median of the last 5 "
+                "generations' medians |", "|---|---|---|---|---|---|"]
+        for seed, rows, rec in runs_:
             best = [float(r["best"]) for r in rows]
-            reached = next((int(r["generation"]) for r in rows if float(r["best"]) >= level), None)
+            reached = rec.get("reached_at")
+            fresh = rec.get("best_fresh")
             med = float(np.median([float(r["median"]) for r in rows[-5:]]))
-            out.append(f"| {seed} | {len(rows)} | {'—' if reached is None else reached} | {max(best):.3g} | {med:.3g} |")
+            out.append(f"| {seed} | {len(rows)} | {'—' if reached is None else reached} | "
+                       f"{'' if fresh is None else f'{fresh:.3g}'} | {max(best):.3g} | {med:.3g} |")
         out.append("")
     return out
 
@@ -311,15 +331,20 @@ def report(out: Path, runs: Path, successions: dict) -> None:
     for tag, tasks in successions.items():
         r = results[tag]
         lines += [f"## Succession `{tag}`: " + " → ".join(tasks), "",
-                  "Generations to level per seed (the generation whose best reached the level; — = not within the "
-                  "budget), incrementally (each task seeded with the previous task's last population) and from "
-                  "scratch (a random population); best = the median over seeds of the best fitness reached (and "
-                  "the largest).", "",
-                  "| task | level | incremental: reached, gens per seed | best (incr.) | scratch: reached, gens per seed | best (scratch) |",
-                  "|---|---|---|---|---|---|"]
-        for t in tasks:
-            lines.append(f"| {t} | {TASKS[t].level:g} | {_cell(r['incremental'][t])} | {_best(r['incremental'][t])} | "
-                         f"{_cell(r['scratch'][t])} | {_best(r['scratch'][t])} |")
+                  "Generations to level per seed (the generation whose re-evaluated champion reached the level "
+                  "on fresh trials — its worst of 4 averaged over two groups of 4 fresh trials, the level's own "
+                  "scale (`evolution.curriculum`); — = not within the budget), incrementally (each task seeded "
+                  "with the previous task's last population) and from scratch (a random population). Best = the "
+                  "median over seeds of the best champion fitness on fresh trials (and the largest), then the "
+                  "same of the best noisy fitness, the luckiest draw of each generation. The first task's "
+                  "incremental run starts from a random population, so it is its own scratch run.", "",
+                  "| task | level | budget | incremental: reached, gens per seed | best (incr.) | "
+                  "scratch: reached, gens per seed | best (scratch) |",
+                  "|---|---|---|---|---|---|---|"]
+        for i, t in enumerate(tasks):
+            sc, sb = (_cell(r['scratch'][t]), _best(r['scratch'][t])) if i else ("= incremental", "")
+            lines.append(f"| {t} | {TASKS[t].level:g} | {_budget(r['incremental'][t])} | {_cell(r['incremental'][t])} | "
+                         f"{_best(r['incremental'][t])} | {sc} | {sb} |")
         lines += [""]
         try:
             curriculum_figure(runs, out, tag, tasks)

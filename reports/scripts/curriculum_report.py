@@ -4,7 +4,7 @@ scratch; the degenerate panel against each level; a trajectory of an evolved sol
 
 Usage (from the repository root)::
 
-    nice -n 10 python reports/scripts/curriculum_report.py run    [--seeds 1-8] [--budget 12] [--population 30]
+    nice -n 10 python reports/scripts/curriculum_report.py run    [--seeds 1-8] [--budget G] [--population 30]
     python reports/scripts/curriculum_report.py report            # tables and figures from the runs
 
 ``extend TASK G`` continues a copy of each incremental run's TASK stage to G generations.
@@ -26,9 +26,13 @@ OUT = ROOT / "reports" / "curriculum"
 RUNS = OUT / "runs"
 SUCCESSIONS = {
     "gantry": ["approach-target", "follow-target", "triangle-not-square"],
-    "paper": ["wander", "approach-mark", "face-moving", "avoid-obstacles"],
+    "paper": ["wander", "approach-mark", "face-moving", "avoid-obstacles", "between-objects", "corridor",
+              "doorway", "maze", "return-to-place", "navigate-points", "dynamic-world"],
 }
-"""The successions run here: the gantry papers' visual tasks, and the paper's first tasks."""
+"""The successions run here: the gantry papers' visual tasks, and the paper's eleven (§6.1, in order)."""
+BUDGETS = {"gantry": 100, "paper": 40}
+"""Generations per stage by default: the visual tasks need more (a pilot of approach-target from
+scratch was still climbing at 100 generations); the paper's eleven get 40 each, for machine time."""
 
 
 def _seeds(spec: str) -> list[int]:
@@ -56,43 +60,56 @@ def _one(job) -> str:
 
 
 def _extend(job) -> str:
-    """Continue a copy of one incremental stage's run to ``gens`` generations, stopping at the level."""
-    src, task_name, gens = job
+    """Continue a copy of one incremental stage's run to ``gens`` generations, stopping when
+    its champion reaches the level on fresh trials (as ``evolution.curriculum`` judges);
+    ``extended.json`` in the copy records the generation that did (or None), the best
+    champion fitness on fresh trials and the generations run."""
+    src, task_name, gens, elitism = job
+    import json
+    import math
     import shutil
 
     from evolution.executors import LocalExecutor
     from evolution.loop import Evolution
-    from evolution.rundir import RunDir
+    from evolution.rundir import RunDir, atomic_write
     from evolution.tasks import get_task
 
     task = get_task(task_name)
-    dst = RUNS / f"extended-{task_name}-s{src.parent.name.rsplit('-s', 1)[1]}"
+    variant = f"elite{elitism}-" if elitism else ""
+    dst = RUNS / f"extended-{variant}{task_name}-s{src.parent.name.rsplit('-s', 1)[1]}"
     if not dst.exists():
         shutil.copytree(src, dst)
+    rec_path = dst / "extended.json"
+    rec = json.loads(rec_path.read_text()) if rec_path.exists() else {"reached_at": None, "best_fresh": None}
     run = RunDir(dst)
     ev = Evolution.resume(run, task.scene)
-    ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens))
-    reached = None
+    ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens, elitism=elitism or ev.exp.elitism),
+                          allow_changes=bool(elitism))
     try:
-        import csv
-        for r in csv.DictReader((dst / "fitness.csv").read_text().splitlines()):
-            if reached is None and float(r["best"]) >= task.level:
-                reached = int(r["generation"])
-        while not ev.done and reached is None:
+        while not ev.done and rec["reached_at"] is None:
             rep = ev.step(LocalExecutor())
             ev.flush()
-            if rep.best >= task.level:
-                reached = rep.generation
+            f = rep.best if rep.champion_fitness is None else rep.champion_fitness
+            if rep.champion_fitness is not None and math.isfinite(rep.champion_fitness):
+                rec["best_fresh"] = max(rec["best_fresh"] if rec["best_fresh"] is not None else -math.inf, f)
+            if f >= task.level:
+                rec["reached_at"] = rep.generation
+            rec["generations"] = ev.generation
+            atomic_write(rec_path, json.dumps(rec))
     finally:
         ev.close()
-    return f"{dst.name}: reached at {reached}, {ev.generation} generations"
+    return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
 
 
 def extend(args) -> None:
+    from evolution.curriculum import Curriculum
+
     jobs = []
     for d in sorted(RUNS.glob("incremental-*-s*")):
-        for st in d.glob(f"*-{args.task}"):
-            jobs.append((st, args.task, args.generations))
+        cur = Curriculum.load(d)
+        for i, st in enumerate(cur.stages):
+            if st.task == args.task and st.done and st.reached_at is None:  # only the stages that did not reach it
+                jobs.append((cur.run_dir(i).root, args.task, args.generations, args.elitism))
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_extend, jobs):
             print(line, flush=True)
@@ -103,9 +120,12 @@ def run(args) -> None:
     jobs = []
     scratch = [t for t in args.scratch.split(",") if t]
     for tag in args.successions.split(","):
-        jobs += [("inc", tag, s, SUCCESSIONS[tag], args.budget, args.population, args.steps) for s in seeds]
-        jobs += [("scratch", tag, s, [t], args.budget, args.population, args.steps)
-                 for t in SUCCESSIONS[tag] if t in scratch for s in seeds]
+        budget = args.budget or BUDGETS[tag]
+        jobs += [("inc", tag, s, SUCCESSIONS[tag], budget, args.population, args.steps) for s in seeds]
+        # a succession's first stage starts from a random population: its scratch run is that stage
+        jobs += [("scratch", tag, s, [t], budget, args.population, args.steps)
+                 for t in SUCCESSIONS[tag][1:] if t in scratch for s in seeds]
+    jobs.sort(key=lambda j: -len(j[3]) * j[4])  # the longest first, so no long run is left alone at the end
     RUNS.mkdir(parents=True, exist_ok=True)
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_one, jobs):
@@ -117,7 +137,7 @@ def main(argv=None) -> None:
     sub = p.add_subparsers(dest="what", required=True)
     r = sub.add_parser("run")
     r.add_argument("--seeds", default="1-8")
-    r.add_argument("--budget", type=int, default=20)
+    r.add_argument("--budget", type=int, default=0, help="generations per stage [BUDGETS of the succession]")
     r.add_argument("--population", type=int, default=30)
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)
@@ -128,6 +148,8 @@ def main(argv=None) -> None:
     e.add_argument("task")
     e.add_argument("generations", type=int)
     e.add_argument("--workers", type=int, default=2)
+    e.add_argument("--elitism", type=int, default=0,
+                   help="continue with this many elites (not in the paper; a separate copy, extended-eliteK-...)")
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
