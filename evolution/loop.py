@@ -15,12 +15,15 @@ generation count, NaN as worst, files), the operators are the small pure functio
 4. breed the next population and write the checkpoint atomically.
 
 Writing the episodes (3) and then the checkpoint (4) is handed to a writer thread
-that runs while the next generation is evaluated (the network kernels release the
-GIL); the checkpoint is written only once every episode of its generation is on disk, so a stop at any point keeps the checkpoint of the
-last whole generation with all its episodes, and resuming restores the population and
-the RNG state, so the run continues exactly as an uninterrupted one with the same seed
-would. ``flush`` waits for the queued writes (``run_all`` and the CLI call it; so does
-the next ``step``).
+that runs while the next generation is evaluated; on a generation of the default size the
+thread passes the work (encoding, compression, MCAP) on to a writer process, so it runs on
+another core instead of taking the GIL from the evaluation (``evolution.writer``). The
+checkpoint is written only once every episode of its generation is on disk, so a stop at
+any point keeps the checkpoint of the last whole generation with all its episodes, and
+resuming restores the population and the RNG state, so the run continues exactly as an
+uninterrupted one with the same seed would. ``flush`` waits for the queued writes
+(``run_all`` and the CLI call it; so does the next ``step``); ``close`` also stops the
+writer process.
 """
 
 from __future__ import annotations
@@ -44,9 +47,9 @@ from evolution.executors import Job
 from evolution.fitness import worst_of_trials
 from evolution.genotype import genotype_from_json, genotype_to_json, random_genotype
 from evolution.rundir import RunDir, RunError, atomic_write
+from evolution.writer import PROCESS_MIN_STEPS, WriterProcess, robot_steps, write_generation
 from rig.interface import RobotParams
-from rig.record import GenerationWriter, RecordError, unpack
-from rig.record.retention import Retention
+from rig.record import GenerationWriter, unpack
 from rig.scene import Scene
 
 log = logging.getLogger(__name__)
@@ -76,11 +79,22 @@ def _restore_rng(state: dict) -> np.random.Generator:
     return np.random.Generator(bg)
 
 
+WRITERS = ("auto", "thread", "process")
+
+
 class Evolution:
-    """A run of the SAGA generation loop in a run directory."""
+    """A run of the SAGA generation loop in a run directory.
+
+    ``writer``: where a generation's episodes are written while the next one is evaluated —
+    ``"auto"`` (the default) in the writer process from ``PROCESS_MIN_STEPS`` robot-steps a
+    generation and in the writer thread below that, or always in the ``"thread"`` or the
+    ``"process"`` (``evolution.writer``); the files are the same bit for bit."""
 
     def __init__(self, exp: Experiment, run: RunDir, scene: Scene, *, robot: RobotParams | None = None,
-                 network: NetworkParams | None = None, backend_options: dict | None = None):
+                 network: NetworkParams | None = None, backend_options: dict | None = None,
+                 writer: str = "auto"):
+        if writer not in WRITERS:
+            raise ValueError(f"writer must be one of {', '.join(WRITERS)}, got {writer!r}")
         self.exp = exp
         self.run = run
         self.scene = scene
@@ -91,7 +105,10 @@ class Evolution:
         self.population: list = []
         self.rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(exp.seed)))
         self.best: dict | None = None
-        self._writer: ThreadPoolExecutor | None = None
+        self.writer = writer
+        self._thread: ThreadPoolExecutor | None = None
+        self._process: WriterProcess | None = None
+        self._process_cpu = 0.0   # CPU seconds of writer processes already stopped
         self._pending: list[Future] = []
 
     # ---------------------------------------------------------------- start / resume
@@ -188,12 +205,50 @@ class Evolution:
     def _checkpoint(self) -> None:
         self.run.write_checkpoint(self._checkpoint_state())
 
-    # ---------------------------------------------------------------- the writer thread
+    # ---------------------------------------------------------------- the writer
 
-    def _queue(self, fn, *args) -> None:
-        if self._writer is None:
-            self._writer = ThreadPoolExecutor(1, thread_name_prefix="toytown-writer")
-        self._pending.append(self._writer.submit(fn, *args))
+    def _queue_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict,
+                          partial=None, show=()) -> None:
+        """Hand a generation's episodes and the checkpoint that follows them to the writer
+        thread (``evolution.writer.write_generation``), which writes them itself or, for a
+        large generation, has the writer process write them (started now if need be). The
+        gantry's generations (``partial``) stay in the thread."""
+        job = (self.run.root, self.exp.retain, self.exp.retain_generations, path, generation, run_info, episodes,
+               checkpoint, show)
+        if self._thread is None:
+            self._thread = ThreadPoolExecutor(1, thread_name_prefix="toytown-writer")
+        use_process = partial is None and (self.writer == "process" or (
+            self.writer == "auto" and robot_steps(episodes) >= PROCESS_MIN_STEPS))
+        if use_process:
+            if self._process is not None and not self._process.alive:
+                # lost between jobs (those it took are on disk, or their failure was raised): another one
+                log.warning("the writer process (pid %d) %s; starting another", self._process.pid,
+                            self._process.death())
+                self._retire_process()
+            if self._process is None:
+                self._process = WriterProcess()
+            self._pending.append(self._thread.submit(self._process.run, *job))
+        else:
+            self._pending.append(self._thread.submit(write_generation, *job))
+
+    @property
+    def writer_cpu(self) -> float:
+        """CPU seconds the writer processes of this run have used so far (0 without one):
+        with this process's own, what recording costs in work."""
+        return self._process_cpu + (self._process.cpu_seconds if self._process is not None else 0.0)
+
+    @property
+    def writer_pid(self) -> int | None:
+        """The writer process's id while it runs (None before the first large generation)."""
+        return self._process.pid if self._process is not None else None
+
+    def _retire_process(self) -> None:
+        p, self._process = self._process, None
+        if p is not None:
+            try:
+                p.close()
+            finally:
+                self._process_cpu += p.cpu_seconds
 
     def flush(self) -> None:
         """Wait until every queued episode file and checkpoint is on disk (re-raising a failed write)."""
@@ -202,32 +257,19 @@ class Evolution:
             f.result()
 
     def close(self) -> None:
-        """Wait for the queued writes, then let go of the run's lock."""
+        """Wait for the queued writes, then stop the writer and let go of the run's lock."""
         try:
             self.flush()
         finally:
-            if self._writer is not None:
-                self._writer.shutdown()
-                self._writer = None
-            self.run.unlock()
-
-    def _write_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict,
-                          partial=None, show=()) -> None:
-        """The writer thread's job: a generation's episodes (those in ``show`` with their
-        per-step Foxglove messages), then — only if they are all on disk — the checkpoint
-        that follows them (and the partial files are dropped), then the retention policy.
-        Failures: RecordError, one line."""
-        try:
-            with GenerationWriter(path, generation, run_info=run_info) as w:
-                w.write_many(episodes, show=show)
-        except OSError as e:  # a full disk: one line; the checkpoint stays at the last whole generation
-            raise RecordError(f"{path}: cannot write episodes: {e.strerror or e}") from e
-        self.run.write_checkpoint(checkpoint)
-        # the whole generation's file replaces its partial files (this attempt's, and those a
-        # stopped earlier attempt at the same generation left): it holds their episodes again
-        for p in self.run.episodes.glob(f"gen-{generation:04d}.partial-*.mcap"):
-            p.unlink(missing_ok=True)
-        Retention(self.exp.retain, self.exp.retain_generations).apply(self.run.episodes, generation)
+            try:
+                if self._thread is not None:
+                    self._thread.shutdown()
+                    self._thread = None
+            finally:
+                try:
+                    self._retire_process()
+                finally:
+                    self.run.unlock()
 
     def _evaluate_keeping_chunks(self, executor, job: Job, progress):
         """Evaluate on a rig that runs episode by episode (the gantry), writing each finished
@@ -317,7 +359,7 @@ class Evolution:
         if path is not None:
             info = {"seed": self.exp.seed, "fitness": self.exp.fitness, "best_individual": best_i, "improved": improved}
             show = [best_episode.meta.episode_id]  # Foxglove's per-step messages: the generation's best only
-            self._queue(self._write_generation, path, g, info, keep, self._checkpoint_state(), partial, show)
+            self._queue_generation(path, g, info, keep, self._checkpoint_state(), partial, show)
         else:
             self._checkpoint()
         return report
