@@ -205,9 +205,10 @@ def alternate_generation_times(steps: int, repeats: int, block: int = 3,
     """Seconds per generation of ``Evolution.step`` recording every episode and recording
     none: blocks of ``block`` generations each, the two taking turns (after a warm-up block
     each) so both see the same load; a block's time ends when its last episode is on disk,
-    so the writer thread's work is all counted in the recording block, none in the other.
-    ``cpu``, if given, gets this process's CPU seconds per generation ("on", "off"): the
-    recording's cost in work, which other processes' load does not change."""
+    so the writer's work is all counted in the recording block, none in the other.
+    ``cpu``, if given, gets the CPU seconds per generation ("on", "off") of this process
+    and of the run's writer process (``Evolution.writer_cpu``; "writer" its share of "on"):
+    the recording's cost in work, which other processes' load does not change."""
     import bench_generation as bg
     from evolution.executors import LocalExecutor
 
@@ -218,7 +219,7 @@ def alternate_generation_times(steps: int, repeats: int, block: int = 3,
         try:
             for rep in range(repeats + 1):
                 for ev, out, key in zip(evs, (on, off), ("on", "off")):
-                    t0, c0 = time.perf_counter(), time.process_time()
+                    t0, c0, w0 = time.perf_counter(), time.process_time(), ev.writer_cpu
                     for _ in range(block):
                         ev.population = bg.typical_population(0)
                         ev.step(ex)
@@ -226,7 +227,10 @@ def alternate_generation_times(steps: int, repeats: int, block: int = 3,
                     if rep:
                         out.append((time.perf_counter() - t0) / block)
                         if cpu is not None:
-                            cpu.setdefault(key, []).append((time.process_time() - c0) / block)
+                            w = ev.writer_cpu - w0
+                            cpu.setdefault(key, []).append((time.process_time() - c0 + w) / block)
+                            if key == "on":
+                                cpu.setdefault("writer", []).append(w / block)
         finally:
             for ev in evs:
                 ev.close()

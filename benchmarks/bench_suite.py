@@ -262,9 +262,9 @@ def record_figures(f: Figures, s: Settings) -> None:
           ratio_of_medians=100.0 * (a / b - 1.0))
     c_on, c_off = statistics.median(cpu["on"]), statistics.median(cpu["off"])
     f.add("record.recording_cpu_cost", [100.0 * (c_on / c_off - 1.0)], "%",
-          "CPU seconds of this process (evaluation + writer thread) per generation, on / off - 1: "
-          "the recording's work, whatever the machine's load", **bf("recording_cpu_cost"),
-          cpu_ms=round((c_on - c_off) * 1e3, 1))
+          "CPU seconds per generation of this process (evaluation + writer thread) and of the run's writer "
+          "process, on / off - 1: the recording's work, whatever the machine's load", **bf("recording_cpu_cost"),
+          cpu_ms=round((c_on - c_off) * 1e3, 1), writer_process_cpu_ms=round(statistics.median(cpu["writer"]) * 1e3, 1))
     if s.quick or s.steps != Settings().steps:
         f.skip("record.default_run_mb", "the default run (50 generations of 300 steps) runs only at the default settings")
         return
