@@ -109,6 +109,7 @@ class Evolution:
         self._thread: ThreadPoolExecutor | None = None
         self._process: WriterProcess | None = None
         self._process_cpu = 0.0   # CPU seconds of writer processes already stopped
+        self._prepared = None     # the episode file whose episodes the writer process holds
         self._pending: list[Future] = []
 
     # ---------------------------------------------------------------- start / resume
@@ -207,26 +208,37 @@ class Evolution:
 
     # ---------------------------------------------------------------- the writer
 
-    def _queue_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict,
-                          partial=None, show=()) -> None:
-        """Hand a generation's episodes and the checkpoint that follows them to the writer
-        thread (``evolution.writer.write_generation``), which writes them itself or, for a
-        large generation, has the writer process write them (started now if need be). The
-        gantry's generations (``partial``) stay in the thread."""
-        job = (self.run.root, self.exp.retain, self.exp.retain_generations, path, generation, run_info, episodes,
-               checkpoint, show)
+    def _prepare_generation(self, path, episodes: list, show, partial) -> None:
+        """A large generation's episodes go to the writer process as soon as their fitness is
+        known (started now if need be): it encodes them while the champions are re-evaluated
+        and the next population bred. Small generations and the gantry's (``partial``) are
+        left to the writer thread (``_queue_generation``)."""
+        self._prepared = None
+        if partial is not None or self.writer == "thread" or (
+                self.writer == "auto" and robot_steps(episodes) < PROCESS_MIN_STEPS):
+            return
         if self._thread is None:
             self._thread = ThreadPoolExecutor(1, thread_name_prefix="toytown-writer")
-        use_process = partial is None and (self.writer == "process" or (
-            self.writer == "auto" and robot_steps(episodes) >= PROCESS_MIN_STEPS))
-        if use_process:
-            if self._process is not None and not self._process.alive:
-                # lost between jobs (those it took are on disk, or their failure was raised): another one
-                log.warning("the writer process (pid %d) %s; starting another", self._process.pid,
-                            self._process.death())
-                self._retire_process()
-            if self._process is None:
-                self._process = WriterProcess()
+        if self._process is not None and not self._process.alive:
+            # lost between jobs (those it took are on disk, or their failure was raised): another one
+            log.warning("the writer process (pid %d) %s; starting another", self._process.pid, self._process.death())
+            self._retire_process()
+        if self._process is None:
+            self._process = WriterProcess()
+        self._pending.append(self._thread.submit(self._process.prepare, path, episodes, show))
+        self._prepared = path
+
+    def _queue_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict,
+                          show=()) -> None:
+        """Hand a generation's episodes and the checkpoint that follows them to the writer
+        thread (``evolution.writer.write_generation``), which writes them itself or has the
+        writer process write the ones prepared there."""
+        if self._thread is None:
+            self._thread = ThreadPoolExecutor(1, thread_name_prefix="toytown-writer")
+        prepared, self._prepared = self._prepared == path, None
+        job = (self.run.root, self.exp.retain, self.exp.retain_generations, path, generation, run_info,
+               None if prepared else episodes, checkpoint, show)
+        if prepared:
             self._pending.append(self._thread.submit(self._process.run, *job))
         else:
             self._pending.append(self._thread.submit(write_generation, *job))
@@ -331,6 +343,8 @@ class Evolution:
             best_episode = unpack(next(e for e in episodes if e.meta.individual == best_i and e.meta.trial == worst_trial))
             keep = episodes if self.exp.record == "all" else [e for e in episodes if e.meta.individual == best_i]
             path = self.run.episode_file(g)
+            show = [best_episode.meta.episode_id]  # Foxglove's per-step messages: the generation's best only
+            self._prepare_generation(path, keep, show, partial)
         summaries = [genotype_summary(x, self.network) for x in self.population]
         self.run.append_rows(self.run.population_csv, (
             [g, i, f"{fitness[i]:.6g}", f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"],
@@ -358,8 +372,7 @@ class Evolution:
             s["receptors"], "" if champion is None else f"{champion:.6g}"]])
         if path is not None:
             info = {"seed": self.exp.seed, "fitness": self.exp.fitness, "best_individual": best_i, "improved": improved}
-            show = [best_episode.meta.episode_id]  # Foxglove's per-step messages: the generation's best only
-            self._queue_generation(path, g, info, keep, self._checkpoint_state(), partial, show)
+            self._queue_generation(path, g, info, keep, self._checkpoint_state(), show)
         else:
             self._checkpoint()
         return report

@@ -53,16 +53,21 @@ _F_SETPIPE_SZ = getattr(fcntl, "F_SETPIPE_SZ", 1031)
 
 def write_generation(root: Path, retain: str, retain_generations: int, path: Path, generation: int,
                      run_info: dict, episodes: list, checkpoint: dict, show=()) -> None:
-    """A generation's episodes (those in ``show`` with their per-step Foxglove messages),
-    then — only if they are all on disk — the checkpoint that follows them, then its partial
-    files are dropped and the retention policy applied. Failures: ``RecordError``, one line."""
+    """A generation's episodes (those in ``show`` with their per-step Foxglove messages; or
+    a ``rig.record.mcap_io.PreparedEpisodes`` of them), then — only if they are all on disk
+    — the checkpoint that follows them, then its partial files are dropped and the
+    retention policy applied. Failures: ``RecordError``, one line."""
     from evolution.rundir import RunDir
     from rig.record import GenerationWriter, RecordError
+    from rig.record.mcap_io import PreparedEpisodes
     from rig.record.retention import Retention
 
     try:
         with GenerationWriter(path, generation, run_info=run_info) as w:
-            w.write_many(episodes, show=show)
+            if isinstance(episodes, PreparedEpisodes):
+                w.write_prepared(episodes)
+            else:
+                w.write_many(episodes, show=show)
     except OSError as e:  # a full disk: one line; the checkpoint stays at the last whole generation
         raise RecordError(f"{path}: cannot write episodes: {e.strerror or e}") from e
     run = RunDir(root)
@@ -145,13 +150,28 @@ def _serve(rfd: int, wfd: int, parent: int) -> None:
     from rig.record import mcap_io
 
     mcap_io._foxglove("Log")
+    held: tuple | None = None  # (path, what prepare gave: the PreparedEpisodes or its failure)
     while True:
         try:
-            job = _recv(jobs)
+            kind, job = _recv(jobs)
         except EOFError:
             return
+        if kind == "prepare":  # no answer: its result waits for the write
+            path, episodes, show = job
+            try:
+                held = (path, mcap_io.prepare_many(episodes, show=show))
+            except BaseException as e:  # noqa: BLE001 - raised with the write
+                held = (path, e)
+            continue
         records.records = []
         try:
+            if job[6] is None:  # the episodes prepared before
+                if held is None or held[0] != job[3]:
+                    raise RuntimeError(f"{job[3]}: the writer process holds no episodes prepared for it")
+                prepared, held = held[1], None
+                if isinstance(prepared, BaseException):
+                    raise prepared
+                job = (*job[:6], prepared, *job[7:])
             write_generation(*job)
             result = ("ok", None)
         except BaseException as e:  # noqa: BLE001 - every failure goes back to the run
@@ -202,18 +222,22 @@ class WriterProcess:
 
         return _death(self.proc.poll())
 
-    def run(self, *job) -> None:
-        """Run ``write_generation(*job)`` there; re-raises its failure here (its log records
-        are logged here first)."""
-        from rig.record import RecordError
-
+    def prepare(self, path: Path, episodes: list, show=()) -> None:
+        """Send a generation's episodes ahead of its ``run``, which then passes None for
+        them: the process encodes them meanwhile (``rig.record.mcap_io.prepare_many``)."""
         try:
-            _send(self._jobs, job)
+            _send(self._jobs, ("prepare", (path, episodes, list(show))))
+        except OSError:
+            self._lost(path)
+
+    def run(self, *job) -> None:
+        """Run ``write_generation(*job)`` there (``episodes`` None: the ones prepared for its
+        path); re-raises its failure here (its log records are logged here first)."""
+        try:
+            _send(self._jobs, ("write", job))
             status, err, cpu, records = pickle.loads(self._results.recv_bytes())
         except (EOFError, OSError):
-            self.close()
-            raise RecordError(f"{job[3]}: cannot write episodes: the writer process (pid {self.pid}) "
-                              f"{self.death()}") from None
+            self._lost(job[3])
         self.cpu_seconds = cpu
         for r in records:
             logger = logging.getLogger(r.name)
@@ -221,6 +245,12 @@ class WriterProcess:
                 logger.handle(r)
         if status != "ok":
             raise err
+
+    def _lost(self, path) -> None:
+        from rig.record import RecordError
+
+        self.close()
+        raise RecordError(f"{path}: cannot write episodes: the writer process (pid {self.pid}) {self.death()}") from None
 
     def close(self, timeout: float = 10.0) -> None:
         """Let it end (it does once its pipe is closed), killing it if it does not in ``timeout`` s."""

@@ -103,8 +103,7 @@ class GenerationWriter:
                       json.dumps(schemas.META_JSON_SCHEMA).encode(), "json")
         self._channel(TOPIC_SERIES, schemas.COMPACT_SCHEMA_NAME, "protobuf", schemas.COMPACT_DESCRIPTOR, "protobuf")
         self._fox_channel(TOPIC_LOG, "Log")
-        self._scene_key: tuple | None = None
-        self._shared: dict[str, tuple[str, object]] = {}   # key -> (episode id holding it, the value)
+        self._messages = _Messages(transforms, poses)
 
     # ----------------------------------------------------------------- channels
 
@@ -139,7 +138,8 @@ class GenerationWriter:
         packed = episode if isinstance(episode, PackedEpisode) else None
         if packed is None:
             episode.check(str(self.path))
-        self._write(episode, packed.blob if packed else codec.encode(episode), show, transforms, poses)
+        blob = packed.blob if packed else codec.encode(episode)
+        self._write(self._messages.episode(episode, blob, show, transforms, poses))
 
     def write_many(self, episodes, *, show=(), chunk: int = 16) -> None:
         """Write episodes in order, ``chunk`` to a flushed chunk (fewer, better-compressed
@@ -147,81 +147,37 @@ class GenerationWriter:
         rewrites a cut generation whole on resume); those whose id is in ``show`` with their
         per-step Foxglove messages. Unpacked ones are encoded together."""
         self._check_open()
-        raw = [e for e in episodes if not isinstance(e, PackedEpisode)]
-        for e in raw:
-            e.check(str(self.path))
-        blobs = iter(codec.encode_many(raw))
-        show = set(show)
-        episodes = list(episodes)
-        for i, e in enumerate(episodes):
-            blob = e.blob if isinstance(e, PackedEpisode) else next(blobs)
-            self._write(e, blob, e.meta.episode_id in show, None, None,
-                        flush=(i + 1) % max(1, chunk) == 0 or i + 1 == len(episodes))
+        self._write_all(self._messages.prepare(episodes, show, chunk, str(self.path)))
 
-    def _write(self, episode, blob: bytes, show: bool, transforms: bool | None, poses: bool | None,
-               flush: bool = True) -> None:
-        m = episode.meta
-        times = episode.time
-        t0 = float(times[0]) if len(times) else 0.0
-        rel_ns = np.round((np.asarray(times, dtype=float) - t0) * 1e9).astype(np.int64)
-        start = self._cursor
-        end = start + (int(rel_ns[-1]) if rel_ns.size else 0)
-        self._cursor = int(math.ceil((end + GAP_NS) / 1e9)) * 1_000_000_000
-        key = (m.scene, float(m.robot_radius))
-        if key != self._scene_key:  # the room (again only if it changed): Foxglove's 3D panel
-            from rig.record.foxglove_scene import scene_update
+    def write_prepared(self, prepared: PreparedEpisodes) -> None:
+        """Write what ``prepare_many`` (or ``write_many``) built: the same file as
+        ``write_many`` of those episodes, the encoding done beforehand (e.g. while the next
+        generation runs). Prepared messages are placed as in a new file: only the first
+        episodes of one."""
+        self._check_open()
+        if prepared.start != self._messages.state():
+            raise RecordError(f"{self.path}: episodes prepared for another place in a file (prepare them for this one)")
+        self._write_all(prepared)
+        self._messages.restore(prepared.end)
 
-            self._scene_key = key
-            self._add(self._fox_channel(TOPIC_SCENE, "SceneUpdate"), start,
-                      scene_update(m.scene, m.robot_radius, start))
-        self._add(self._channels[TOPIC_META], start, schemas.encode_meta(episode, start, self._refs(m)))
-        self._add(self._channels[TOPIC_SERIES], start,
-                  schemas.encode_compact_series(m.episode_id, episode.steps, episode.receptors, blob))
-        text = (f"generation {m.generation} individual {m.individual} trial {m.trial} ({m.episode_id}): "
-                f"{episode.steps} steps, fitness {m.fitness:.4g}, trial score {m.trial_score:.4g}")
-        self._add(self._channels[TOPIC_LOG], start, self._log_bytes(text, start, "Info"))
-        for t_img, img in episode.images:  # the gantry's panoramas, lossless PNG
-            self.write_image(TOPIC_PANORAMA, start + int(round((t_img - t0) * 1e9)), _png(img), frame_id="panorama",
-                             format="png")
-        want_poses = show or (self.poses if poses is None else poses)
-        want_tf = show or (self.transforms if transforms is None else transforms)
-        if want_poses or want_tf:
-            xyh = episode.unpack().poses if isinstance(episode, PackedEpisode) else episode.poses
-            if want_poses:
-                self._add(self._fox_channel(TOPIC_POSES, "PosesInFrame"), start,
-                          schemas.encode_poses_in_frame(xyh, start))
-            if want_tf:
-                ch = self._fox_channel(TOPIC_TRANSFORM, "FrameTransform")
-                stamps = start + rel_ns
-                for ts, data in zip(stamps, schemas.encode_frame_transforms(xyh, stamps)):
-                    self._add(ch, int(ts), data)
+    def _write_all(self, prepared: PreparedEpisodes) -> None:
+        for messages, flush in zip(prepared.messages, prepared.flush):
+            self._write(messages, flush)
+
+    def _write(self, messages: list, flush: bool = True) -> None:
+        """One episode's messages (topic, Foxglove schema or None, log time, bytes), a
+        channel registered where its first message goes; ``flush``: end the chunk."""
+        for topic, kind, t_ns, data in messages:
+            self._add(self._channels[topic] if kind is None else self._fox_channel(topic, kind), t_ns, data)
         if flush:
             self._w.flush()
         self.episodes_written += 1
 
-    def _refs(self, m: EpisodeMeta) -> dict[str, str]:
-        """The shared meta fields an earlier episode of this file already holds."""
-        refs = {}
-        for key in schemas.SHARED_KEYS:
-            value = getattr(m, key)
-            held = self._shared.get(key)
-            if held is not None and held[1] == value:
-                refs[key] = held[0]
-            else:  # the value itself: a meta is not changed once written (the loop sets fitness before)
-                self._shared[key] = (m.episode_id, value)
-        return refs
-
-    def _log_bytes(self, text: str, t_ns: int, level: str) -> bytes:
-        fm_log, ts, lv = _foxglove("Log"), _foxglove("Timestamp"), _foxglove("LogLevel")
-        sec, nsec = divmod(int(t_ns), 1_000_000_000)
-        return fm_log(timestamp=ts(sec=sec, nsec=nsec), level=getattr(lv, level), message=text,
-                      name="toytown").encode()
-
     def log(self, text: str, *, level: str = "Info", timestamp_ns: int | None = None) -> None:
         """A ``foxglove.Log`` line on /log (level: Debug, Info, Warning, Error, Fatal)."""
         self._check_open()
-        t = self._cursor if timestamp_ns is None else int(timestamp_ns)
-        self._add(self._channels[TOPIC_LOG], t, self._log_bytes(text, t, level))
+        t = self._messages.cursor if timestamp_ns is None else int(timestamp_ns)
+        self._add(self._channels[TOPIC_LOG], t, _log_bytes(text, t, level))
 
     def write_image(self, topic: str, timestamp_ns: int, frame, *, frame_id: str = "camera",
                     format: str = "jpeg", encoding: str | None = None) -> None:
@@ -233,8 +189,7 @@ class GenerationWriter:
         stamp = _foxglove("Timestamp")(sec=sec, nsec=nsec)
         if isinstance(frame, (bytes, bytearray, memoryview)):
             ch = self._fox_channel(topic, "CompressedImage")
-            data = _foxglove("CompressedImage")(timestamp=stamp, frame_id=frame_id, data=bytes(frame),
-                                                 format=format).encode()
+            data = _compressed_image(timestamp_ns, frame, frame_id, format)
         else:
             a = np.ascontiguousarray(frame)
             if a.dtype != np.uint8 or a.ndim not in (2, 3) or (a.ndim == 3 and a.shape[2] != 3):
@@ -262,6 +217,122 @@ class GenerationWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class PreparedEpisodes:
+    """Episodes made into the messages of a file (``prepare_many``), to be written by
+    ``GenerationWriter.write_prepared``: every message's bytes, log time and topic."""
+
+    def __init__(self, messages: list, flush: list, start: tuple, end: tuple) -> None:
+        self.messages = messages    # per episode: [(topic, Foxglove schema or None, log time ns, bytes)]
+        self.flush = flush          # per episode: its chunk ends after it
+        self.start, self.end = start, end   # the file's placement state before and after them
+
+    def __len__(self) -> int:
+        return len(self.messages)
+
+
+def prepare_many(episodes, *, show=(), chunk: int = 16, transforms: bool = False,
+                 poses: bool = False) -> PreparedEpisodes:
+    """Everything ``GenerationWriter.write_many`` computes for a new file — the compact
+    encoding, the metadata JSON, the Foxglove messages — without the file: the CPU work of
+    writing, done before the file can be opened (the evolution loop's writer process does
+    it while the generation's champions are re-evaluated). ``transforms`` / ``poses`` as
+    the writer's."""
+    return _Messages(transforms, poses).prepare(episodes, show, chunk, "episode")
+
+
+class _Messages:
+    """Turns episodes into a file's messages: each episode at its slot of log time (the
+    cursor), the room again only when it changes, shared meta fields referenced."""
+
+    def __init__(self, transforms: bool, poses: bool) -> None:
+        self.transforms, self.poses = transforms, poses
+        self.cursor = 0
+        self.scene_key: tuple | None = None
+        self.shared: dict[str, tuple[str, object]] = {}   # key -> (episode id holding it, the value)
+
+    def state(self) -> tuple:
+        return (self.transforms, self.poses, self.cursor, self.scene_key, tuple(sorted(self.shared.items())))
+
+    def restore(self, state: tuple) -> None:
+        self.transforms, self.poses, self.cursor, self.scene_key, shared = state
+        self.shared = dict(shared)
+
+    def prepare(self, episodes, show, chunk: int, where: str) -> PreparedEpisodes:
+        start = self.state()
+        raw = [e for e in episodes if not isinstance(e, PackedEpisode)]
+        for e in raw:
+            e.check(where)
+        blobs = iter(codec.encode_many(raw))
+        show = set(show)
+        episodes = list(episodes)
+        messages = [self.episode(e, e.blob if isinstance(e, PackedEpisode) else next(blobs), e.meta.episode_id in show,
+                                 None, None) for e in episodes]
+        flush = [(i + 1) % max(1, chunk) == 0 or i + 1 == len(episodes) for i in range(len(episodes))]
+        return PreparedEpisodes(messages, flush, start, self.state())
+
+    def episode(self, episode, blob: bytes, show: bool, transforms: bool | None, poses: bool | None) -> list:
+        """One episode's messages, in the order they go into the file."""
+        m = episode.meta
+        times = episode.time
+        t0 = float(times[0]) if len(times) else 0.0
+        rel_ns = np.round((np.asarray(times, dtype=float) - t0) * 1e9).astype(np.int64)
+        start = self.cursor
+        end = start + (int(rel_ns[-1]) if rel_ns.size else 0)
+        self.cursor = int(math.ceil((end + GAP_NS) / 1e9)) * 1_000_000_000
+        out = []
+        key = (m.scene, float(m.robot_radius))
+        if key != self.scene_key:  # the room (again only if it changed): Foxglove's 3D panel
+            from rig.record.foxglove_scene import scene_update
+
+            self.scene_key = key
+            out.append((TOPIC_SCENE, "SceneUpdate", start, scene_update(m.scene, m.robot_radius, start)))
+        out.append((TOPIC_META, None, start, schemas.encode_meta(episode, start, self._refs(m))))
+        out.append((TOPIC_SERIES, None, start,
+                    schemas.encode_compact_series(m.episode_id, episode.steps, episode.receptors, blob)))
+        text = (f"generation {m.generation} individual {m.individual} trial {m.trial} ({m.episode_id}): "
+                f"{episode.steps} steps, fitness {m.fitness:.4g}, trial score {m.trial_score:.4g}")
+        out.append((TOPIC_LOG, None, start, _log_bytes(text, start, "Info")))
+        for t_img, img in episode.images:  # the gantry's panoramas, lossless PNG
+            t = start + int(round((t_img - t0) * 1e9))
+            out.append((TOPIC_PANORAMA, "CompressedImage", t, _compressed_image(t, _png(img), "panorama", "png")))
+        want_poses = show or (self.poses if poses is None else poses)
+        want_tf = show or (self.transforms if transforms is None else transforms)
+        if want_poses or want_tf:
+            xyh = episode.unpack().poses if isinstance(episode, PackedEpisode) else episode.poses
+            if want_poses:
+                out.append((TOPIC_POSES, "PosesInFrame", start, schemas.encode_poses_in_frame(xyh, start)))
+            if want_tf:
+                stamps = start + rel_ns
+                out += [(TOPIC_TRANSFORM, "FrameTransform", int(ts), data)
+                        for ts, data in zip(stamps, schemas.encode_frame_transforms(xyh, stamps))]
+        return out
+
+    def _refs(self, m: EpisodeMeta) -> dict[str, str]:
+        """The shared meta fields an earlier episode of this file already holds."""
+        refs = {}
+        for key in schemas.SHARED_KEYS:
+            value = getattr(m, key)
+            held = self.shared.get(key)
+            if held is not None and held[1] == value:
+                refs[key] = held[0]
+            else:  # the value itself: a meta is not changed once written (the loop sets fitness before)
+                self.shared[key] = (m.episode_id, value)
+        return refs
+
+
+def _log_bytes(text: str, t_ns: int, level: str) -> bytes:
+    fm_log, ts, lv = _foxglove("Log"), _foxglove("Timestamp"), _foxglove("LogLevel")
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return fm_log(timestamp=ts(sec=sec, nsec=nsec), level=getattr(lv, level), message=text,
+                  name="toytown").encode()
+
+
+def _compressed_image(t_ns: int, data, frame_id: str, format: str) -> bytes:
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return _foxglove("CompressedImage")(timestamp=_foxglove("Timestamp")(sec=sec, nsec=nsec), frame_id=frame_id,
+                                        data=bytes(data), format=format).encode()
 
 
 def _png(img) -> bytes:

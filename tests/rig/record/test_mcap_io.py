@@ -206,3 +206,27 @@ def test_best_episode_is_the_trial_that_set_the_best_individuals_fitness(tmp_pat
         ep.meta.trial_score = {0: 7.0, 1: 5.0}[ep.meta.trial] if ep.meta.individual == 3 else 1.0
     path = _write(tmp_path / "g.mcap", generation)
     assert best_episode(path).meta.episode_id == "g0003-i003-t1"
+
+
+def test_episodes_prepared_beforehand_are_written_as_write_many_writes_them(tmp_path, generation):
+    from rig.record.mcap_io import prepare_many
+
+    eps = list(generation)
+    eps[1] = eps[1].pack()  # packed and raw ones alike
+    eps[2].images = [(float(eps[2].time[0]), np.full((4, 6, 3), 90, np.uint8))]
+    show = [eps[0].meta.episode_id]
+    prepared = prepare_many(eps, show=show, chunk=3)
+    assert len(prepared) == len(eps)
+    with GenerationWriter(tmp_path / "prepared.mcap", 3, run_info={"seed": 7}) as w:
+        w.write_prepared(prepared)
+        w.write(eps[0])  # and the file goes on from where they end
+    with GenerationWriter(tmp_path / "both.mcap", 3, run_info={"seed": 7}) as w:
+        w.write_many(eps, show=show, chunk=3)
+        w.write(eps[0])
+    assert (tmp_path / "prepared.mcap").read_bytes() == (tmp_path / "both.mcap").read_bytes()
+    with GenerationWriter(tmp_path / "x.mcap", 3) as w:
+        w.write(eps[0])
+        with pytest.raises(RecordError, match="prepared for another place in a file"):
+            w.write_prepared(prepared)  # its log times and references are a new file's
+    with GenerationWriter(tmp_path / "y.mcap", 3, transforms=True) as w, pytest.raises(RecordError):
+        w.write_prepared(prepared)  # prepared without every episode's transforms
