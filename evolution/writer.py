@@ -9,23 +9,29 @@ whole generation.
 
 ``Evolution`` runs the job on its writer thread while the next generation is evaluated. On
 a generation of at least ``PROCESS_MIN_STEPS`` robot-steps (the default generation has
-48,000) the thread hands the job to a ``WriterProcess``: the encoding (``rig.record.codec``),
-the MCAP writing and its zstd compression are Python work that would take the GIL from the
-evaluation; in a process of their own they run on the otherwise idle core. The thread then
-only sends the episodes (pickled with their arrays out of band, one copy: about 3 ms for
-160 episodes x 301 steps) and waits with the GIL released. Smaller generations (tests,
-tiny runs) write in the thread: a process costs about 0.3 s of CPU to start. The gantry's
-generations are written in the thread too (``Evolution._evaluate_keeping_chunks`` writes
-each episode as it ends, in the loop's own thread; a generation takes minutes, so the
-whole file's write does not matter, and its panoramas would be copied to the process).
+48,000) the thread hands the work to a ``WriterProcess`` instead: the encoding
+(``rig.record.codec``), the metadata JSON, the MCAP writing and its zstd compression are
+Python work that would take the GIL from the evaluation; in a process of their own they run
+on the otherwise idle core. It gets the episodes in two steps: as soon as their fitness is
+known (``WriterProcess.prepare``; it encodes them, ``rig.record.mcap_io.prepare_many``,
+while the loop re-evaluates the champions and breeds), then the run info and the checkpoint
+(``WriterProcess.run``; it writes the file, then the checkpoint). The thread only sends the
+episodes (pickled with their arrays out of band and joined: about 5 ms for 160 episodes x
+301 steps, the arrays' 7 MB copied once) and waits with the GIL released.
+
+Smaller generations (tests, tiny runs) are written in the thread: a process costs about
+0.25 s of CPU to start. So are the gantry's: ``Evolution._evaluate_keeping_chunks`` writes
+each episode as it ends, in the loop's own thread, and a generation takes minutes, so the
+whole file's write does not matter (and its panoramas would be copied to the process).
 
 The writer process is started lazily, when the first large generation is queued, one per
-``Evolution``, and stopped by ``Evolution.close``. It is its own process group, so a Ctrl-C
-at the terminal goes to the run only (which waits for the job under way, then closes the
-writer); it ignores SIGINT and SIGHUP besides, and dies with its parent (Linux
-``PR_SET_PDEATHSIG``). Its log records (retention's thinning lines) are sent back with each
-job's result and logged here, and so is its CPU time (``WriterProcess.cpu_seconds``), so
-that what recording costs in work can be counted whole.
+``Evolution``, and stopped by ``Evolution.close`` (it also ends when its pipe closes). It is
+its own process group, so a Ctrl-C at the terminal goes to the run only (which waits for
+the job under way, then closes the writer); it ignores SIGINT and SIGHUP besides, and dies
+with its parent (Linux ``PR_SET_PDEATHSIG``). Its log records (retention's thinning lines)
+are sent back with each job's result and logged here, and so is its CPU time
+(``WriterProcess.cpu_seconds``), so that what recording costs in work can be counted whole.
+The files are the same bit for bit whichever writes them.
 """
 
 from __future__ import annotations

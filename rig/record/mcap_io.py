@@ -35,7 +35,10 @@ Chunks are zstd-compressed (format 1 files: LZ4); each ``write`` ends by flushin
 so a crash loses at most the episode under way (``write_many``: the chunk of 16 under way);
 ``read_episodes`` and ``salvage`` read a cut file up to its last whole chunk. ``write_many`` encodes a batch of episodes in a
 few numpy calls; a ``PackedEpisode`` (encoded where it was evaluated, e.g. in a worker
-process) is written as it is.
+process) is written as it is. ``prepare_many`` does all of ``write_many``'s work but the
+file's — the encoding, the metadata JSON, every message's bytes — before the file is opened,
+and ``write_prepared`` writes the result, the same bytes (the evolution loop's writer
+process prepares a generation while its champions are re-evaluated).
 """
 
 from __future__ import annotations
@@ -150,10 +153,10 @@ class GenerationWriter:
         self._write_all(self._messages.prepare(episodes, show, chunk, str(self.path)))
 
     def write_prepared(self, prepared: PreparedEpisodes) -> None:
-        """Write what ``prepare_many`` (or ``write_many``) built: the same file as
-        ``write_many`` of those episodes, the encoding done beforehand (e.g. while the next
-        generation runs). Prepared messages are placed as in a new file: only the first
-        episodes of one."""
+        """Write what ``prepare_many`` built: the bytes ``write_many`` of those episodes
+        would write, their encoding done beforehand. They are placed as a new file's first
+        episodes (log times, references): a writer that has written any, or writes every
+        episode's transforms or poses, refuses them (``RecordError``)."""
         self._check_open()
         if prepared.start != self._messages.state():
             raise RecordError(f"{self.path}: episodes prepared for another place in a file (prepare them for this one)")
