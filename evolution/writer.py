@@ -16,8 +16,8 @@ on the otherwise idle core. It gets the episodes in two steps: as soon as their 
 known (``WriterProcess.prepare``; it encodes them, ``rig.record.mcap_io.prepare_many``,
 while the loop re-evaluates the champions and breeds), then the run info and the checkpoint
 (``WriterProcess.run``; it writes the file, then the checkpoint). The thread only sends the
-episodes (pickled with their arrays out of band and joined: about 5 ms for 160 episodes x
-301 steps, the arrays' 7 MB copied once) and waits with the GIL released.
+episodes (their metadata pickled, their arrays written to the pipe as they lie: about 2 ms
+for 160 episodes x 301 steps, 7 MB) and waits with the GIL released.
 
 Smaller generations (tests, tiny runs) are written in the thread: a process costs about
 0.25 s of CPU to start. So are the gantry's: ``Evolution._evaluate_keeping_chunks`` writes
@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import fcntl
 import logging
+import math
 import os
 import pickle
 import signal
@@ -47,6 +48,8 @@ import time
 import traceback
 from multiprocessing.connection import Connection
 from pathlib import Path
+
+import numpy as np
 
 log = logging.getLogger(__name__)
 
@@ -93,24 +96,77 @@ def robot_steps(episodes) -> int:
 # ------------------------------------------------------------------------- the process
 
 
-def _send(conn: Connection, obj) -> None:
-    """``obj`` as two messages: its pickle with the arrays left out, then their bytes joined
-    (one copy; pickling them in band would copy them twice)."""
-    bufs: list = []
-    head = pickle.dumps(obj, protocol=5, buffer_callback=bufs.append)
-    raws = [b.raw() for b in bufs]
-    conn.send_bytes(pickle.dumps((head, [r.nbytes for r in raws]), protocol=5))
-    conn.send_bytes(b"".join(raws))
+_ARRAYS = ("time", "poses", "eyes", "touch", "motors", "outputs")
+_IOV = 1024  # buffers a writev takes at most (IOV_MAX on Linux)
+
+
+def _flatten(episodes) -> tuple[list, list]:
+    """Episodes as plain parts (metadata, blobs) and their arrays apart, in order: the
+    arrays go through the pipe as they are, with no pickling (numpy's costs microseconds
+    an array) and no copy."""
+    from rig.record import PackedEpisode
+
+    parts, arrays = [], []
+    for e in episodes:
+        if isinstance(e, PackedEpisode):
+            parts.append((e.meta, e.steps, e.receptors, e.blob, e.images))
+            arrays.append(np.ascontiguousarray(e.time))
+        else:
+            parts.append((e.meta, None, None, None, e.images))
+            arrays += [np.ascontiguousarray(getattr(e, name)) for name in _ARRAYS]
+    return parts, arrays
+
+
+def _unflatten(parts: list, arrays: list) -> list:
+    from rig.record import Episode, PackedEpisode
+
+    out, it = [], iter(arrays)
+    for meta, steps, receptors, blob, images in parts:
+        if blob is not None:
+            out.append(PackedEpisode(meta, steps, receptors, next(it), blob, images))
+        else:
+            out.append(Episode(meta, *(next(it) for _ in _ARRAYS), images))
+    return out
+
+
+def _send(conn: Connection, msg, arrays=()) -> None:
+    """``msg`` pickled, then the bytes of ``arrays`` (C-contiguous) written as they lie."""
+    arrays = list(arrays)
+    conn.send_bytes(pickle.dumps((msg, [(a.dtype.str, a.shape) for a in arrays]), protocol=5))
+    fd = conn.fileno()
+    sizes = [a.nbytes for a in arrays]
+    i = 0
+    while i < len(arrays):
+        n = os.writev(fd, arrays[i:i + _IOV])
+        while n:  # a blocking pipe takes all, but a signal may cut a write short
+            if n >= sizes[i]:
+                n -= sizes[i]
+                i += 1
+            else:
+                arrays[i] = memoryview(arrays[i]).cast("B")[n:]
+                sizes[i] -= n
+                n = 0
+        while i < len(arrays) and sizes[i] == 0:
+            i += 1
 
 
 def _recv(conn: Connection):
-    head, sizes = pickle.loads(conn.recv_bytes())
-    data = memoryview(conn.recv_bytes())
-    bufs, at = [], 0
-    for n in sizes:
-        bufs.append(data[at:at + n])
+    """What ``_send`` sent: (msg, arrays)."""
+    msg, specs = pickle.loads(conn.recv_bytes())
+    dtypes = [np.dtype(d) for d, _ in specs]
+    sizes = [dt.itemsize * math.prod(shape) for dt, (_, shape) in zip(dtypes, specs)]
+    buf = bytearray(sum(sizes))
+    view, at, fd = memoryview(buf), 0, conn.fileno()
+    while at < len(buf):
+        n = os.readv(fd, [view[at:]])
+        if n == 0:
+            raise EOFError
         at += n
-    return pickle.loads(head, buffers=bufs)
+    arrays, at = [], 0
+    for dt, (_, shape), n in zip(dtypes, specs, sizes):
+        arrays.append(np.frombuffer(buf, dt, n // dt.itemsize, at).reshape(shape))
+        at += n
+    return msg, arrays
 
 
 class _Records(logging.Handler):
@@ -159,13 +215,13 @@ def _serve(rfd: int, wfd: int, parent: int) -> None:
     held: tuple | None = None  # (path, what prepare gave: the PreparedEpisodes or its failure)
     while True:
         try:
-            kind, job = _recv(jobs)
+            (kind, job), arrays = _recv(jobs)
         except EOFError:
             return
         if kind == "prepare":  # no answer: its result waits for the write
-            path, episodes, show = job
+            path, parts, show = job
             try:
-                held = (path, mcap_io.prepare_many(episodes, show=show))
+                held = (path, mcap_io.prepare_many(_unflatten(parts, arrays), show=show))
             except BaseException as e:  # noqa: BLE001 - raised with the write
                 held = (path, e)
             continue
@@ -231,8 +287,9 @@ class WriterProcess:
     def prepare(self, path: Path, episodes: list, show=()) -> None:
         """Send a generation's episodes ahead of its ``run``, which then passes None for
         them: the process encodes them meanwhile (``rig.record.mcap_io.prepare_many``)."""
+        parts, arrays = _flatten(episodes)
         try:
-            _send(self._jobs, ("prepare", (path, episodes, list(show))))
+            _send(self._jobs, ("prepare", (path, parts, list(show))), arrays)
         except OSError:
             self._lost(path)
 
