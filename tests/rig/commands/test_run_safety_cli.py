@@ -87,6 +87,32 @@ def test_sigterm_and_sighup_stop_evolve_as_ctrl_c_does(tmp_path, sig):
     assert not (tmp_path / "run" / "rig.lock").exists()
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
+def test_a_ctrl_c_at_the_terminal_stops_a_run_with_a_writer_process_in_one_line_and_the_writer_with_it(tmp_path):
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "evolution"))
+    from procs import alive, descendants
+
+    # 10 x 2 x 1000 robot-steps a generation: the writer process's (evolution.writer.PROCESS_MIN_STEPS)
+    proc = subprocess.Popen([*RIG, "evolve", "--population", "10", "--trials", "2", "--steps", "1000", "--seed", "3",
+                             "--quiet", "--generations", "50", "--out", str(tmp_path / "run")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    wait_for_generation(tmp_path / "run" / "checkpoint.json", 2)
+    children = descendants(proc.pid)
+    assert children  # the writer process
+    os.killpg(proc.pid, signal.SIGINT)  # as the terminal sends it: to the run's whole process group
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("interrupted:") and "--resume" in lines[0], err
+    kept = json.loads((tmp_path / "run" / "checkpoint.json").read_text())["generation"]
+    assert kept >= 2 and all((tmp_path / "run" / "episodes" / f"gen-{g:04d}.mcap").exists() for g in range(kept))
+    assert not (tmp_path / "run" / "rig.lock").exists()
+    deadline = time.monotonic() + 10
+    while any(alive(p) for p in children) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(alive(p) for p in children)
+
+
 def fsync_calls(monkeypatch, fail_at=None):
     real, calls = os.fsync, [0]
 
