@@ -21,8 +21,8 @@ SMALL = Experiment(fitness="e3", population=8, generations=1, trials=2, steps=15
 linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG and /proc are Linux's")
 
 
-def a_job():
-    ev = Evolution(SMALL, RunDir("unused"), cylinder())
+def a_job(steps=SMALL.steps):
+    ev = Evolution(SMALL.replace(steps=steps), RunDir("unused"), cylinder())
     ev.population = [__import__("evolution.genotype", fromlist=["x"]).random_genotype(ev.rng, genes=24)
                      for _ in range(SMALL.population)]
     return ev.make_job(ev.rng.integers(0, 2**63 - 1, size=(SMALL.population, SMALL.trials)))
@@ -71,7 +71,7 @@ def test_a_pool_that_keeps_losing_workers_stops_in_one_line():
     try:
         kill_a_worker_when_busy(ex)
         with pytest.raises(ExecutorError) as e:
-            ex.evaluate(a_job())
+            ex.evaluate(a_job(steps=1500))  # long enough that the kill, 0.3 s into a share, lands mid-share
     finally:
         ex.close()
     msg = str(e.value)
