@@ -73,10 +73,27 @@ def _cell(entries: dict, budget_note: bool = True) -> str:
     gens = [entries[s][0] for s in seeds]
     k = sum(g is not None for g in gens)
     unfinished = sum(1 for s in seeds if entries[s][0] is None and not entries[s][3])
-    txt = f"{k}/{len(seeds)}: " + " ".join("—" if g is None else str(g) for g in gens)
+    from evolution.stats import wilson_interval
+    lo, hi = wilson_interval(k, len(seeds))
+    txt = (f"{k}/{len(seeds)} [{100 * lo:.0f}%, {100 * hi:.0f}%]: "
+           + " ".join("—" if g is None else str(g) for g in gens))
     if unfinished:
         txt += f" ({unfinished} still running when stopped)"
     return txt
+
+
+def _paired(inc: dict, scratch: dict) -> str:
+    """Incremental against scratch on the seeds both ran: how many reached the level only one
+    way, and the exact sign-flip test's two-sided p over those seeds (``evolution.stats``)."""
+    from evolution.stats import paired_permutation_test
+    seeds = sorted(set(inc) & set(scratch))
+    if not seeds:
+        return ""
+    a = [inc[s][0] is not None for s in seeds]
+    b = [scratch[s][0] is not None for s in seeds]
+    only_a = sum(x and not y for x, y in zip(a, b))
+    only_b = sum(y and not x for x, y in zip(a, b))
+    return f"{only_a} vs {only_b}, p = {paired_permutation_test(a, b):.2g}"
 
 
 def _best(entries: dict) -> str:
@@ -337,14 +354,18 @@ def report(out: Path, runs: Path, successions: dict) -> None:
                   "with the previous task's last population) and from scratch (a random population). Best = the "
                   "median over seeds of the best champion fitness on fresh trials (and the largest), then the "
                   "same of the best noisy fitness, the luckiest draw of each generation. The first task's "
-                  "incremental run starts from a random population, so it is its own scratch run.", "",
+                  "incremental run starts from a random population, so it is its own scratch run. Shares of "
+                  "seeds carry their Wilson 95 % interval; the last column compares the two routes on the same "
+                  "seeds: the seeds that reached the level only incrementally vs only from scratch, and the exact "
+                  "sign-flip test's two-sided p.", "",
                   "| task | level | budget | incremental: reached, gens per seed | best (incr.) | "
-                  "scratch: reached, gens per seed | best (scratch) |",
-                  "|---|---|---|---|---|---|---|"]
+                  "scratch: reached, gens per seed | best (scratch) | incremental vs scratch |",
+                  "|---|---|---|---|---|---|---|---|"]
         for i, t in enumerate(tasks):
-            sc, sb = (_cell(r['scratch'][t]), _best(r['scratch'][t])) if i else ("= incremental", "")
-            lines.append(f"| {t} | {TASKS[t].level:g} | {_budget(r['incremental'][t])} | {_cell(r['incremental'][t])} | "
-                         f"{_best(r['incremental'][t])} | {sc} | {sb} |")
+            inc, scr = r['incremental'][t], r['scratch'][t]
+            sc, sb, pv = (_cell(scr), _best(scr), _paired(inc, scr)) if i else ("= incremental", "", "")
+            lines.append(f"| {t} | {TASKS[t].level:g} | {_budget(inc)} | {_cell(inc)} | "
+                         f"{_best(inc)} | {sc} | {sb} | {pv} |")
         lines += [""]
         try:
             curriculum_figure(runs, out, tag, tasks)

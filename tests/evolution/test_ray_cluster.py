@@ -12,7 +12,7 @@ import pytest
 
 ray = pytest.importorskip("ray", reason="the Ray executor is an optional extra: pip install -e '.[ray]'")
 if not sys.platform.startswith("linux"):
-    pytest.skip("reads /proc", allow_module_level=True)
+    pytest.skip("reads /proc, which only Linux has", allow_module_level=True)
 
 from evolution.config import Experiment  # noqa: E402
 from evolution.executors import LocalExecutor, RayExecutor  # noqa: E402

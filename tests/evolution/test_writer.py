@@ -25,7 +25,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 from procs import alive, descendants  # noqa: E402
 
 SMALL = Experiment(fitness="e1", population=6, generations=3, trials=2, steps=30, seed=5, initial_genes=24)
-linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc, /dev/full and PR_SET_PDEATHSIG")
+linux = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc, /dev/full and PR_SET_PDEATHSIG, which only Linux has")
 
 
 def run_files(root):

@@ -12,7 +12,7 @@ import pytest
 
 pytest.importorskip("ray", reason="the Ray executor is an optional extra: pip install -e '.[ray]'")
 if not sys.platform.startswith("linux"):
-    pytest.skip("reads /proc", allow_module_level=True)
+    pytest.skip("reads /proc, which only Linux has", allow_module_level=True)
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "evolution"))
 import procs  # noqa: E402

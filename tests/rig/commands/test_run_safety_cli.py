@@ -87,7 +87,7 @@ def test_sigterm_and_sighup_stop_evolve_as_ctrl_c_does(tmp_path, sig):
     assert not (tmp_path / "run" / "rig.lock").exists()
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc, which only Linux has")
 def test_a_ctrl_c_at_the_terminal_stops_a_run_with_a_writer_process_in_one_line_and_the_writer_with_it(tmp_path):
     sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "evolution"))
     from procs import alive, descendants
