@@ -142,11 +142,10 @@ class Curriculum:
                     ev.flush()  # the record never runs ahead of the checkpoint it describes
                     st.generations = ev.generation
                     st.best = max(st.best, rep.best)
-                    judged = rep.best if rep.champion_fitness is None else rep.champion_fitness
                     if rep.champion_fitness is not None and math.isfinite(rep.champion_fitness):
                         st.best_fresh = max(st.best_fresh if st.best_fresh is not None else -math.inf,
                                             rep.champion_fitness)
-                    if st.reached_at is None and judged >= st.level:
+                    if st.reached_at is None and rep.level_fitness >= st.level:
                         st.reached_at = rep.generation
                     self.save()
                     if on_generation:

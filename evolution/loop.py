@@ -70,6 +70,12 @@ class GenerationReport:
     champion_mean: float | None = None    # the re-evaluated champion's mean trial score (None: no re-evaluation)
     champion_fitness: float | None = None  # its worst-of-trials on the fresh trials (evolution.champions.fresh_fitness)
 
+    @property
+    def level_fitness(self) -> float:
+        """What a level is judged on (``evolution.curriculum``): the champion's fitness on
+        fresh trials, or the best noisy fitness when the run re-evaluates no champions."""
+        return self.best if self.champion_fitness is None else self.champion_fitness
+
 
 def _rng_state(rng: np.random.Generator) -> dict:
     return rng.bit_generator.state
@@ -219,15 +225,14 @@ class Evolution:
         if partial is not None or self.writer == "thread" or (
                 self.writer == "auto" and robot_steps(episodes) < PROCESS_MIN_STEPS):
             return
-        if self._thread is None:
-            self._thread = ThreadPoolExecutor(1, thread_name_prefix="toytown-writer")
+        thread = self._writer_thread()
         if self._process is not None and not self._process.alive:
             # lost between jobs (those it took are on disk, or their failure was raised): another one
             log.warning("the writer process (pid %d) %s; starting another", self._process.pid, self._process.death())
             self._retire_process()
         if self._process is None:
             self._process = WriterProcess()
-        self._pending.append(self._thread.submit(self._process.prepare, path, episodes, show))
+        self._pending.append(thread.submit(self._process.prepare, path, episodes, show))
         self._prepared = path
 
     def _queue_generation(self, path, generation: int, run_info: dict, episodes: list, checkpoint: dict,
@@ -235,15 +240,16 @@ class Evolution:
         """Hand a generation's episodes and the checkpoint that follows them to the writer
         thread (``evolution.writer.write_generation``), which writes them itself or has the
         writer process write the ones prepared there."""
-        if self._thread is None:
-            self._thread = ThreadPoolExecutor(1, thread_name_prefix="toytown-writer")
+        thread = self._writer_thread()
         prepared, self._prepared = self._prepared == path, None
         job = (self.run.root, self.exp.retain, self.exp.retain_generations, path, generation, run_info,
                None if prepared else episodes, checkpoint, show)
-        if prepared:
-            self._pending.append(self._thread.submit(self._process.run, *job))
-        else:
-            self._pending.append(self._thread.submit(write_generation, *job))
+        self._pending.append(thread.submit(self._process.run if prepared else write_generation, *job))
+
+    def _writer_thread(self) -> ThreadPoolExecutor:
+        if self._thread is None:
+            self._thread = ThreadPoolExecutor(1, thread_name_prefix="toytown-writer")
+        return self._thread
 
     @property
     def writer_cpu(self) -> float:
@@ -363,7 +369,6 @@ class Evolution:
         champion = self._update_best(executor, fitness, best_i, g)
         if champion is not None:
             report.champion_mean, report.champion_fitness = champion
-            champion = champion[0]
         improved = self.best is not held  # a new best was kept (rig.record.retention keeps its generation)
         self.population = next_generation(
             self.population, fitness, self.rng, crossover=self.exp.crossover, mutation=self.exp.mutation,
@@ -374,7 +379,7 @@ class Evolution:
         self.run.append_rows(self.run.fitness_csv, [[
             g, f"{report.best:.6g}", f"{report.median:.6g}", f"{report.worst:.6g}", f"{report.mean:.6g}", best_i,
             f"{s['acceptance']:.6g}", f"{s['eccentricity']:.6g}", s["hidden"], s["links"], f"{report.wall_time:.3f}",
-            s["receptors"], "" if champion is None else f"{champion:.6g}"]])
+            s["receptors"], "" if report.champion_mean is None else f"{report.champion_mean:.6g}"]])
         if path is not None:
             info = {"seed": self.exp.seed, "fitness": self.exp.fitness, "best_individual": best_i, "improved": improved}
             self._queue_generation(path, g, info, keep, self._checkpoint_state(), show)
@@ -382,7 +387,7 @@ class Evolution:
             self._checkpoint()
         return report
 
-    def _update_best(self, executor, fitness: np.ndarray, best_i: int, g: int) -> float | None:
+    def _update_best(self, executor, fitness: np.ndarray, best_i: int, g: int) -> tuple[float, float] | None:
         """Re-evaluate this generation's champions and keep the run's best (``best.json``);
         returns the champion's re-evaluated mean trial score and its fitness on the same
         fresh trials (``champions.fresh_fitness``), or None without re-evaluation.

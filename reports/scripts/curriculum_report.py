@@ -89,10 +89,10 @@ def _extend(job) -> str:
         while not ev.done and rec["reached_at"] is None:
             rep = ev.step(LocalExecutor())
             ev.flush()
-            f = rep.best if rep.champion_fitness is None else rep.champion_fitness
             if rep.champion_fitness is not None and math.isfinite(rep.champion_fitness):
-                rec["best_fresh"] = max(rec["best_fresh"] if rec["best_fresh"] is not None else -math.inf, f)
-            if f >= task.level:
+                rec["best_fresh"] = max(rec["best_fresh"] if rec["best_fresh"] is not None else -math.inf,
+                                        rep.champion_fitness)
+            if rep.level_fitness >= task.level:
                 rec["reached_at"] = rep.generation
             rec["generations"] = ev.generation
             atomic_write(rec_path, json.dumps(rec))
