@@ -183,7 +183,10 @@ def connect(address: str | None, workers: int | None):
         import ray
     except ImportError:
         raise RayUnavailable("the ray executor needs Ray: pip install -e '.[ray]'") from None
-    if ray.is_initialized():
+    if ray.is_initialized():  # one Ray per process: the one it has, if that is the one asked for
+        current = ray.get_runtime_context().gcs_address
+        if address and address != "auto" and not address.startswith("ray://") and _host_port(address) != _host_port(current):
+            raise RayUnavailable(f"--ray-address {address}: this process is already connected to the Ray at {current}")
         return ray
     if address and address != "auto":
         check_address(address)
