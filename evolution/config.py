@@ -17,7 +17,9 @@ the body "centre" or the "axle" midpoint) and ``initial_genes``. ``reevaluate``
 champions (the best by noisy fitness) are scored again each generation on
 ``reevaluate_trials`` fresh trials, and ``best.json`` is the best re-evaluated one — on the
 sim; on the gantry, where that would be 40 real episodes a generation, only with
-``reevaluate_on_gantry``.
+``reevaluate_on_gantry``. ``pose_grid`` puts the simulated robots' poses on a lattice of
+2^-16 m and 2π·2^-14 rad (``sim.lattice``), far below the noise, so that every episode is
+recorded exactly in a few bytes a step; runs made before it (no such key) ran without.
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ OPEN_CHOICES: dict[str, tuple] = {
 }
 """The paper's open choices: each setting's values, the default first (``rig reproduce --ablate``)."""
 LEGACY_SETTINGS: dict[str, Any] = {"crossover_framing": "bit", "wall_response": "mirror", "distance_point": "centre",
-                                   "reevaluate": 0}
+                                   "reevaluate": 0, "pose_grid": False}
 """What a stored experiment without these keys ran with (runs made before they existed)."""
 
 
@@ -87,6 +89,7 @@ class Experiment:
     reevaluate: int = 3             # champions (best by noisy fitness) re-evaluated per generation; 0 = none
     reevaluate_trials: int = 8      # fresh trials per re-evaluated champion
     reevaluate_on_gantry: bool = False  # the gantry's episodes take real time: re-evaluate there only if asked
+    pose_grid: bool = True          # the sim's poses on a 15 µm / 0.022° lattice (sim.lattice): exact, small records
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:

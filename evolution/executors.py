@@ -58,6 +58,7 @@ class Job:
     robust: float = 0.0                    # strength of the robust sim (sim.robust); 0 = the plain sim
     wall_response: str = "mirror"          # sim.SimParams.wall_response (the open choice of §3.2.2)
     distance_point: str = "centre"         # where D(t) is measured (evolution.fitness.DISTANCE_POINTS)
+    pose_grid: bool = False                # sim.SimParams.pose_grid (the poses' lattice, sim.lattice)
 
 
 def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
@@ -80,10 +81,12 @@ def evaluate_job(job: Job, rig=None, progress=None, on_chunk=None):
     if own and job.robust:
         from sim import SimParams
         from sim.robust import RobustSimRig
-        rig = RobustSimRig(len(specs), SimParams(robot=robot, wall_response=job.wall_response), strength=job.robust, **job.backend_options)
+        rig = RobustSimRig(len(specs), SimParams(robot=robot, wall_response=job.wall_response, pose_grid=job.pose_grid),
+                           strength=job.robust, **job.backend_options)
     elif own:
         from sim import SimParams, SimRig
-        rig = SimRig(len(specs), SimParams(robot=robot, wall_response=job.wall_response), **job.backend_options)
+        rig = SimRig(len(specs), SimParams(robot=robot, wall_response=job.wall_response, pose_grid=job.pose_grid),
+                     **job.backend_options)
     try:
         res = run_batch(rig, scene, genotypes, specs, steps=job.steps, fitness=job.fitness, robot=robot,
                         network=network, generation=job.generation, record=job.record, link_cost=job.link_cost,

@@ -323,6 +323,7 @@ class Evolution:
             robot=dict(self.robot.__dict__), network=dict(self.network.__dict__),
             backend_options=self.backend_options, task=self.exp.task, robust=self.exp.robust,
             wall_response=self.exp.wall_response, distance_point=self.exp.distance_point,
+            pose_grid=self.exp.pose_grid,
         )
 
     def step(self, executor, progress: Callable[[float], None] | None = None) -> GenerationReport:

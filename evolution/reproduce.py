@@ -49,10 +49,12 @@ class Plan:
     workers: int = 0            # 0 = all cores
     settings: tuple = ()        # (name, value) of open choices set away from their defaults
     quick: bool = False         # a smoke test (``--quick``): the report says so
+    pose_grid: bool = True      # the sim's pose lattice (Experiment.pose_grid); the committed reports predate it
 
     def experiment(self, condition: str, seed: int) -> Experiment:
         return Experiment(population=self.population, generations=self.generations, trials=self.trials,
-                          steps=self.steps, seed=seed, record="best", **CONDITIONS[condition], **dict(self.settings))
+                          steps=self.steps, seed=seed, record="best", pose_grid=self.pose_grid, **CONDITIONS[condition],
+                          **dict(self.settings))
 
     @property
     def early_generation(self) -> int:

@@ -61,6 +61,15 @@ def quantise_motors(signals: np.ndarray) -> np.ndarray:
     return np.copysign(mag, s) * (mag > 0)
 
 
+# ---------------------------------------------------------------------------- poses
+
+POSITION_QUANTUM = 2.0 ** -16
+"""m: the pose lattice's step in x and y (about 15 µm; ``sim.lattice``, ``rig.record.codec``)."""
+HEADING_QUANTUM = math.pi / 8192
+"""rad: the pose lattice's step in heading (2π / 2^14, about 0.022°): a full-speed step (20 mm)
+turned by it moves the body about 7.7 µm, half a ``POSITION_QUANTUM``."""
+
+
 # ---------------------------------------------------------------------------- body
 
 

@@ -55,6 +55,7 @@ class SimParams:
     contact_gap: float = 0.002                 # m, a body this close to a wall touches it
     wall_response: str = "mirror"              # fast hit: "mirror" the heading about the normal, or
                                                # "reflect" the motion so the robot leaves the wall
+    pose_grid: bool = False                    # poses on the 2^-16 m / 2π·2^-14 rad lattice (sim.lattice)
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, RobotParams):

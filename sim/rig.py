@@ -3,6 +3,7 @@
 One step: motor signals → the five wheel rates → a noisy drive (``sim.physics``) →
 wall collisions (``sim.collision``) → collisions with the scene's objects, moved to the
 step's end time first (``sim.obstacles``, only when the scene has solid objects) →
+(with ``SimParams.pose_grid``) the pose onto its lattice (``sim.lattice``) →
 touch (``sim.touch``) and eyes (``sim.vision``).
 All randomness comes from per-robot counter-based streams (``rig.interface.NoiseStreams``)
 keyed at ``reset`` by one seed or a seed per robot, drawn in a fixed order every step:
@@ -33,6 +34,7 @@ from rig.interface import (
 from rig.scene import Scene
 from sim.collision import (CIRCLE, NONE, Impact, arena_constants, body_clearance, collide, respond_compiled,
                            wall_contact_compiled)
+from sim.lattice import snap, snap_walls_compiled
 from sim.physics import SimParams, drive, drive_compiled, drive_constants, turn_compiled, wrap
 from sim.obstacles import Obstacles
 from sim.touch import touch_compiled, touch_sensors
@@ -50,7 +52,7 @@ class SimRig(RigBase):
     """``robots`` simulated robots in one scene; a ``rig.interface.Rig``.
 
     ``noise=False`` switches off every source of noise (wheels, heading, reflections,
-    receptors) and the receptors' quantisation, for tests. After a step, ``rates``
+    receptors), the receptors' quantisation and the pose lattice, for tests. After a step, ``rates``
     (robots, 2) holds the wheel rates applied, ``contact`` (robots,) whether each body
     struck or touched a wall, and ``collision`` (robots,) the kind of strike
     (``sim.collision.NONE``/``REFLECT``/``TO_NORMAL``/``SKID``/``BLOCK``), on a wall or an
@@ -83,6 +85,7 @@ class SimRig(RigBase):
         self._rng: NoiseStreams | None = None
         self._obstacles: Obstacles | None = None
         self._steps = 0
+        self._lattice = False
         self._closed = False
 
     # ------------------------------------------------------------------ the protocol
@@ -130,6 +133,9 @@ class SimRig(RigBase):
                     f"{depth:.3f} m into the {what} of scene {scene.name} ({len(bad)} robot(s) inside objects)"
                 )
         p[:, 2] = wrap(p[:, 2])
+        self._lattice = self.params.pose_grid and self.noise
+        if self._lattice:
+            p = snap(p, scene.arena, rp.radius, obstacles)
         self._scene = scene
         self._obstacles = obstacles
         self._poses = p
@@ -173,6 +179,8 @@ class SimRig(RigBase):
         if obstacles is not None:
             obstacles.place((self._steps + 1) * self.params.robot.control_period)
             poses, impact = obstacles.collide(before, poses, forward, impact, bounce)
+        if self._lattice:
+            poses = snap(poses, self._scene.arena, self.params.robot.radius, obstacles)
         touch = touch_sensors(self._scene.arena, poses, self.params, impact)
         if obstacles is not None:
             touch = np.maximum(touch, obstacles.touch(poses))
@@ -315,6 +323,15 @@ class CompiledStep:
         if self.obstacles is not None:
             poses, kind, angle, struck_heading = self._objects(poses, pen, normal, kind, angle, struck_heading, speed,
                                                                forward, bounce_z)
+        if rig._lattice:
+            if self.obstacles is None:
+                snapped = np.empty_like(poses)
+                snap_walls_compiled(self.shape, self.walls, poses, rig.params.robot.radius, snapped)
+                poses = snapped
+            else:
+                poses = snap(poses, rig._scene.arena, rig.params.robot.radius, self.obstacles)
+            if self.shape == CIRCLE:  # the wall normals where the bodies now are
+                wall_contact_compiled(self.shape, self.walls, poses, np.empty(n), normal)
         wall_angle = np.arctan2(normal[1], normal[0]) if self.shape == CIRCLE else self.rect_angle
         touch = np.empty((n, 6))
         touch_compiled(self.shape, self.walls, poses, wall_angle, self.rect_angle, kind, angle, struck_heading, touch)

@@ -53,7 +53,7 @@ def _one(job) -> str:
             return f"{root.name}: done before"
     else:
         base = Experiment(seed=seed, record="none", population=population, steps=steps, trials=4,
-                          genetic_receptors=True)
+                          genetic_receptors=True, pose_grid=False)  # the committed runs predate the pose lattice
         cur = Curriculum.plan(root, tasks, base, budget=budget)
     cur.run(LocalExecutor())
     return f"{root.name}: " + ", ".join(f"{s.task} {s.reached_at}" for s in cur.stages)

@@ -16,7 +16,7 @@ def main():
     root = Path(sys.argv[1]); tasks = sys.argv[2].split(","); budget = int(sys.argv[3]); seeds = [int(s) for s in sys.argv[4].split(",")]
     ex = ProcessExecutor(2)
     for seed in seeds:
-        base = Experiment(seed=seed, record="none")
+        base = Experiment(seed=seed, record="none", pose_grid=False)  # as the committed report, before the lattice
         t0 = time.perf_counter()
         cur = Curriculum.plan(root / f"cur-{seed}", tasks, base, budget=budget)
         stages = cur.run(ex)

@@ -30,7 +30,7 @@ def main():
         for t in range(300):
             rig.step(rng.uniform(-1, 1, (len(seeds), 2))); traj.append(rig.poses())
         rand = task.score(np.stack(traj, 1), np.zeros((len(seeds), 301, 0)), scene)
-        exp = Experiment(task=name, generations=gens, seed=1, record="none")
+        exp = Experiment(task=name, generations=gens, seed=1, record="none", pose_grid=False)  # before the lattice
         t0 = time.perf_counter()
         ev = Evolution(exp, RunDir(root / name), scene); ev.start(); reps = ev.run_all(ex)
         wall = time.perf_counter() - t0

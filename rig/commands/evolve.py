@@ -10,7 +10,7 @@ import click
 
 OPTION_FIELDS = ("backend", "fitness", "blind", "population", "generations", "trials", "steps", "seed", "record",
                  "elitism", "scene", "task", "link_cost", "genetic_receptors", "crossover_framing", "wall_response",
-                 "distance_point", "initial_genes", "reevaluate", "reevaluate_trials")
+                 "distance_point", "initial_genes", "reevaluate", "reevaluate_trials", "pose_grid")
 
 
 def default_run_dir(fitness: str, blind: bool) -> Path:
@@ -52,6 +52,8 @@ def default_run_dir(fitness: str, blind: bool) -> Path:
 @click.option("--reevaluate", type=click.IntRange(min=0), default=None,
               help="Champions re-evaluated on fresh trials per generation (0 = none) [3].")
 @click.option("--reevaluate-trials", type=click.IntRange(min=2), default=None, help="Fresh trials per champion [8].")
+@click.option("--pose-grid/--no-pose-grid", default=None,
+              help="The sim's poses on a 15 um / 0.022 deg lattice, exact in a few bytes a step (sim.lattice) [on].")
 @click.option("--record", type=click.Choice(["all", "best", "none"]), default=None, help="Episodes written to MCAP [all].")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None, help="New run directory.")
 @click.option("--resume", type=click.Path(file_okay=False, path_type=Path), default=None, help="Continue this run.")

@@ -35,9 +35,11 @@ def _figures(out: Path) -> list[Path]:
 @click.option("--ablate", default=None, metavar="CHOICE[,CHOICE]",
               help="Also run every condition under each other value of these open choices "
                    "(wall_response, distance_point, crossover_framing, initial_genes).")
+@click.option("--pose-grid/--no-pose-grid", default=True, show_default=True,
+              help="The sim's pose lattice (sim.lattice); the committed reports were made before it: --no-pose-grid.")
 @click.option("--ablation-dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Where the ablation's runs and report go [OUT/ablation].")
-def command(seeds, generations, out, workers, quick, ablate, ablation_dir):
+def command(seeds, generations, out, workers, quick, ablate, pose_grid, ablation_dir):
     """Run E1 sighted/blind, E2 sighted, E3 sighted/blind and write DIR/report.md."""
     import dataclasses
 
@@ -46,7 +48,8 @@ def command(seeds, generations, out, workers, quick, ablate, ablation_dir):
 
     plan = QUICK if quick else Plan()
     plan = dataclasses.replace(plan, **{k: v for k, v in
-                                        {"seeds": seeds, "generations": generations, "workers": workers}.items()
+                                        {"seeds": seeds, "generations": generations, "workers": workers,
+                                         "pose_grid": pose_grid}.items()
                                         if v is not None})
     choices = [c.strip() for c in ablate.split(",") if c.strip()] if ablate else []
     try:

@@ -144,7 +144,7 @@ def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scen
         rig = _open_gantry(port, camera, calibration, touch_port, sc, seed)
     else:
         from sim import SimParams, SimRig
-        rig = SimRig(trials, SimParams(robot=robot, wall_response=exp.wall_response), **options)
+        rig = SimRig(trials, SimParams(robot=robot, wall_response=exp.wall_response, pose_grid=exp.pose_grid), **options)
     try:
         res = run_batch(rig, sc, [g], specs, steps=exp.steps, fitness=exp.fitness, robot=robot, network=network,
                         record=record_path is not None, task=tk, link_cost=exp.link_cost,
@@ -168,6 +168,7 @@ def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scen
         made = (cfg or {}).get("experiment", {})
         same = (made.get("task", "") == exp.task and made.get("fitness") == exp.fitness
                 and made.get("steps") == exp.steps and made.get("wall_response") == exp.wall_response
+                and made.get("pose_grid", False) == exp.pose_grid
                 and made.get("distance_point") == exp.distance_point)
         if stated and same and "ci95" in stated:
             lo, hi = stated["ci95"]

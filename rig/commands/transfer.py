@@ -21,7 +21,7 @@ INGREDIENT_NOTE = ("motion = drive, motor noise and wall model; eyes = receptors
 
 
 def open_backends(port: str, camera: str, calibration, touch_port, scene, *, motor_noise: float, mode: str,
-                  seed: int, trials: int, robot, wall_response: str = "mirror"):
+                  seed: int, trials: int, robot, wall_response: str = "mirror", pose_grid: bool = False):
     """The connected gantry and a factory ``make(ingredients from the gantry) -> Rig`` (see ``rig.swap``).
 
     ``calibration``: a file, a ``Calibration``, or None (a simulated bench's known truth)."""
@@ -36,7 +36,7 @@ def open_backends(port: str, camera: str, calibration, touch_port, scene, *, mot
     cal = calibration if isinstance(calibration, Calibration) else gantry_calibration(port, camera, calibration)
     gantry = open_gantry_rig(port, camera, cal, scene, touch_port=touch_port, mode=mode, motor_noise=motor_noise,
                              params=robot, seed=seed)
-    params = SimParams(robot=robot, wall_response=wall_response)
+    params = SimParams(robot=robot, wall_response=wall_response, pose_grid=pose_grid)
 
     def make(g: frozenset):
         if not g:
@@ -77,13 +77,13 @@ def resolve(path: Path):
     return path, None
 
 
-def _setting(exp, file: Path) -> tuple[str, str]:
-    """The sim's wall response and the D(t) point the genotype was evolved under: from its run's
-    config, else from the config a ``best.json`` carries (``info.config``), else the readings
-    of the runs made before these were settings (mirror, centre)."""
+def _setting(exp, file: Path) -> tuple[str, str, bool]:
+    """The sim's wall response, the D(t) point and the pose lattice the genotype was evolved
+    under: from its run's config, else from the config a ``best.json`` carries (``info.config``),
+    else the readings of the runs made before these were settings (mirror, centre, no lattice)."""
     from evolution.config import LEGACY_SETTINGS
     if exp is not None:
-        return exp.wall_response, exp.distance_point
+        return exp.wall_response, exp.distance_point, exp.pose_grid
     import json
     try:
         made = json.loads(file.read_text(encoding="utf-8")).get("info", {}).get("config", {}).get("experiment", {})
@@ -91,7 +91,8 @@ def _setting(exp, file: Path) -> tuple[str, str]:
         made = {}
     made = made if isinstance(made, dict) else {}
     return (str(made.get("wall_response", LEGACY_SETTINGS["wall_response"])),
-            str(made.get("distance_point", LEGACY_SETTINGS["distance_point"])))
+            str(made.get("distance_point", LEGACY_SETTINGS["distance_point"])),
+            bool(made.get("pose_grid", LEGACY_SETTINGS["pose_grid"])))
 
 
 @click.command("transfer")
@@ -138,11 +139,12 @@ def command(genotypes, fitness, scene, trials, steps, seed, distance, ingredient
     out = []
     gantry = None
     try:
-        for p, file, g, fit, sc, (wall_response, distance_point) in items:
+        for p, file, g, fit, sc, (wall_response, distance_point, pose_grid) in items:
             if gantry is not None:
                 gantry.close()
             gantry, make = open_backends(port, camera, calibration, touch_port, sc, motor_noise=motor_noise, mode=mode,
-                                         seed=seed, trials=trials, robot=robot, wall_response=wall_response)
+                                         seed=seed, trials=trials, robot=robot, wall_response=wall_response,
+                                         pose_grid=pose_grid)
             kw = dict(steps=steps, fitness=fit, robot=robot, network=network, distance_point=distance_point)
             tr = transfer(make, g, sc, specs, distance=distance, **kw)
             _print_transfer(p, g, network, fit, trials, steps, seed, port, camera, tr)

@@ -1,4 +1,4 @@
-"""The compact, lossless encoding of an episode's per-step arrays (``toytown.compact/1``).
+"""The compact, lossless encoding of an episode's per-step arrays (``toytown.compact/2``).
 
 Every float64 the rig produced comes back bit for bit, but each column is stored as what it is:
 
@@ -9,7 +9,12 @@ Every float64 the rig produced comes back bit for bit, but each column is stored
 - touch: *bits*, the six sensors packed into one byte per step when every value is 0.0 or 1.0;
 - motor signals: *derived* when they are exactly S1 − S2 and S3 − S4 of the recorded outputs
   (as the network computes them), so they cost nothing;
-- time and poses: *delta*, the second difference of the float64 bit patterns (as uint64,
+- poses on the pose lattice (``rig.interface.POSITION_QUANTUM`` and ``HEADING_QUANTUM``, the
+  sim's with ``pose_grid``, ``sim.lattice``): *grid*, the second difference of the whole
+  number of quanta, zigzagged, in as many byte planes as its largest value needs (one or two
+  for a robot's step) — exact, since a column is stored so only when every value is its
+  whole number times the quantum bit for bit;
+- time and other poses: *delta*, the second difference of the float64 bit patterns (as uint64,
   wrapping; zigzagged so a small change either way has zero high bytes), byte-shuffled so
   that zstd sees each byte plane in a run — a pose changes smoothly, so its high bytes repeat.
 
@@ -17,21 +22,29 @@ The blob is a header, then each column's block, laid out for a general-purpose c
 the file's zstd chunk compression (MCAP's own) does the rest, once (a blob may also be a zstd
 frame of the same, which ``decode`` reads too). Decoding uses only integer arithmetic and one
 IEEE division per level, so it gives the same bits anywhere.
-A robot's pose noise is real entropy (wheel noise ~1e-3 m against a float64 ulp ~1e-16 m:
-about 43 bits per coordinate per moving step), so poses set the floor of the size.
+A robot's pose noise is real entropy: off the lattice (wheel noise ~1e-3 m against a float64
+ulp ~1e-16 m) about 43 bits per coordinate per moving step, on it about 10.
+
+``toytown.compact/1`` (before the grid column) is the same layout without it: it reads as ever.
 """
 
 from __future__ import annotations
 
+import math
 import struct
 
 import numpy as np
 import zstandard
 
-CODEC = "toytown.compact/1"
+from rig.interface import HEADING_QUANTUM, POSITION_QUANTUM
+
+CODEC = "toytown.compact/2"
+CODECS_READ = ("toytown.compact/1", CODEC)
+"""Codec names ``decode`` reads (a /1 blob is a /2 blob without grid columns)."""
 _ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
 _MAGIC = b"TTC1"
-_DELTA, _LEVELS, _BITS, _DERIVED, _RAW = 1, 2, 3, 4, 5
+_DELTA, _LEVELS, _BITS, _DERIVED, _RAW, _GRID = 1, 2, 3, 4, 5, 6
+_POSE_QUANTA = (POSITION_QUANTUM, POSITION_QUANTUM, HEADING_QUANTUM)  # x, y, heading
 _EXC = 255                       # the code of an exception (its float64 is stored after the codes)
 # (L, bias) tried in order: receptors first at the rig's 32 levels; outputs mostly 0 or 1;
 # motor signals at the five rates' values -1, -1/2, 0, 1/2, 1
@@ -76,6 +89,48 @@ def _undelta(buf: memoryview, pos: int, n: int) -> tuple[np.ndarray, int]:
     z = np.ascontiguousarray(planes.T).view("<u8").reshape(n)
     d1 = np.cumsum(_unzigzag(z), dtype=np.uint64)
     return np.cumsum(d1, dtype=np.uint64).view("<f8"), pos + 8 * n
+
+
+def _grid_or_delta(cols: np.ndarray, quanta: np.ndarray) -> list[bytes]:
+    """Each column whose every value is a whole number of its quantum (``quanta`` (R,)), bit for
+    bit as decoded, as *grid*: the zigzagged second differences of those numbers, in the byte
+    planes they need; any other column as *delta*."""
+    v = np.ascontiguousarray(cols, dtype="<f8")
+    q = np.asarray(quanta, dtype=np.float64)[:, None]
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        k = np.rint(v / q)
+        fits = np.isfinite(k) & (np.abs(k) < 2.0 ** 52)
+        ki = np.where(fits, k, 0.0).astype(np.int64)
+    ok = (fits & ((ki.astype(np.float64) * q).view("<u8") == v.view("<u8"))).all(axis=1)
+    out: list[bytes | None] = [None] * v.shape[0]
+    if ok.any():
+        d = np.diff(np.diff(ki[ok], axis=1, prepend=0), axis=1, prepend=0)
+        z = ((d << 1) ^ (d >> 63)).view(np.uint64)
+        top = np.floor(np.log2(np.maximum(z.max(axis=1), 1).astype(np.float64))).astype(int)
+        width = np.clip((top >> 3) + 1, 1, 8)                               # bytes the largest value needs
+        planes = z.view(np.uint8).reshape(z.shape[0], z.shape[1], 8)
+        for j, r in enumerate(np.flatnonzero(ok)):
+            w = int(width[j])
+            out[r] = (struct.pack("<BdB", _GRID, float(q[r, 0]), w)
+                      + np.ascontiguousarray(planes[j, :, :w].T).tobytes())
+    rest = np.flatnonzero(~ok)
+    if rest.size:
+        for r, blk in zip(rest, _delta(v[rest])):
+            out[r] = blk
+    return out  # type: ignore[return-value]
+
+
+def _ungrid(buf: memoryview, pos: int, n: int) -> tuple[np.ndarray, int]:
+    q, w = struct.unpack_from("<dB", buf, pos)
+    pos += 9
+    if not 1 <= w <= 8 or not (math.isfinite(q) and q > 0):
+        raise CodecError(f"grid column with {w} byte planes and quantum {q!r}")
+    planes = np.frombuffer(buf, np.uint8, w * n, pos).reshape(w, n)
+    z8 = np.zeros((n, 8), np.uint8)
+    z8[:, :w] = planes.T
+    d = _unzigzag(z8.view("<u8").reshape(n)).view(np.int64)
+    k = np.cumsum(np.cumsum(d, dtype=np.int64), dtype=np.int64)
+    return k.astype(np.float64) * q, pos + w * n
 
 
 def _levels(cols: np.ndarray, tries) -> list[bytes]:
@@ -125,6 +180,8 @@ def _read_column(buf: memoryview, pos: int, n: int) -> tuple[np.ndarray, int]:
     pos += 1
     if kind == _DELTA:
         return _undelta(buf, pos, n)
+    if kind == _GRID:
+        return _ungrid(buf, pos, n)
     if kind == _LEVELS:
         return _unlevels(buf, pos, n)
     if kind == _RAW:
@@ -167,7 +224,7 @@ def _encode_group(eps, steps: int, k: int) -> list[bytes]:
     outputs = np.stack([np.asarray(e.outputs, f8) for e in eps]).reshape(N, steps, 4)
 
     t_blk = _delta(time)
-    p_blk = _per_episode(_delta(poses.reshape(N * 3, n)), N, 3)
+    p_blk = _per_episode(_grid_or_delta(poses.reshape(N * 3, n), np.tile(_POSE_QUANTA, N)), N, 3)
     e_blk = _per_episode(_levels(eyes.reshape(N * k, n), _EYE_LEVELS), N, k) if k else [[] for _ in range(N)]
     binary = ((touch == 0.0) | (touch == 1.0)).all(axis=(1, 2)) & ~np.signbit(touch).any(axis=(1, 2))
     packed = ((touch == 1.0).astype(np.uint8) @ _BIT_WEIGHTS).astype(np.uint8)       # (N, n)
@@ -202,7 +259,7 @@ def decode(blob: bytes) -> dict[str, np.ndarray]:
             raise CodecError(f"damaged compact series: {e}") from None
     buf = memoryview(raw)
     if bytes(buf[:4]) != _MAGIC:
-        raise CodecError("not a toytown.compact/1 series")
+        raise CodecError("not a toytown.compact series")
     try:
         return _decode(buf)
     except (struct.error, ValueError, IndexError) as e:

@@ -32,7 +32,7 @@ the first episode starts at 0 and each next one at the previous one's end plus o
 rounded up to a whole second, so episodes never overlap in Foxglove's or Rerun's timeline.
 
 Chunks are zstd-compressed (format 1 files: LZ4); each ``write`` ends by flushing its chunk,
-so a crash loses at most the episode under way (``write_many``: the chunk of 16 under way);
+so a crash loses at most the episode under way (``write_many``: the chunk under way, ``CHUNK_EPISODES``);
 ``read_episodes`` and ``salvage`` read a cut file up to its last whole chunk. ``write_many`` encodes a batch of episodes in a
 few numpy calls; a ``PackedEpisode`` (encoded where it was evaluated, e.g. in a worker
 process) is written as it is. ``prepare_many`` does all of ``write_many``'s work but the
@@ -65,6 +65,10 @@ from rig.record.mcap_read import (  # noqa: F401  (re-exported: the reading half
 log = logging.getLogger(__name__)
 
 _COMPRESSION = {"lz4": CompressionType.LZ4, "zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
+CHUNK_EPISODES = 256
+"""Episodes to a flushed chunk: a default generation's 160 in one (one zstd stream compresses
+them about 4 % smaller than chunks of 16). A crash loses at most the chunk under way, and the
+loop rewrites a cut generation whole on resume, so nothing kept is lost with a bigger chunk."""
 
 
 def _foxglove(name: str):
@@ -144,7 +148,7 @@ class GenerationWriter:
         blob = packed.blob if packed else codec.encode(episode)
         self._write(self._messages.episode(episode, blob, show, transforms, poses))
 
-    def write_many(self, episodes, *, show=(), chunk: int = 16) -> None:
+    def write_many(self, episodes, *, show=(), chunk: int = CHUNK_EPISODES) -> None:
         """Write episodes in order, ``chunk`` to a flushed chunk (fewer, better-compressed
         chunks than one an episode: a crash loses at most the chunk under way, and the loop
         rewrites a cut generation whole on resume); those whose id is in ``show`` with their
@@ -235,7 +239,7 @@ class PreparedEpisodes:
         return len(self.messages)
 
 
-def prepare_many(episodes, *, show=(), chunk: int = 16, transforms: bool = False,
+def prepare_many(episodes, *, show=(), chunk: int = CHUNK_EPISODES, transforms: bool = False,
                  poses: bool = False) -> PreparedEpisodes:
     """Everything ``GenerationWriter.write_many`` computes for a new file — the compact
     encoding, the metadata JSON, the Foxglove messages — without the file: the CPU work of

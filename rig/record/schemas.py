@@ -210,7 +210,7 @@ def decode_compact_series(data: bytes) -> dict[str, Any]:
 
     f = parse_fields(data)
     name = f.get(4, b"").decode(errors="replace")
-    if name != codec.CODEC:
+    if name not in codec.CODECS_READ:
         raise ValueError(f"unknown series codec {name!r}")
     out = codec.decode(f.get(5, b""))
     steps, k = int(f.get(2, 0)), int(f.get(3, 0))

@@ -68,11 +68,32 @@ def test_a_resumed_run_reevaluates_and_keeps_the_same_best_as_an_uninterrupted_o
 
 def test_a_checkpoint_written_before_these_settings_resumes_with_what_it_ran_with():
     old = {k: v for k, v in EXP.to_dict().items()
-           if k not in ("crossover_framing", "wall_response", "distance_point", "reevaluate")}
+           if k not in ("crossover_framing", "wall_response", "distance_point", "reevaluate", "pose_grid")}
     exp = stored_experiment(old, "old checkpoint")
-    assert (exp.crossover_framing, exp.wall_response, exp.distance_point, exp.reevaluate) == ("bit", "mirror",
-                                                                                           "centre", 0)
-    assert stored_experiment(EXP.to_dict(), "new") == EXP
+    assert (exp.crossover_framing, exp.wall_response, exp.distance_point, exp.reevaluate, exp.pose_grid) == (
+        "bit", "mirror", "centre", 0, False)
+    assert stored_experiment(EXP.to_dict(), "new") == EXP and EXP.pose_grid
+
+
+def test_a_run_made_before_the_pose_lattice_resumes_bit_for_bit_without_it(tmp_path):
+    """A run whose stored experiment has no ``pose_grid`` ran on float poses: resumed, its next
+    generation is the one it would have made, and its jobs carry no lattice."""
+    import numpy as np
+    old = EXP.replace(pose_grid=False, generations=3, population=8)
+    whole = evolve(tmp_path / "whole", old)
+    part = Evolution(old, RunDir(tmp_path / "part"), cylinder())
+    part.start()
+    part.step(LocalExecutor())
+    part.close()
+    ck = json.loads(part.run.checkpoint.read_text())
+    del ck["experiment"]["pose_grid"]                     # as a checkpoint from before the setting
+    part.run.checkpoint.write_text(json.dumps(ck))
+    resumed = Evolution.resume(part.run, cylinder())
+    assert resumed.exp.pose_grid is False and resumed.make_job(np.zeros((8, EXP.trials), np.int64)).pose_grid is False
+    while not resumed.done:
+        resumed.step(LocalExecutor())
+    resumed.close()
+    assert whole.run.population_csv.read_text() == resumed.run.population_csv.read_text()
 
 
 def test_the_reevaluated_best_scores_within_its_stated_interval_when_rig_run_scores_it_on_new_seeds(tmp_path):

@@ -128,20 +128,20 @@ def test_every_composed_rig_passes_the_rig_conformance_check(make_bench, from_ga
         gantry.close()
 
 
-def test_a_genotype_is_transferred_under_the_wall_response_and_d_point_it_was_evolved_with(tmp_path):
+def test_a_genotype_is_transferred_under_the_wall_response_d_point_and_lattice_it_was_evolved_with(tmp_path):
     """A run's config (or a best.json's own) names its sim reading; a run from before the
-    readings were settings ran with the mirror and the body centre."""
+    readings were settings ran with the mirror, the body centre and no pose lattice."""
     import json
 
     from rig.commands.transfer import _setting, resolve
 
     new, old = tmp_path / "new", tmp_path / "old"
-    for d, extra in ((new, 'wall_response = "reflect"\ndistance_point = "axle"\n'), (old, "")):
+    for d, extra in ((new, 'wall_response = "reflect"\ndistance_point = "axle"\npose_grid = true\n'), (old, "")):
         d.mkdir()
         (d / "best.json").write_text("{}")
         (d / "config.toml").write_text(f'[experiment]\nfitness = "e3"\n{extra}')
-    assert _setting(resolve(new)[1], new / "best.json") == ("reflect", "axle")
-    assert _setting(resolve(old)[1], old / "best.json") == ("mirror", "centre")
+    assert _setting(resolve(new)[1], new / "best.json") == ("reflect", "axle", True)
+    assert _setting(resolve(old)[1], old / "best.json") == ("mirror", "centre", False)
     g = tmp_path / "g.json"
     g.write_text(json.dumps({"info": {"config": {"experiment": {"wall_response": "reflect"}}}}))
-    assert _setting(None, g) == ("reflect", "centre")
+    assert _setting(None, g) == ("reflect", "centre", False)

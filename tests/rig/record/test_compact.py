@@ -107,6 +107,81 @@ def test_quantised_signals_cost_about_a_byte_and_derived_motors_nothing():
     assert codec.decode(codec.encode(moved))["motors"].tobytes() == moved.motors.tobytes()
 
 
+def _column_kinds(blob: bytes, n: int) -> list[int]:
+    """The kind bytes of an encoded episode's time and three pose columns."""
+    return [blob[a] for a, _ in _spans(blob, n)]
+
+
+def _spans(blob: bytes, n: int) -> list[tuple[int, int]]:
+    """Where an encoded episode's time and three pose columns lie in it."""
+    out, pos = [], 12
+    for _ in range(4):
+        _, end = codec._read_column(memoryview(blob), pos, n)
+        out.append((pos, end))
+        pos = end
+    return out
+
+
+def _pose_bytes(blob: bytes, n: int) -> int:
+    """Bytes of the three pose columns once zstd-compressed (as the file's chunks store them)."""
+    spans = _spans(blob, n)
+    return len(zstandard.compress(blob[spans[1][0]:spans[3][1]]))
+
+
+def _lattice_episode(rng, steps: int) -> Episode:
+    from rig.interface import HEADING_QUANTUM, POSITION_QUANTUM
+    ep = make_generation(2, 1, 1, steps)[0]
+    walk = np.cumsum(rng.normal(0, 60, (steps + 1, 2)), axis=0).round() + 30000   # ~1 mm steps, 0.46 m out
+    k = (np.cumsum(rng.normal(0, 40, steps + 1)).round() + 8192) % 16384 - 8192   # wraps at ±π
+    poses = np.column_stack([walk * POSITION_QUANTUM, k * HEADING_QUANTUM])
+    return Episode(ep.meta, ep.time, poses, ep.eyes, ep.touch, ep.motors, ep.outputs)
+
+
+def test_poses_on_the_lattice_are_stored_as_whole_quanta_exactly_and_in_a_third_of_the_bytes():
+    rng = np.random.default_rng(5)
+    ep = _lattice_episode(rng, 300)
+    blob = codec.encode(ep)
+    assert _column_kinds(blob, 301)[1:] == [codec._GRID] * 3
+    d = codec.decode(blob)
+    assert d["poses"].tobytes() == ep.poses.tobytes()
+    jitter = rng.uniform(0, 2.0 ** -16, ep.poses.shape)                # the same walk as float poses
+    off = Episode(ep.meta, ep.time, ep.poses + jitter, ep.eyes, ep.touch, ep.motors, ep.outputs)
+    off_blob = codec.encode(off)
+    assert _column_kinds(off_blob, 301)[1:] == [codec._DELTA] * 3
+    assert codec.decode(off_blob)["poses"].tobytes() == off.poses.tobytes()
+    assert 3 * _pose_bytes(blob, 301) < _pose_bytes(off_blob, 301)
+
+
+def test_a_column_with_one_value_off_the_lattice_or_a_negative_zero_is_stored_exactly_as_floats():
+    rng = np.random.default_rng(6)
+    for damage in (lambda p: p.__setitem__((17, 0), p[17, 0] + 2.0 ** -40), lambda p: p.__setitem__((0, 1), -0.0),
+                   lambda p: p.__setitem__((9, 2), np.nan), lambda p: p.__setitem__((4, 0), 2.0 ** 60)):
+        ep = _lattice_episode(rng, 40)
+        damage(ep.poses)
+        blob = codec.encode(ep)
+        kinds = _column_kinds(blob, 41)[1:]
+        assert kinds.count(codec._DELTA) == 1 and kinds.count(codec._GRID) == 2
+        assert codec.decode(blob)["poses"].tobytes() == ep.poses.tobytes()
+
+
+def test_compact_1_files_from_before_the_lattice_still_read_bit_for_bit():
+    """tests/rig/record/data/compact1-gen-0000.mcap was written by the toytown.compact/1 writer
+    (poses as float64 deltas, before grid columns), from a small sim generation."""
+    from mcap.reader import make_reader
+
+    path = DATA / "compact1-gen-0000.mcap"
+    want = np.load(DATA / "compact1-gen-0000.npz", allow_pickle=False)
+    with open(path, "rb") as f:
+        names = {bytes(m.data).split(b"toytown.compact/")[1][:1] for _, ch, m in make_reader(f).iter_messages()
+                 if ch.topic == "/episode/series"}
+    assert names == {b"1"}
+    back = list(read_episodes(path, recover=False))
+    assert [e.meta.episode_id for e in back] == ["g0000-i000-t0", "g0000-i000-t1", "g0000-i001-t0", "g0000-i001-t1"]
+    for e in back:
+        for name in ARRAYS:
+            assert want[f"{e.meta.episode_id}.{name}"].tobytes() == getattr(e, name).tobytes(), name
+
+
 def test_a_damaged_blob_is_one_clear_error():
     blob = bytearray(codec.encode(make_generation(2, 1, 1, 20)[0]))
     with pytest.raises(codec.CodecError):
