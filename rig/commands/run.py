@@ -165,10 +165,11 @@ def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scen
         iv = mean_interval(res.scores)
         click.echo(f"  mean: {iv.mean:.6g}  95% CI [{iv.lo:.6g}, {iv.hi:.6g}] (Student t, {iv.n} trials; sd {iv.sd:.4g})")
         stated = info.get("score") if isinstance(info.get("score"), dict) else None
+        from evolution.config import LEGACY_SETTINGS
         made = (cfg or {}).get("experiment", {})
         same = (made.get("task", "") == exp.task and made.get("fitness") == exp.fitness
                 and made.get("steps") == exp.steps and made.get("wall_response") == exp.wall_response
-                and made.get("pose_grid", False) == exp.pose_grid
+                and made.get("pose_grid", LEGACY_SETTINGS["pose_grid"]) == exp.pose_grid
                 and made.get("distance_point") == exp.distance_point)
         if stated and same and "ci95" in stated:
             lo, hi = stated["ci95"]

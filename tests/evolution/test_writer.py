@@ -104,13 +104,20 @@ def test_a_full_disk_in_the_writer_is_one_line_and_holds_back_the_checkpoint(tmp
     assert pid is None or not alive(pid)
 
 
-@linux
-def test_a_killed_writer_process_is_one_line_and_the_run_resumes_as_the_uninterrupted_one(tmp_path):
+def _after_one_generation_with_a_writer_process(tmp_path):
+    """The uninterrupted run in tmp_path/whole (by a writer thread), and tmp_path/run after its
+    first generation, written by a writer process."""
     evolve(tmp_path / "whole", "thread")
     ev = Evolution(SMALL, RunDir(tmp_path / "run"), cylinder(), writer="process")
     ev.start()
     ev.step(LocalExecutor())
     ev.flush()
+    return ev
+
+
+@linux
+def test_a_killed_writer_process_is_one_line_and_the_run_resumes_as_the_uninterrupted_one(tmp_path):
+    ev = _after_one_generation_with_a_writer_process(tmp_path)
     pid = ev.writer_pid
     os.kill(pid, signal.SIGSTOP)  # so that it dies with generation 1's job in hand
     ev.step(LocalExecutor())
@@ -194,11 +201,7 @@ def test_the_writer_processes_log_lines_reach_the_runs_log(tmp_path, caplog):
 
 @linux
 def test_a_writer_process_lost_between_generations_is_replaced_with_a_warning(tmp_path, caplog):
-    evolve(tmp_path / "whole", "thread")
-    ev = Evolution(SMALL, RunDir(tmp_path / "run"), cylinder(), writer="process")
-    ev.start()
-    ev.step(LocalExecutor())
-    ev.flush()
+    ev = _after_one_generation_with_a_writer_process(tmp_path)
     first = ev.writer_pid
     os.kill(first, signal.SIGKILL)
     deadline = time.monotonic() + 10
