@@ -29,7 +29,17 @@ photoreceptors to be placed under genetic control"). Its optics chromosome has 3
 so mutation can add or remove a receptor, and every bit string is a valid eye. Files
 of format 1 stay valid; a genotype is written as format 2 only when its optics are.
 
-Either format records the crossover framing that wrote the network chromosome,
+Format 3 (``toytown-genotype/3``, ``Experiment.receptor_elevation``) places each
+receptor anywhere on the panorama, as the gantry's evolved receptive fields were
+(Harvey, Husbands & Cliff 1994): format 2's 31 bits, then six 4-bit fields::
+
+    bits 31..54  e_j  →  elevation of receptor j's axis = (e_j − 8)·π/64
+                 (−22.5° .. +19.7° in 2.8° steps; e_j = 8 is horizontal)
+
+A format-2 genotype extended with ``1000`` six times (``with_elevations``) is the same
+robot, so a curriculum stage can seed a format-3 population from a format-2 one.
+
+Every format records the crossover framing that wrote the network chromosome,
 ``"framing": "gene"`` (cut only at gene boundaries; generation 0 is gene-framed too)
 or ``"bit"`` (cut at any bit, ``evolution.saga``). It is provenance, not phenotype:
 it does not take part in equality. A file without it predates gene framing and loads
@@ -53,10 +63,18 @@ from rig.interface import Optics, ToytownError
 
 GENOTYPE_FORMAT = "toytown-genotype/1"
 GENOTYPE_FORMAT_2 = "toytown-genotype/2"
+GENOTYPE_FORMAT_3 = "toytown-genotype/3"
 OPTICS_BITS = 8
 GENETIC_COUNT_BITS = 3
 GENETIC_OPTICS_BITS = 4 + GENETIC_COUNT_BITS + 6 * 4
 """Optics bits of format 2 (receptor count under genetic control)."""
+ELEVATION_OPTICS_BITS = GENETIC_OPTICS_BITS + 6 * 4
+"""Optics bits of format 3 (format 2 plus each receptor's elevation)."""
+LEVEL_ELEVATION = "1000"
+"""The elevation field of a horizontal receptor."""
+OPTICS_LENGTHS = {OPTICS_BITS: GENOTYPE_FORMAT, GENETIC_OPTICS_BITS: GENOTYPE_FORMAT_2,
+                  ELEVATION_OPTICS_BITS: GENOTYPE_FORMAT_3}
+"""The format each optics chromosome length is written as."""
 FIELD_BITS = 4
 DEFAULT_GENES = 30
 """Genes (12 bits each) in a generation-0 network chromosome: ~17 expressed links."""
@@ -98,11 +116,11 @@ class Genotype:
             raise GenotypeError(f"blind must be true or false, got {self.blind!r}")
         if self.framing not in FRAMINGS:
             raise GenotypeError(f"framing must be one of {', '.join(FRAMINGS)}, got {self.framing!r}")
-        allowed = (0, OPTICS_BITS, GENETIC_OPTICS_BITS) if self.blind else (OPTICS_BITS, GENETIC_OPTICS_BITS)
-        if len(self.optics) not in allowed:
-            raise GenotypeError(f"optics chromosome must have {OPTICS_BITS} bits (paired eyes) or "
-                                f"{GENETIC_OPTICS_BITS} (genetic receptor count)"
-                                f"{', or none (blind)' if self.blind else ''}, got {len(self.optics)}")
+        if len(self.optics) not in OPTICS_LENGTHS and not (self.blind and not self.optics):
+            raise GenotypeError(f"optics chromosome must have {OPTICS_BITS} bits (paired eyes), "
+                                f"{GENETIC_OPTICS_BITS} (genetic receptor count) or {ELEVATION_OPTICS_BITS} "
+                                f"(count and elevations){', or none (blind)' if self.blind else ''}, "
+                                f"got {len(self.optics)}")
 
     @property
     def optics_fields(self) -> tuple[int, int] | None:
@@ -126,36 +144,48 @@ def decode_optics(bits: str, blind: bool = False) -> Optics:
     if blind:
         return Optics.blind()
     bits = _check_bits(bits, "optics")
-    if len(bits) == GENETIC_OPTICS_BITS:
+    if len(bits) in (GENETIC_OPTICS_BITS, ELEVATION_OPTICS_BITS):
         i_alpha = int(bits[:FIELD_BITS], 2)
         k = 1 + int(bits[FIELD_BITS:FIELD_BITS + GENETIC_COUNT_BITS], 2) % MAX_EYES
         base = FIELD_BITS + GENETIC_COUNT_BITS
         dirs = [(int(bits[base + FIELD_BITS * j: base + FIELD_BITS * (j + 1)], 2) - 7.5) * math.pi / 8
                 for j in range(k)]
-        return Optics((1 + i_alpha) * math.pi / 16, tuple(dirs))
+        els = [(int(bits[GENETIC_OPTICS_BITS + FIELD_BITS * j: GENETIC_OPTICS_BITS + FIELD_BITS * (j + 1)], 2) - 8)
+               * math.pi / 64 for j in range(k)] if len(bits) == ELEVATION_OPTICS_BITS else []
+        return Optics((1 + i_alpha) * math.pi / 16, tuple(dirs), elevations=tuple(els))
     if len(bits) != OPTICS_BITS:
-        raise GenotypeError(f"optics chromosome must have {OPTICS_BITS} or {GENETIC_OPTICS_BITS} bits, got {len(bits)}")
+        raise GenotypeError(f"optics chromosome must have {OPTICS_BITS}, {GENETIC_OPTICS_BITS} or "
+                            f"{ELEVATION_OPTICS_BITS} bits, got {len(bits)}")
     i_alpha, i_beta = int(bits[:FIELD_BITS], 2), int(bits[FIELD_BITS:], 2)
     return Optics.paired((1 + i_alpha) * math.pi / 16, i_beta * math.pi / 15)
 
 
 def random_genotype(rng: np.random.Generator, blind: bool = False, genes: int = DEFAULT_GENES,
-                    genetic_receptors: bool = False) -> Genotype:
+                    genetic_receptors: bool = False, receptor_elevation: bool = False) -> Genotype:
     """A generation-0 genotype: uniform random bits (blind genotypes carry no optics bits);
-    ``genetic_receptors`` gives format-2 optics with the receptor count under genetic control."""
+    ``genetic_receptors`` gives format-2 optics with the receptor count under genetic control,
+    ``receptor_elevation`` format 3 (their elevations too)."""
     if genes < 1:
         raise ValueError(f"a genotype needs at least one gene, got {genes}")
     network = random_network_bits(rng, genes)
-    n = GENETIC_OPTICS_BITS if genetic_receptors else OPTICS_BITS
+    n = ELEVATION_OPTICS_BITS if receptor_elevation else GENETIC_OPTICS_BITS if genetic_receptors else OPTICS_BITS
     optics = "" if blind else "".join(map(str, rng.integers(0, 2, n)))
     return Genotype(network, optics, blind)
+
+
+def with_elevations(g: Genotype) -> Genotype:
+    """A format-2 genotype as format 3 with every receptor horizontal: the same robot, its
+    elevations now under genetic control. Other genotypes come back unchanged."""
+    if len(g.optics) != GENETIC_OPTICS_BITS:
+        return g
+    return Genotype(g.network, g.optics + LEVEL_ELEVATION * 6, g.blind, g.framing)
 
 
 # ------------------------------------------------------------------ JSON
 
 
 def genotype_to_dict(g: Genotype, info: dict | None = None) -> dict:
-    fmt = GENOTYPE_FORMAT_2 if len(g.optics) == GENETIC_OPTICS_BITS else GENOTYPE_FORMAT
+    fmt = OPTICS_LENGTHS.get(len(g.optics), GENOTYPE_FORMAT)
     d = {"format": fmt, "network": g.network, "optics": g.optics, "blind": g.blind, "framing": g.framing}
     if info is not None:
         d["info"] = info
@@ -167,8 +197,9 @@ def genotype_from_dict(d: object, source: str = "<genotype>") -> Genotype:
     if not isinstance(d, dict):
         raise GenotypeError(f"{source}: a genotype must be a JSON object, got {type(d).__name__}")
     fmt = d.get("format")
-    if fmt not in (GENOTYPE_FORMAT, GENOTYPE_FORMAT_2):
-        raise GenotypeError(f"{source}: format must be {GENOTYPE_FORMAT!r} or {GENOTYPE_FORMAT_2!r}, got {fmt!r}")
+    if fmt not in OPTICS_LENGTHS.values():
+        raise GenotypeError(f"{source}: format must be {GENOTYPE_FORMAT!r}, {GENOTYPE_FORMAT_2!r} or "
+                            f"{GENOTYPE_FORMAT_3!r}, got {fmt!r}")
     missing = sorted(_KEYS - d.keys())
     if missing:
         raise GenotypeError(f"{source}: missing key(s) {', '.join(missing)}")
@@ -182,7 +213,7 @@ def genotype_from_dict(d: object, source: str = "<genotype>") -> Genotype:
         g = Genotype(d["network"], d["optics"], d["blind"], d.get("framing", "bit"))
     except GenotypeError as e:
         raise GenotypeError(f"{source}: {e}") from None
-    if (fmt == GENOTYPE_FORMAT_2) != (len(g.optics) == GENETIC_OPTICS_BITS) and g.optics:
+    if g.optics and OPTICS_LENGTHS[len(g.optics)] != fmt:
         raise GenotypeError(f"{source}: format {fmt!r} does not match an optics chromosome of {len(g.optics)} bits")
     return g
 

@@ -66,6 +66,24 @@ def mean_interval(xs) -> Interval:
     return Interval(m, m - h, m + h, sd, len(x))
 
 
+def welch_difference(a: Interval, b: Interval) -> Interval:
+    """The difference of two independent samples' means, ``a.mean − b.mean``, with its
+    Welch 95 % interval (Student t on the Welch–Satterthwaite degrees of freedom, rounded
+    down); ``sd`` is the difference's standard error, ``n`` those degrees of freedom. Two
+    samples of one robot's trial scores agree when the interval holds 0. (Whether one
+    sample's mean falls inside the other's interval is not that test: with both means
+    noisy it fails more often than 5 % of the time.)"""
+    va, vb = a.sd ** 2 / a.n, b.sd ** 2 / b.n
+    se = math.sqrt(va + vb)
+    d = a.mean - b.mean
+    if se == 0.0:
+        return Interval(d, d, d, 0.0, a.n + b.n - 2)
+    df = (va + vb) ** 2 / (va ** 2 / (a.n - 1) + vb ** 2 / (b.n - 1))
+    df = max(1, int(math.floor(df)))
+    h = t975(df) * se
+    return Interval(d, d - h, d + h, se, df)
+
+
 def bootstrap_interval(xs, rounds: int = 4000, seed: int = 0) -> Interval:
     """Mean and percentile-bootstrap 95 % interval of the mean of ``xs``."""
     x = np.asarray(list(xs), float)

@@ -149,16 +149,29 @@ class Optics:
 
     ``directions`` are azimuths relative to the heading (counter-clockwise, so the
     paper's pair is (+beta, -beta): left eye, right eye). Each receptor's field is a
-    square ``acceptance`` wide in azimuth and elevation around a horizontal axis,
-    sampled on a ``grid`` × ``grid`` regular grid of rays.
+    square ``acceptance`` wide in azimuth and elevation around its axis, sampled on a
+    ``grid`` × ``grid`` regular grid of rays.
+
+    ``elevations`` tilt each receptor's axis up (positive) or down from the horizontal,
+    one per direction, in radians (|e| < π/4): a receptor placed anywhere on the
+    panorama, as the gantry's virtual receptors are (Harvey, Husbands & Cliff 1994).
+    Empty means every axis is horizontal, the paper's eyes; all-zero elevations are
+    stored as empty, so the two are one phenotype.
     """
 
     acceptance: float = math.pi / 2
     directions: tuple[float, ...] = ()
     grid: int = 4
+    elevations: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "directions", tuple(float(d) for d in self.directions))
+        el = tuple(float(e) for e in self.elevations)
+        if el and len(el) != len(self.directions):
+            raise ValueError(f"got {len(el)} elevations for {len(self.directions)} receptors")
+        if any(not abs(e) < math.pi / 4 for e in el):
+            raise ValueError(f"receptor elevations must lie in (-pi/4, pi/4), got {el}")
+        object.__setattr__(self, "elevations", el if any(e != 0.0 for e in el) else ())
         if not (0.0 < self.acceptance <= math.pi + 1e-12):
             raise ValueError(f"acceptance angle must be in (0, pi], got {self.acceptance}")
         if self.grid < 1:
@@ -177,6 +190,10 @@ class Optics:
     def count(self) -> int:
         return len(self.directions)
 
+    def elevation_array(self) -> np.ndarray:
+        """The receptors' axis elevations (k,), zeros for horizontal eyes."""
+        return np.asarray(self.elevations, dtype=float) if self.elevations else np.zeros(self.count)
+
     @property
     def eccentricity(self) -> float:
         """β of a paired layout (the largest |direction|); 0 for blind robots."""
@@ -192,8 +209,22 @@ class Optics:
         du, dv = np.meshgrid(off, off, indexing="xy")  # du azimuth offset, dv elevation
         d = np.asarray(self.directions, dtype=float).reshape(-1, 1)
         az = d + du.reshape(1, -1)
-        el = np.broadcast_to(dv.reshape(1, -1), az.shape).copy()
+        el = dv.reshape(1, -1) + np.zeros((len(d), 1))
+        if self.elevations:
+            el = tilt(el, self.elevation_array().reshape(-1, 1))
         return az, el
+
+
+STEEPEST_RAY = math.pi / 2 - 1e-9
+"""The steepest a ray may look up or down. A tilted receptor (``Optics.elevations``) with a
+wide field has rays past the vertical; each backend reads such a ray as this steep one
+(straight up or down, the ceiling or the floor at the robot's feet)."""
+
+
+def tilt(offsets: np.ndarray, elevations) -> np.ndarray:
+    """Ray elevations: grid ``offsets`` about axes tilted by ``elevations`` (broadcast),
+    clipped to ±``STEEPEST_RAY``."""
+    return np.clip(np.asarray(offsets, dtype=float) + elevations, -STEEPEST_RAY, STEEPEST_RAY)
 
 
 def ray_offsets(acceptance: np.ndarray | float, grid: int) -> np.ndarray:
@@ -225,6 +256,21 @@ def stack_optics(optics: "Optics | Sequence[Optics]", robots: int) -> tuple[np.n
         dirs[i, : o.count] = o.directions
         mask[i, : o.count] = True
     return acc, dirs, mask
+
+
+def stack_elevations(optics: "Optics | Sequence[Optics]", robots: int) -> np.ndarray | None:
+    """Per-robot receptor elevations (n, kmax) beside ``stack_optics``' arrays, or None
+    when every receptor in the batch looks horizontally (the backends' fast path)."""
+    if isinstance(optics, Optics):
+        optics = [optics] * robots
+    optics = list(optics)
+    if not any(o.elevations for o in optics):
+        return None
+    kmax = max((o.count for o in optics), default=0)
+    el = np.zeros((len(optics), kmax))
+    for i, o in enumerate(optics):
+        el[i, : o.count] = o.elevation_array()
+    return el
 
 
 # ---------------------------------------------------------------------------- observation

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+from rig.interface import STEEPEST_RAY
 from rig.scene import Arena, Scene
 from sim.physics import SimParams
 
@@ -78,14 +79,17 @@ def ref_perimeter(a: Arena, hx: float, hy: float) -> float:
     return best[1]
 
 
-def ref_receptor(scene: Scene, pose, acceptance: float, direction: float, grid: int, eye: float) -> float:
-    """A receptor's unnoised value: the mean of its grid × grid rays, cast one by one."""
+def ref_receptor(scene: Scene, pose, acceptance: float, direction: float, grid: int, eye: float,
+                 elevation: float = 0.0) -> float:
+    """A receptor's unnoised value: the mean of its grid × grid rays, cast one by one,
+    its axis ``elevation`` rad above the horizontal."""
     total = 0.0
     for i in range(grid):
         for j in range(grid):
             du = (j + 0.5) / grid * acceptance - acceptance / 2
             dv = (i + 0.5) / grid * acceptance - acceptance / 2
-            total += ref_ray(scene, pose[0], pose[1], eye, pose[2] + direction + du, dv)
+            el = max(-STEEPEST_RAY, min(STEEPEST_RAY, dv + elevation))
+            total += ref_ray(scene, pose[0], pose[1], eye, pose[2] + direction + du, el)
     return total / grid ** 2
 
 
@@ -193,7 +197,7 @@ def ref_touch(a: Arena, pose, params: SimParams, kind: int = 0, normal: float = 
 
 
 def ref_robot_step(scene: Scene, pose, motors, acceptance: float, directions, grid: int, params: SimParams,
-                   noise=None):
+                   noise=None, elevations=()):
     """One robot's whole step, one ray at a time: rates, drive, walls, touch, eyes.
 
     ``noise`` = (wheel pair, heading, bounce, eye values) standard normals, or None for
@@ -206,7 +210,7 @@ def ref_robot_step(scene: Scene, pose, motors, acceptance: float, directions, gr
     touch = ref_touch(scene.arena, final, params, kind, normal, struck)
     eyes = []
     for i, d in enumerate(directions):
-        v = ref_receptor(scene, final, acceptance, d, grid, rp.eye_height)
+        v = ref_receptor(scene, final, acceptance, d, grid, rp.eye_height, elevations[i] if len(elevations) else 0.0)
         if eye_z is not None:
             v = max(0.0, min(1.0, v + rp.receptor_noise * eye_z[i]))
             q = rp.brightness_levels - 1

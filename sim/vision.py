@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from rig.interface import ray_offsets
+from rig.interface import ray_offsets, tilt
 from rig.scene import Arena, Scene
 from sim.raycast import cast_columns
 from sim.world import World, world_for
@@ -145,6 +145,7 @@ def receptor_values(
     rng: np.random.Generator | None,
     *,
     time: float = 0.0,
+    elevations: np.ndarray | None = None,
 ) -> np.ndarray:
     """Every robot's receptor readings: an (n, k) array in [0, 1].
 
@@ -154,7 +155,8 @@ def receptor_values(
     rays, then ``+ N(0, noise_std)``, clipped to [0, 1], then quantised to ``levels``
     levels, ``round(v·(levels−1))/(levels−1)``. ``noise_std=0`` and ``levels`` None or 0
     switch noise and quantisation off (``rng`` may then be None). ``time`` places the
-    scene's moving objects.
+    scene's moving objects. ``elevations`` (n, k) tilt each receptor's axis
+    (``rig.interface.Optics.elevations``); None is every axis horizontal.
     """
     poses = np.asarray(poses, dtype=float)
     n, k = np.shape(directions)
@@ -164,11 +166,12 @@ def receptor_values(
     x = poses[:, 0, None, None]
     y = poses[:, 1, None, None]
     az = (poses[:, 2, None] + directions)[:, :, None] + off[:, None, :]  # (n, k, g) ray azimuths
+    el = off[:, None, :] if elevations is None else tilt(off[:, None, :], np.asarray(elevations, dtype=float)[:, :, None])
     if scene.objects or scene.shapes:
-        v = _receptors_in_world(scene, x, y, az, off, mask, grid, eye_height, time)
+        v = _receptors_in_world(scene, x, y, az, el, mask, grid, eye_height, time)
     else:
         s, wall = wall_hits(scene, x, y, np.cos(az), np.sin(az))            # per azimuth column
-        tan_el = np.tan(off)[:, None, None, :]                                # (n, 1, 1, g) elevations
+        tan_el = np.tan(el)[:, :, None, :]                                    # (n, k|1, 1, g) elevations
         z = eye_height + s[..., None] * tan_el                                # (n, k, g_az, g_el)
         ceiling = z > scene.wall_height
         floor = z < 0.0
@@ -189,9 +192,9 @@ def receptor_values(
     return v
 
 
-def _receptors_in_world(scene: Scene, x, y, az, off, mask, grid: int, eye_height: float, time: float) -> np.ndarray:
+def _receptors_in_world(scene: Scene, x, y, az, el, mask, grid: int, eye_height: float, time: float) -> np.ndarray:
     """Unnoised receptor means through the objects: one column per azimuth of the grid,
-    its rows the grid's elevations; receptors masked out are not cast."""
+    its rows the grid's elevations ``el`` (n, k or 1, g); receptors masked out are not cast."""
     n, k, _ = az.shape
     live = np.asarray(mask, dtype=bool)
     rob = np.broadcast_to(np.arange(n)[:, None], (n, k))[live]           # robot of each live receptor
@@ -200,7 +203,8 @@ def _receptors_in_world(scene: Scene, x, y, az, off, mask, grid: int, eye_height
     py = np.repeat(np.broadcast_to(y[:, :, 0], (n, k))[live], grid)
     ux, uy = np.cos(a).ravel(), np.sin(a).ravel()
     s, wall = wall_hits(scene, px, py, ux, uy)
-    tan_el = np.repeat(np.tan(off)[rob], grid, axis=0)                   # (m·g, g)
+    k_of = np.broadcast_to(np.arange(k)[None, :], (n, k))[live]          # receptor of each live receptor
+    tan_el = np.repeat(np.tan(el[rob, np.minimum(k_of, el.shape[1] - 1)]), grid, axis=0)   # (m·g, g)
     out = cast_world(world_for(scene), time, eye_height, px, py, ux, uy, s, wall, tan_el)
     v = np.zeros((n, k))
     v[live] = out.reshape(-1, grid * grid).sum(axis=1) / (grid * grid)

@@ -236,9 +236,21 @@ def curriculum_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> None
     plt.close(fig)
 
 
-def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square") -> int:
+def _elevated_bests(runs: Path, task_name: str) -> list:
+    from evolution.genotype import load_genotype
+    out = []
+    for d in sorted(runs.glob(f"elevated-{task_name}-s*"), key=_seed_of):
+        rec = json.loads((d / "elevated.json").read_text()) if (d / "elevated.json").exists() else {}
+        if (d / "run" / "best.json").exists():
+            out.append((_seed_of(d), rec, load_genotype(d / "run" / "best.json").decode_optics()))
+    return out
+
+
+def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square", elevated: bool = False) -> int:
     """The evolved receptors' directions and fields of each seed's best at the shape task,
-    drawn on the panorama a robot at the centre facing the triangle sees (sim ray caster)."""
+    drawn on the panorama a robot at the centre facing the triangle sees (sim ray caster);
+    with ``elevated``, the bests of the stages whose receptors' elevations were genetic
+    (``curriculum_report.py elevate``), each field drawn at its evolved elevation."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.patches as mp
@@ -254,35 +266,102 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
     A, E = np.meshgrid(az, el)
     pano = cast_rays(scene, 0.0, 0.0, 0.15, A, E)
     bests = []
-    for d in sorted(runs.glob("incremental-*-s*"), key=_seed_of):
-        cur = _load(d)
-        if cur is None:
-            continue
-        for i, st in enumerate(cur.stages):
-            if st.task == task_name and cur.run_dir(i).best.exists():
-                bests.append((_seed_of(d), st, load_genotype(cur.run_dir(i).best).decode_optics()))
+    if elevated:
+        bests = [(seed, rec.get("reached_at"), o) for seed, rec, o in _elevated_bests(runs, task_name)]
+    else:
+        for d in sorted(runs.glob("incremental-*-s*"), key=_seed_of):
+            cur = _load(d)
+            if cur is None:
+                continue
+            for i, st in enumerate(cur.stages):
+                if st.task == task_name and cur.run_dir(i).best.exists():
+                    bests.append((_seed_of(d), st.reached_at, load_genotype(cur.run_dir(i).best).decode_optics()))
+    if not bests:
+        return 0
     fig, ax = plt.subplots(figsize=(11, 3.6))
     ax.imshow(pano, cmap="gray", origin="lower", extent=[-225, 225, -81, 81], aspect="auto", vmin=0, vmax=1)
     colours = plt.cm.tab10.colors
-    for j, (seed, st, o) in enumerate(bests):
+    for j, (seed, reached, o) in enumerate(bests):
         a = math.degrees(o.acceptance)
-        for k, dirn in enumerate(o.directions):
+        for dirn, elev in zip(o.directions, o.elevation_array()):
             c = math.degrees(math.remainder(dirn, 2 * math.pi))
-            ax.add_patch(mp.Rectangle((c - a / 2, -a / 2), a, a, fill=False, color=colours[j % 10], lw=1.2))
-            ax.plot(c, 0, "+", color=colours[j % 10])
+            e = math.degrees(elev)
+            ax.add_patch(mp.Rectangle((c - a / 2, e - a / 2), a, a, fill=False, color=colours[j % 10], lw=1.2))
+            ax.plot(c, e, "+", color=colours[j % 10])
         ax.plot([], [], color=colours[j % 10],
-                label=f"seed {seed}: {o.count} eyes, α {a:.0f}°{' (reached)' if st.reached_at is not None else ''}")
+                label=f"seed {seed}: {o.count} eyes, α {a:.0f}°{' (reached)' if reached is not None else ''}")
     ax.set_xlim(-225, 225)
     ax.set_ylim(-90, 90)
     ax.set_xlabel("azimuth relative to the heading (°, left +); a robot at the centre faces the triangle (0°), "
                   "the square is behind it (±180°, drawn twice)", fontsize=8)
     ax.set_ylabel("elevation (°)")
     ax.legend(fontsize=6, loc="upper left", ncol=4)
-    ax.set_title(f"Evolved receptor fields of each seed's best at {task_name}, on the panorama", fontsize=9)
+    ax.set_title(f"Evolved receptor fields of each seed's best at {task_name}"
+                 f"{', elevations genetic' if elevated else ''}, on the panorama", fontsize=9)
     fig.tight_layout()
-    fig.savefig(out / "receptors-panorama.png", dpi=90)
+    fig.savefig(out / ("receptors-panorama-elevated.png" if elevated else "receptors-panorama.png"), dpi=90)
     plt.close(fig)
     return len(bests)
+
+
+def elevated_section(runs: Path, task_name: str = "triangle-not-square") -> list[str]:
+    """The shape task run again from each seed's follow-target population with the receptors'
+    elevations genetic (``curriculum_report.py elevate``), beside the same seeds' stage with
+    level receptors (its 100 generations, then continued to 1000: ``extend``)."""
+    import csv
+
+    from evolution.stats import paired_permutation_test, wilson_interval
+
+    elevated = {}
+    for d in sorted(runs.glob(f"elevated-{task_name}-s*"), key=_seed_of):
+        rec = json.loads((d / "elevated.json").read_text()) if (d / "elevated.json").exists() else {}
+        rows = list(csv.DictReader((d / "run" / "fitness.csv").read_text().splitlines())) if (
+            d / "run" / "fitness.csv").exists() else []
+        if rows:
+            elevated[_seed_of(d)] = (rec, rows)
+    if not elevated:
+        return []
+    level_eyes = {}
+    for d in sorted(runs.glob("incremental-gantry-s*"), key=_seed_of):
+        cur = _load(d)
+        st = next((st for st in cur.stages if st.task == task_name), None) if cur else None
+        if st is None or not st.generations:
+            continue
+        reached, gens = st.reached_at, st.generations
+        ext = runs / f"extended-{task_name}-s{_seed_of(d)}" / "extended.json"
+        if reached is None and ext.exists():
+            e = json.loads(ext.read_text())
+            reached, gens = e.get("reached_at"), e.get("generations", gens)
+        level_eyes[_seed_of(d)] = (reached, gens)
+    budget = max(int(r["generations"]) if "generations" in r else len(rows) for r, rows in elevated.values())
+    seeds = sorted(set(elevated) & set(level_eyes))
+    a = [elevated[s][0].get("reached_at") is not None for s in seeds]
+    b = [level_eyes[s][0] is not None for s in seeds]
+    ka, kb = sum(a), sum(b)
+    (la, ha), (lb, hb) = wilson_interval(ka, len(seeds)), wilson_interval(kb, len(seeds))
+    out = [f"## `{task_name}` with the receptors' elevations genetic", "",
+           "The shape task again, from each seed's own follow-target population (the same generation 0 as "
+           "the incremental stage), the receptors' elevations now under genetic control (genotype format 3: "
+           "each receptor's axis −22.5° to +19.7° in 2.8° steps, every one starting level, so generation 0 is "
+           "the same robots), the experiment otherwise the incremental stage's. Judged as the curriculum "
+           "judges: the generation whose champion reached the level on fresh trials. Beside it, the same "
+           "seeds' stage with level receptors, its 100 generations and then its continuation to 1000.", "",
+           f"- With elevations: **{ka} of {len(seeds)}** reached the level [Wilson 95 % {100 * la:.0f}%, "
+           f"{100 * ha:.0f}%] within {budget} generations.",
+           f"- With level receptors: {kb} of {len(seeds)} [{100 * lb:.0f}%, {100 * hb:.0f}%] within 1000.",
+           f"- Paired on the seeds: {sum(x and not y for x, y in zip(a, b))} reached it only with elevations, "
+           f"{sum(y and not x for x, y in zip(a, b))} only without; exact sign-flip test p = "
+           f"{paired_permutation_test(a, b):.2g}.", "",
+           "| seed | elevations: reached at | generations run | best on fresh trials | level receptors: reached at "
+           "| generations run |", "|---|---|---|---|---|---|"]
+    for s in seeds:
+        rec, rows = elevated[s]
+        fresh = rec.get("best_fresh")
+        r2, g2 = level_eyes[s]
+        out.append(f"| {s} | {'—' if rec.get('reached_at') is None else rec['reached_at']} | {len(rows)} | "
+                   f"{'' if fresh is None else f'{fresh:.3g}'} | {'—' if r2 is None else r2} | {g2} |")
+    out.append("")
+    return out
 
 
 def extended_section(runs: Path) -> list[str]:
@@ -376,9 +455,13 @@ def report(out: Path, runs: Path, successions: dict) -> None:
         except Exception as e:                                   # a figure must not lose the tables
             lines += [f"(figures failed: {e})", ""]
     lines += extended_section(runs)
+    lines += elevated_section(runs)
     n = receptor_figure(runs, out)
     if n:
         lines += ["## Evolved receptors on the panorama", "", "![receptors](receptors-panorama.png)", ""]
+    if receptor_figure(runs, out, elevated=True):
+        lines += ["With the elevations genetic, each field drawn at its evolved elevation:", "",
+                  "![receptors, elevations genetic](receptors-panorama-elevated.png)", ""]
     notes = Path(__file__).with_name("curriculum_notes.md")
     if notes.exists():                                  # the reading of these runs, written by hand
         lines += [notes.read_text(encoding="utf-8")]

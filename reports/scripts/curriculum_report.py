@@ -7,7 +7,9 @@ Usage (from the repository root)::
     nice -n 10 python reports/scripts/curriculum_report.py run    [--seeds 1-8] [--budget G] [--population 30]
     python reports/scripts/curriculum_report.py report            # tables and figures from the runs
 
-``extend TASK G`` continues a copy of each incremental run's TASK stage to G generations.
+``extend TASK G`` continues a copy of each incremental run's TASK stage to G generations;
+``elevate TASK G`` runs the TASK stage again from the previous stage's population with the
+receptors' elevations under genetic control (``elevated-TASK-sN/``), to the level or G.
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -59,6 +61,31 @@ def _one(job) -> str:
     return f"{root.name}: " + ", ".join(f"{s.task} {s.reached_at}" for s in cur.stages)
 
 
+def _climb(ev, level: float, rec: dict, rec_path: Path) -> None:
+    """Step ``ev`` until it is done or its champion reaches ``level`` on fresh trials (as
+    ``evolution.curriculum`` judges), keeping in ``rec`` (written to ``rec_path`` each
+    generation) the generation that reached it, the best fresh fitness and the generations run."""
+    import json
+    import math
+
+    from evolution.executors import LocalExecutor
+    from evolution.rundir import atomic_write
+
+    try:
+        while not ev.done and rec["reached_at"] is None:
+            rep = ev.step(LocalExecutor())
+            ev.flush()
+            if rep.champion_fitness is not None and math.isfinite(rep.champion_fitness):
+                rec["best_fresh"] = max(rec["best_fresh"] if rec["best_fresh"] is not None else -math.inf,
+                                        rep.champion_fitness)
+            if rep.level_fitness >= level:
+                rec["reached_at"] = rep.generation
+            rec["generations"] = ev.generation
+            atomic_write(rec_path, json.dumps(rec))
+    finally:
+        ev.close()
+
+
 def _extend(job) -> str:
     """Continue a copy of one incremental stage's run to ``gens`` generations, stopping when
     its champion reaches the level on fresh trials (as ``evolution.curriculum`` judges);
@@ -66,12 +93,10 @@ def _extend(job) -> str:
     champion fitness on fresh trials and the generations run."""
     src, task_name, gens, elitism = job
     import json
-    import math
     import shutil
 
-    from evolution.executors import LocalExecutor
     from evolution.loop import Evolution
-    from evolution.rundir import RunDir, atomic_write
+    from evolution.rundir import RunDir
     from evolution.tasks import get_task
 
     task = get_task(task_name)
@@ -85,20 +110,55 @@ def _extend(job) -> str:
     ev = Evolution.resume(run, task.scene)
     ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens, elitism=elitism or ev.exp.elitism),
                           allow_changes=bool(elitism))
-    try:
-        while not ev.done and rec["reached_at"] is None:
-            rep = ev.step(LocalExecutor())
-            ev.flush()
-            if rep.champion_fitness is not None and math.isfinite(rep.champion_fitness):
-                rec["best_fresh"] = max(rec["best_fresh"] if rec["best_fresh"] is not None else -math.inf,
-                                        rep.champion_fitness)
-            if rep.level_fitness >= task.level:
-                rec["reached_at"] = rep.generation
-            rec["generations"] = ev.generation
-            atomic_write(rec_path, json.dumps(rec))
-    finally:
-        ev.close()
+    _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
+
+
+def _elevate(job) -> str:
+    """A new triangle stage for one seed: generation 0 is the seed's follow-target stage's
+    last population with every receptor's elevation put under genetic control (each starts
+    horizontal, so the robots are unchanged: ``evolution.genotype.with_elevations``); the
+    experiment is the incremental stage's but for ``receptor_elevation``. It runs to the
+    level (judged on fresh trials, as ``evolution.curriculum`` does) or ``budget``;
+    ``elevated.json`` records the generation that reached it (or None), the best champion
+    fitness on fresh trials and the generations run."""
+    src, task_name, budget = job
+    import json
+
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    from evolution.curriculum import Curriculum
+
+    cur = Curriculum.load(src)
+    i = [s.task for s in cur.stages].index(task_name)
+    seed_stage = Evolution.resume(cur.run_dir(i - 1), get_task(cur.stages[i - 1].task).scene)
+    seed_stage.close()
+    task = get_task(task_name)
+    dst = RUNS / f"elevated-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
+    rec_path = dst / "elevated.json"
+    run = RunDir(dst / "run")
+    if run.checkpoint.exists():
+        ev = Evolution.resume(run, task.scene)
+        rec = json.loads(rec_path.read_text())
+    else:
+        stored = Evolution.resume(cur.run_dir(i), task.scene)
+        stored.close()
+        exp = stored.exp.replace(receptor_elevation=True, generations=budget)
+        ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
+        ev.start(population=seed_stage.population)
+        rec = {"reached_at": None, "best_fresh": None, "generations": 0, "seeded_from": cur.run_dir(i - 1).root.name}
+    _climb(ev, task.level, rec, rec_path)
+    return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
+
+
+def elevate(args) -> None:
+    jobs = [(d, args.task, args.generations) for d in sorted(RUNS.glob("incremental-gantry-s*"))
+            if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
+    with mp.get_context("spawn").Pool(args.workers) as pool:
+        for line in pool.imap_unordered(_elevate, jobs):
+            print(line, flush=True)
 
 
 def extend(args) -> None:
@@ -150,12 +210,20 @@ def main(argv=None) -> None:
     e.add_argument("--workers", type=int, default=2)
     e.add_argument("--elitism", type=int, default=0,
                    help="continue with this many elites (not in the paper; a separate copy, extended-eliteK-...)")
+    v = sub.add_parser("elevate", help="the TASK stage again from the previous stage's population, with every "
+                                       "receptor's elevation under genetic control, to GENERATIONS")
+    v.add_argument("task")
+    v.add_argument("generations", type=int)
+    v.add_argument("--seeds", default="1-8")
+    v.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
         run(args)
     elif args.what == "extend":
         extend(args)
+    elif args.what == "elevate":
+        elevate(args)
     else:
         from curriculum_figures import report
         report(OUT, RUNS, SUCCESSIONS)

@@ -176,6 +176,12 @@ def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scen
             inside = lo <= iv.mean <= hi
             click.echo(f"  stated in the file: mean {stated['mean']:.6g} [{lo:.6g}, {hi:.6g}] over {stated['trials']} "
                        f"trials; this mean is {'inside' if inside else 'OUTSIDE'} it")
+            if isinstance(stated.get("sd"), (int, float)) and isinstance(stated.get("trials"), int) \
+                    and stated["trials"] >= 2:
+                from evolution.stats import Interval, welch_difference
+                d = welch_difference(iv, Interval(stated["mean"], lo, hi, float(stated["sd"]), stated["trials"]))
+                click.echo(f"  this mean minus the stated one: {d.mean:+.4g} [{d.lo:+.4g}, {d.hi:+.4g}] "
+                           f"(Welch 95 %, {d.n} df): {'consistent' if d.lo <= 0 <= d.hi else 'they DIFFER'}")
     if record_path is not None:
         from rig.record import GenerationWriter
         with GenerationWriter(record_path, 0) as w:

@@ -21,7 +21,7 @@ import cv2
 import numpy as np
 
 from rig.gantry.calibration import BrightnessCalibration, MirrorCalibration
-from rig.interface import ray_offsets
+from rig.interface import ray_offsets, tilt
 
 log = logging.getLogger(__name__)
 
@@ -68,19 +68,28 @@ class Unwarper:
 
 
 class Retina:
-    """One robot's virtual photoreceptors (``acceptance`` α, ``directions`` relative to the heading)."""
+    """One robot's virtual photoreceptors (``acceptance`` α, ``directions`` relative to the
+    heading, ``elevations`` of their axes, none for horizontal): each receptor's rays are
+    sampled from the panorama at their azimuth and elevation, so a receptor the genotype
+    tilts up or down reads a higher or lower row of the unwarped image."""
 
     def __init__(self, unwarper: Unwarper, brightness: BrightnessCalibration, acceptance: float,
-                 directions: np.ndarray, grid: int) -> None:
+                 directions: np.ndarray, grid: int, elevations: np.ndarray | None = None) -> None:
         self.unwarper = unwarper
         self.dark, self.span = brightness.dark, brightness.bright - brightness.dark
         self.directions = np.asarray(directions, dtype=float).reshape(-1)
+        self.elevations = (np.zeros(self.directions.size) if elevations is None
+                           else np.asarray(elevations, dtype=float).reshape(-1))
+        if self.elevations.size != self.directions.size:
+            raise ValueError(f"got {self.elevations.size} elevations for {self.directions.size} receptors")
         self.grid = int(grid)
         self.offsets = ray_offsets(float(acceptance), self.grid)            # (g,)
         lo, hi = unwarper.band
-        if self.directions.size and (self.offsets.min() < lo - 1e-9 or self.offsets.max() > hi + 1e-9):
-            log.info("receptor rays span %.1f..%.1f deg of elevation; the mirror shows %.1f..%.1f deg, beyond it the band's edge is read",
-                     math.degrees(self.offsets.min()), math.degrees(self.offsets.max()), math.degrees(lo), math.degrees(hi))
+        if self.directions.size:
+            low, high = float(tilt(self.offsets.min(), self.elevations.min())), float(tilt(self.offsets.max(), self.elevations.max()))
+            if low < lo - 1e-9 or high > hi + 1e-9:
+                log.info("receptor rays span %.1f..%.1f deg of elevation; the mirror shows %.1f..%.1f deg, beyond it the band's edge is read",
+                         math.degrees(low), math.degrees(high), math.degrees(lo), math.degrees(hi))
 
     @property
     def count(self) -> int:
@@ -91,7 +100,7 @@ class Retina:
         if not self.count:
             return np.zeros(0)
         az = (heading + self.directions)[:, None, None] + self.offsets[None, None, :]   # (k, 1, g): azimuth columns
-        el = self.offsets[None, :, None]                                               # (1, g, 1): elevation rows
+        el = tilt(self.offsets[None, :, None], self.elevations[:, None, None])        # (k, g, 1): elevation rows
         levels = self.unwarper.sample(panorama, az, el)                                # (k, g, g)
         b = np.clip((levels - self.dark) / self.span, 0.0, 1.0)
         return b.reshape(self.count, -1).mean(axis=1)

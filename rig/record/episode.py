@@ -52,9 +52,11 @@ class EpisodeMeta:
     robot_radius: float = 0.1
     fitness: float = float("nan")       # filled in at the end of the episode
     trial_score: float = float("nan")
+    elevations: tuple[float, ...] = ()  # receptor axis elevations (() = all horizontal; rig.interface.Optics)
 
     def __post_init__(self) -> None:
         self.directions = tuple(float(d) for d in self.directions)
+        self.elevations = tuple(float(e) for e in self.elevations)
 
     @property
     def eccentricity(self) -> float:
@@ -148,6 +150,7 @@ def default_meta(slot: int, scene=None, optics: Optics | None = None) -> Episode
         acceptance=optics.acceptance if optics and optics.count else 0.0,
         directions=optics.directions if optics else (), network=None,
         scene=scene.to_dict() if hasattr(scene, "to_dict") else {},
+        elevations=optics.elevations if optics else (),
     )
 
 

@@ -45,6 +45,8 @@ META_JSON_SCHEMA: dict[str, Any] = {
         "acceptance": {"type": ["number", "null", "string"], "description": "alpha, radians"},
         "directions": {"type": "array", "items": {"type": "number"},
                        "description": "receptor directions relative to heading, radians"},
+        "elevations": {"type": "array", "items": {"type": "number"},
+                       "description": "receptor axis elevations, radians (absent: all horizontal)"},
         "network": {"type": ["object", "null"]},
         "scene": {"type": ["object", "null"]},
         "task": {"type": "string"},
@@ -298,6 +300,8 @@ def encode_meta(ep, log_start_ns: int, refs: dict[str, str] | None = None) -> by
         "trial_score": _jnum(m.trial_score), "steps": int(ep.steps),
         "receptors": int(ep.receptors), "log_start_ns": int(log_start_ns),
     }
+    if m.elevations:
+        d["elevations"] = [float(x) for x in m.elevations]
     for key, ref in (refs or {}).items():
         d[key] = None
         d[key + "_ref"] = ref

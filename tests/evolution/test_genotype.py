@@ -152,3 +152,53 @@ def test_a_format_tag_that_does_not_match_the_optics_is_refused():
     text = '{"format": "toytown-genotype/2", "network": "010101010101", "optics": "01010101", "blind": false}'
     with pytest.raises(GenotypeError, match="does not match"):
         genotype_from_json(text, "g.json")
+
+
+# ------------------------------------------------------------------ receptor elevations (format 3)
+
+def test_format_3_optics_decode_each_receptors_elevation():
+    import math as _m
+
+    from evolution.genotype import ELEVATION_OPTICS_BITS, decode_optics
+    # as the format-2 example (3 receptors), then elevation fields 0, 8, 15 and three unused
+    bits = "0111" + "010" + "1000" + "0111" + "1111" + "0000" * 3 + "0000" + "1000" + "1111" + "0101" * 3
+    assert len(bits) == ELEVATION_OPTICS_BITS
+    o = decode_optics(bits)
+    assert o.count == 3 and o.directions == (0.5 * _m.pi / 8, -0.5 * _m.pi / 8, 7.5 * _m.pi / 8)
+    assert o.elevations == (-8 * _m.pi / 64, 0.0, 7 * _m.pi / 64)
+
+
+def test_every_format_3_optics_string_decodes_within_the_elevation_range():
+    from evolution.genotype import ELEVATION_OPTICS_BITS, decode_optics
+    rng = np.random.default_rng(5)
+    seen = set()
+    for _ in range(300):
+        o = decode_optics("".join(rng.choice(["0", "1"], ELEVATION_OPTICS_BITS)))
+        assert 1 <= o.count <= 6 and all(-np.pi / 8 - 1e-12 <= e <= 7 * np.pi / 64 + 1e-12 for e in o.elevations)
+        seen.update(round(e / (np.pi / 64)) for e in o.elevations)
+    assert seen == set(range(-8, 8))               # every field value is expressed
+
+
+def test_with_elevations_keeps_the_robot_and_puts_its_elevations_under_genetic_control():
+    from evolution.genotype import (ELEVATION_OPTICS_BITS, genotype_from_json, genotype_to_json, random_genotype,
+                                    with_elevations)
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        g = random_genotype(rng, genetic_receptors=True)
+        e = with_elevations(g)
+        assert len(e.optics) == ELEVATION_OPTICS_BITS and e.optics.startswith(g.optics)
+        assert e.decode_optics() == g.decode_optics() and e.decode()[0] == g.decode()[0]
+        text = genotype_to_json(e)
+        assert '"toytown-genotype/3"' in text and genotype_from_json(text) == e
+    paired = random_genotype(rng)
+    assert with_elevations(paired) is paired                  # format 1 has no count to extend
+    g3 = random_genotype(rng, genetic_receptors=True, receptor_elevation=True)
+    assert len(g3.optics) == ELEVATION_OPTICS_BITS
+
+
+def test_a_format_3_tag_on_format_2_optics_is_refused():
+    from evolution.genotype import GENETIC_OPTICS_BITS, GenotypeError, genotype_from_json
+    text = ('{"format": "toytown-genotype/3", "network": "010101010101", "optics": "'
+            + "0" * GENETIC_OPTICS_BITS + '", "blind": false}')
+    with pytest.raises(GenotypeError, match="does not match"):
+        genotype_from_json(text, "g.json")

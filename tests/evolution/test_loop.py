@@ -179,3 +179,42 @@ def test_run_files_are_readable_like_any_other_file(tmp_path):
     umask = os.umask(0)
     os.umask(umask)
     assert (ev.run.checkpoint.stat().st_mode & 0o777) == 0o666 & ~umask
+
+
+def test_a_run_with_receptor_elevations_evolves_tilted_eyes_records_them_and_resumes_exactly(tmp_path):
+    from evolution.genotype import ELEVATION_OPTICS_BITS, genotype_from_json, random_genotype
+    from evolution.tasks import get_task
+
+    task = get_task("triangle-not-square")
+    exp = SMALL.replace(genetic_receptors=True, receptor_elevation=True, task=task.name, scene=task.scene_name,
+                        generations=3, record="all", reevaluate=1, reevaluate_trials=2)
+    # seeded from format-2 robots, as a curriculum stage is: each starts with its eyes level
+    rng = np.random.default_rng(8)
+    seeds = [random_genotype(rng, genes=24, genetic_receptors=True) for _ in range(exp.population)]
+    whole = Evolution(exp, RunDir(tmp_path / "whole"), task.scene, backend_options=task.backend_options)
+    whole.start(population=seeds)
+    assert all(len(g.optics) == ELEVATION_OPTICS_BITS for g in whole.population)
+    assert [g.decode_optics() for g in whole.population] == [g.decode_optics() for g in seeds]
+    while not whole.done:
+        whole.step(LocalExecutor())
+    whole.close()
+    episodes = [ep for g in range(3) for ep in read_episodes(whole.run.episode_file(g))]
+    assert any(ep.meta.elevations for ep in episodes)            # mutation tilted some eyes by generation 2
+    for ep in episodes:
+        assert ep.meta.elevations == genotype_from_json(ep.meta.genotype).decode_optics().elevations
+
+    cut = Evolution(exp, RunDir(tmp_path / "cut"), task.scene, backend_options=task.backend_options)
+    cut.start(population=seeds)
+    cut.step(LocalExecutor())
+    cut.close()
+    again = Evolution.resume(RunDir(tmp_path / "cut"), task.scene)
+    while not again.done:
+        again.step(LocalExecutor())
+    again.close()
+    assert scores(again.run.fitness_csv) == scores(whole.run.fitness_csv)
+    assert again.run.checkpoint.read_text() == whole.run.checkpoint.read_text()
+
+
+def test_receptor_elevation_needs_the_genetic_receptors():
+    with pytest.raises(ConfigError, match="needs genetic_receptors"):
+        SMALL.replace(receptor_elevation=True)

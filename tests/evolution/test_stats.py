@@ -1,0 +1,38 @@
+"""evolution.stats: the intervals the reports and `rig run` state."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evolution.stats import Interval, mean_interval, welch_difference
+
+
+def test_the_welch_interval_of_a_difference_matches_the_formula():
+    a = Interval(10.0, 0.0, 0.0, 3.0, 10)
+    b = Interval(7.0, 0.0, 0.0, 6.0, 20)
+    d = welch_difference(a, b)
+    va, vb = 9 / 10, 36 / 20
+    df = (va + vb) ** 2 / (va ** 2 / 9 + vb ** 2 / 19)          # 27.9 → 27
+    assert d.n == int(df) == 27
+    assert np.isclose(d.sd, np.sqrt(va + vb))
+    assert np.isclose(d.hi - d.mean, 2.052 * np.sqrt(va + vb)) and d.mean == 3.0
+
+
+def test_two_samples_of_one_distribution_agree_about_95_percent_of_the_time_and_shifted_ones_do_not():
+    rng = np.random.default_rng(1)
+    same = shifted = inside = 0
+    runs = 2000
+    for _ in range(runs):
+        # bimodal trial scores, as a robot's are (many near 0, many high): 16 stated, 32 fresh
+        def draw(n, p):
+            return np.where(rng.random(n) < p, rng.normal(400, 60, n), rng.uniform(0, 20, n))
+        stated, fresh = mean_interval(draw(16, 0.6)), mean_interval(draw(32, 0.6))
+        d = welch_difference(fresh, stated)
+        same += d.lo <= 0 <= d.hi
+        inside += stated.contains(fresh.mean)
+        far = welch_difference(mean_interval(draw(32, 0.95)), stated)
+        shifted += far.lo <= 0 <= far.hi
+    assert 0.93 <= same / runs <= 0.97, same / runs
+    assert shifted / runs < 0.4                    # a mean 137 higher (z about 2.6) is usually told apart
+    # the other check, "the fresh mean inside the stated interval", is the weaker one
+    assert inside / runs < same / runs
