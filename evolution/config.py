@@ -91,6 +91,7 @@ class Experiment:
     reevaluate_on_gantry: bool = False  # the gantry's episodes take real time: re-evaluate there only if asked
     pose_grid: bool = True          # the sim's poses on a 15 µm / 0.022° lattice (sim.lattice): exact, small records
     receptor_elevation: bool = False  # each receptor's elevation under genetic control too (genotype format 3)
+    receptor_acceptance: bool = False  # and each receptor's own acceptance angle (genotype format 4)
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:
@@ -127,6 +128,8 @@ class Experiment:
                  f"{name} must be one of {', '.join(values)}, got {getattr(self, name)!r}")
         need(self.genetic_receptors or not self.receptor_elevation,
              "receptor_elevation places the genetic receptors on the panorama: it needs genetic_receptors = true")
+        need(self.receptor_elevation or not self.receptor_acceptance,
+             "receptor_acceptance gives each placed receptor its own width: it needs receptor_elevation = true")
         need(self.reevaluate >= 0, f"reevaluate must be >= 0 (0 = no re-evaluation), got {self.reevaluate}")
         need(self.reevaluate_trials >= 2, f"reevaluate_trials must be at least 2, got {self.reevaluate_trials}")
         _check_round_trip(self)

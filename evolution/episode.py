@@ -146,7 +146,7 @@ def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, 
             generation=generation, individual=s.individual, trial=s.trial, seed=int(s.seed),
             genotype=shared[s.individual][0], acceptance=o.acceptance if o.count else 0.0,
             directions=o.directions, network=shared[s.individual][1], scene=scene_dict,
-            task=scene.name, robot_radius=robot.radius, elevations=o.elevations,
+            task=scene.name, robot_radius=robot.radius, elevations=o.elevations, acceptances=o.acceptances,
         )
         for s, o in zip(chunk, optics)
     ])

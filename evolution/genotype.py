@@ -39,6 +39,16 @@ receptor anywhere on the panorama, as the gantry's evolved receptive fields were
 A format-2 genotype extended with ``1000`` six times (``with_elevations``) is the same
 robot, so a curriculum stage can seed a format-3 population from a format-2 one.
 
+Format 4 (``toytown-genotype/4``, ``Experiment.receptor_acceptance``) gives each receptor
+its own field size too, as each of the gantry's receptive fields had its own radius:
+format 3's 55 bits, then six 4-bit fields::
+
+    bits 55..78  a_j  →  acceptance of receptor j = (1 + a_j)·π/16      (π/16 .. π)
+
+and the shared field (bits 0..3) is no longer expressed. ``with_acceptances`` extends a
+format-3 genotype with its shared field six times: the same robot, each receptor's width
+now its own.
+
 Every format records the crossover framing that wrote the network chromosome,
 ``"framing": "gene"`` (cut only at gene boundaries; generation 0 is gene-framed too)
 or ``"bit"`` (cut at any bit, ``evolution.saga``). It is provenance, not phenotype:
@@ -64,6 +74,7 @@ from rig.interface import Optics, ToytownError
 GENOTYPE_FORMAT = "toytown-genotype/1"
 GENOTYPE_FORMAT_2 = "toytown-genotype/2"
 GENOTYPE_FORMAT_3 = "toytown-genotype/3"
+GENOTYPE_FORMAT_4 = "toytown-genotype/4"
 OPTICS_BITS = 8
 GENETIC_COUNT_BITS = 3
 GENETIC_OPTICS_BITS = 4 + GENETIC_COUNT_BITS + 6 * 4
@@ -72,8 +83,10 @@ ELEVATION_OPTICS_BITS = GENETIC_OPTICS_BITS + 6 * 4
 """Optics bits of format 3 (format 2 plus each receptor's elevation)."""
 LEVEL_ELEVATION = "1000"
 """The elevation field of a horizontal receptor."""
+FIELD_OPTICS_BITS = ELEVATION_OPTICS_BITS + 6 * 4
+"""Optics bits of format 4 (format 3 plus each receptor's acceptance angle)."""
 OPTICS_LENGTHS = {OPTICS_BITS: GENOTYPE_FORMAT, GENETIC_OPTICS_BITS: GENOTYPE_FORMAT_2,
-                  ELEVATION_OPTICS_BITS: GENOTYPE_FORMAT_3}
+                  ELEVATION_OPTICS_BITS: GENOTYPE_FORMAT_3, FIELD_OPTICS_BITS: GENOTYPE_FORMAT_4}
 """The format each optics chromosome length is written as."""
 FIELD_BITS = 4
 DEFAULT_GENES = 30
@@ -118,9 +131,9 @@ class Genotype:
             raise GenotypeError(f"framing must be one of {', '.join(FRAMINGS)}, got {self.framing!r}")
         if len(self.optics) not in OPTICS_LENGTHS and not (self.blind and not self.optics):
             raise GenotypeError(f"optics chromosome must have {OPTICS_BITS} bits (paired eyes), "
-                                f"{GENETIC_OPTICS_BITS} (genetic receptor count) or {ELEVATION_OPTICS_BITS} "
-                                f"(count and elevations){', or none (blind)' if self.blind else ''}, "
-                                f"got {len(self.optics)}")
+                                f"{GENETIC_OPTICS_BITS} (genetic receptor count), {ELEVATION_OPTICS_BITS} "
+                                f"(count and elevations) or {FIELD_OPTICS_BITS} (and each one's acceptance)"
+                                f"{', or none (blind)' if self.blind else ''}, got {len(self.optics)}")
 
     @property
     def optics_fields(self) -> tuple[int, int] | None:
@@ -144,31 +157,35 @@ def decode_optics(bits: str, blind: bool = False) -> Optics:
     if blind:
         return Optics.blind()
     bits = _check_bits(bits, "optics")
-    if len(bits) in (GENETIC_OPTICS_BITS, ELEVATION_OPTICS_BITS):
+    if len(bits) in (GENETIC_OPTICS_BITS, ELEVATION_OPTICS_BITS, FIELD_OPTICS_BITS):
+        def fields(start: int, k: int) -> list[int]:
+            return [int(bits[start + FIELD_BITS * j: start + FIELD_BITS * (j + 1)], 2) for j in range(k)]
+
         i_alpha = int(bits[:FIELD_BITS], 2)
         k = 1 + int(bits[FIELD_BITS:FIELD_BITS + GENETIC_COUNT_BITS], 2) % MAX_EYES
-        base = FIELD_BITS + GENETIC_COUNT_BITS
-        dirs = [(int(bits[base + FIELD_BITS * j: base + FIELD_BITS * (j + 1)], 2) - 7.5) * math.pi / 8
-                for j in range(k)]
-        els = [(int(bits[GENETIC_OPTICS_BITS + FIELD_BITS * j: GENETIC_OPTICS_BITS + FIELD_BITS * (j + 1)], 2) - 8)
-               * math.pi / 64 for j in range(k)] if len(bits) == ELEVATION_OPTICS_BITS else []
-        return Optics((1 + i_alpha) * math.pi / 16, tuple(dirs), elevations=tuple(els))
+        dirs = [(i - 7.5) * math.pi / 8 for i in fields(FIELD_BITS + GENETIC_COUNT_BITS, k)]
+        els = [(i - 8) * math.pi / 64 for i in fields(GENETIC_OPTICS_BITS, k)] if len(bits) > GENETIC_OPTICS_BITS else []
+        accs = [(1 + i) * math.pi / 16 for i in fields(ELEVATION_OPTICS_BITS, k)] if len(bits) == FIELD_OPTICS_BITS else []
+        return Optics((1 + i_alpha) * math.pi / 16, tuple(dirs), elevations=tuple(els), acceptances=tuple(accs))
     if len(bits) != OPTICS_BITS:
-        raise GenotypeError(f"optics chromosome must have {OPTICS_BITS}, {GENETIC_OPTICS_BITS} or "
-                            f"{ELEVATION_OPTICS_BITS} bits, got {len(bits)}")
+        raise GenotypeError(f"optics chromosome must have {OPTICS_BITS}, {GENETIC_OPTICS_BITS}, "
+                            f"{ELEVATION_OPTICS_BITS} or {FIELD_OPTICS_BITS} bits, got {len(bits)}")
     i_alpha, i_beta = int(bits[:FIELD_BITS], 2), int(bits[FIELD_BITS:], 2)
     return Optics.paired((1 + i_alpha) * math.pi / 16, i_beta * math.pi / 15)
 
 
 def random_genotype(rng: np.random.Generator, blind: bool = False, genes: int = DEFAULT_GENES,
-                    genetic_receptors: bool = False, receptor_elevation: bool = False) -> Genotype:
+                    genetic_receptors: bool = False, receptor_elevation: bool = False,
+                    receptor_acceptance: bool = False) -> Genotype:
     """A generation-0 genotype: uniform random bits (blind genotypes carry no optics bits);
     ``genetic_receptors`` gives format-2 optics with the receptor count under genetic control,
-    ``receptor_elevation`` format 3 (their elevations too)."""
+    ``receptor_elevation`` format 3 (their elevations too), ``receptor_acceptance`` format 4
+    (each one's acceptance angle too)."""
     if genes < 1:
         raise ValueError(f"a genotype needs at least one gene, got {genes}")
     network = random_network_bits(rng, genes)
-    n = ELEVATION_OPTICS_BITS if receptor_elevation else GENETIC_OPTICS_BITS if genetic_receptors else OPTICS_BITS
+    n = (FIELD_OPTICS_BITS if receptor_acceptance else ELEVATION_OPTICS_BITS if receptor_elevation
+         else GENETIC_OPTICS_BITS if genetic_receptors else OPTICS_BITS)
     optics = "" if blind else "".join(map(str, rng.integers(0, 2, n)))
     return Genotype(network, optics, blind)
 
@@ -179,6 +196,16 @@ def with_elevations(g: Genotype) -> Genotype:
     if len(g.optics) != GENETIC_OPTICS_BITS:
         return g
     return Genotype(g.network, g.optics + LEVEL_ELEVATION * 6, g.blind, g.framing)
+
+
+def with_acceptances(g: Genotype) -> Genotype:
+    """A format-2 or format-3 genotype as format 4, each receptor as wide as the shared
+    acceptance angle was: the same robot, each receptor's width now its own. Other
+    genotypes come back unchanged."""
+    g = with_elevations(g)
+    if len(g.optics) != ELEVATION_OPTICS_BITS:
+        return g
+    return Genotype(g.network, g.optics + g.optics[:FIELD_BITS] * 6, g.blind, g.framing)
 
 
 # ------------------------------------------------------------------ JSON

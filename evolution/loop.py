@@ -45,7 +45,7 @@ from evolution.config import ConfigError, Experiment, dump_toml, stored_experime
 from evolution.episode import genotype_summary
 from evolution.executors import Job
 from evolution.fitness import worst_of_trials
-from evolution.genotype import genotype_from_json, genotype_to_json, random_genotype, with_elevations
+from evolution.genotype import genotype_from_json, genotype_to_json, random_genotype, with_acceptances, with_elevations
 from evolution.rundir import RunDir, RunError, atomic_write
 from evolution.writer import PROCESS_MIN_STEPS, WriterProcess, robot_steps, write_generation
 from rig.interface import RobotParams
@@ -137,11 +137,14 @@ class Evolution:
                 raise RunError(f"a seed population of {len(population)} for a population of {self.exp.population}")
             # a stage that places its receptors on the panorama starts from the earlier
             # task's robots as they were, every receptor horizontal (evolution.genotype)
-            self.population = [with_elevations(g) if self.exp.receptor_elevation else g for g in population]
+            convert = (with_acceptances if self.exp.receptor_acceptance
+                       else with_elevations if self.exp.receptor_elevation else None)
+            self.population = [convert(g) if convert else g for g in population]
         else:
             self.population = [random_genotype(self.rng, blind=self.exp.blind, genes=self.exp.initial_genes,
                                                genetic_receptors=self.exp.genetic_receptors,
-                                               receptor_elevation=self.exp.receptor_elevation)
+                                               receptor_elevation=self.exp.receptor_elevation,
+                                               receptor_acceptance=self.exp.receptor_acceptance)
                                for _ in range(self.exp.population)]
         self.run.lock()  # one writer per run: a second rig is refused, naming this one
         try:

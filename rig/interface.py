@@ -157,12 +157,19 @@ class Optics:
     panorama, as the gantry's virtual receptors are (Harvey, Husbands & Cliff 1994).
     Empty means every axis is horizontal, the paper's eyes; all-zero elevations are
     stored as empty, so the two are one phenotype.
+
+    ``acceptances`` give each receptor its own field width, one per direction, each in
+    (0, π], as the gantry's evolved receptive fields each had their own size; empty means
+    every receptor is ``acceptance`` wide. Given, ``acceptance`` is their widest (what a
+    one-number summary such as ``fitness.csv``'s ``best_acceptance`` reports), and widths
+    all equal to ``acceptance`` are stored as empty.
     """
 
     acceptance: float = math.pi / 2
     directions: tuple[float, ...] = ()
     grid: int = 4
     elevations: tuple[float, ...] = ()
+    acceptances: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "directions", tuple(float(d) for d in self.directions))
@@ -172,6 +179,14 @@ class Optics:
         if any(not abs(e) < math.pi / 4 for e in el):
             raise ValueError(f"receptor elevations must lie in (-pi/4, pi/4), got {el}")
         object.__setattr__(self, "elevations", el if any(e != 0.0 for e in el) else ())
+        acc = tuple(float(a) for a in self.acceptances)
+        if acc and len(acc) != len(self.directions):
+            raise ValueError(f"got {len(acc)} acceptance angles for {len(self.directions)} receptors")
+        if any(not 0.0 < a <= math.pi + 1e-12 for a in acc):
+            raise ValueError(f"acceptance angles must be in (0, pi], got {acc}")
+        if acc:
+            object.__setattr__(self, "acceptance", max(acc))
+        object.__setattr__(self, "acceptances", acc if any(a != self.acceptance for a in acc) else ())
         if not (0.0 < self.acceptance <= math.pi + 1e-12):
             raise ValueError(f"acceptance angle must be in (0, pi], got {self.acceptance}")
         if self.grid < 1:
@@ -190,6 +205,10 @@ class Optics:
     def count(self) -> int:
         return len(self.directions)
 
+    def acceptance_array(self) -> np.ndarray:
+        """Each receptor's acceptance angle (k,)."""
+        return np.asarray(self.acceptances, dtype=float) if self.acceptances else np.full(self.count, self.acceptance)
+
     def elevation_array(self) -> np.ndarray:
         """The receptors' axis elevations (k,), zeros for horizontal eyes."""
         return np.asarray(self.elevations, dtype=float) if self.elevations else np.zeros(self.count)
@@ -205,11 +224,17 @@ class Optics:
 
     def ray_angles(self) -> tuple[np.ndarray, np.ndarray]:
         """Azimuth (relative to heading) and elevation of every ray: two (k, g*g) arrays."""
-        off = self.ray_offsets()
-        du, dv = np.meshgrid(off, off, indexing="xy")  # du azimuth offset, dv elevation
         d = np.asarray(self.directions, dtype=float).reshape(-1, 1)
-        az = d + du.reshape(1, -1)
-        el = dv.reshape(1, -1) + np.zeros((len(d), 1))
+        if self.acceptances:
+            off = ray_offsets(self.acceptance_array(), self.grid)            # (k, g)
+            du = np.broadcast_to(off[:, None, :], (len(d), self.grid, self.grid)).reshape(len(d), -1)
+            dv = np.broadcast_to(off[:, :, None], (len(d), self.grid, self.grid)).reshape(len(d), -1)
+            az, el = d + du, dv.copy()
+        else:
+            off = self.ray_offsets()
+            du, dv = np.meshgrid(off, off, indexing="xy")  # du azimuth offset, dv elevation
+            az = d + du.reshape(1, -1)
+            el = dv.reshape(1, -1) + np.zeros((len(d), 1))
         if self.elevations:
             el = tilt(el, self.elevation_array().reshape(-1, 1))
         return az, el
@@ -258,19 +283,31 @@ def stack_optics(optics: "Optics | Sequence[Optics]", robots: int) -> tuple[np.n
     return acc, dirs, mask
 
 
-def stack_elevations(optics: "Optics | Sequence[Optics]", robots: int) -> np.ndarray | None:
-    """Per-robot receptor elevations (n, kmax) beside ``stack_optics``' arrays, or None
-    when every receptor in the batch looks horizontally (the backends' fast path)."""
+def _per_receptor(optics: "Optics | Sequence[Optics]", robots: int, given: str, values: str, fill: float):
+    """(n, kmax) of each robot's ``values()`` (``fill`` in unused columns), or None when no
+    robot's ``given`` tuple is set."""
     if isinstance(optics, Optics):
         optics = [optics] * robots
     optics = list(optics)
-    if not any(o.elevations for o in optics):
+    if not any(getattr(o, given) for o in optics):
         return None
     kmax = max((o.count for o in optics), default=0)
-    el = np.zeros((len(optics), kmax))
+    out = np.full((len(optics), kmax), fill)
     for i, o in enumerate(optics):
-        el[i, : o.count] = o.elevation_array()
-    return el
+        out[i, : o.count] = getattr(o, values)()
+    return out
+
+
+def stack_acceptances(optics: "Optics | Sequence[Optics]", robots: int) -> np.ndarray | None:
+    """Per-robot, per-receptor acceptance angles (n, kmax), or None when every robot's
+    receptors share one angle (``stack_optics``' ``acceptance`` column then says it all)."""
+    return _per_receptor(optics, robots, "acceptances", "acceptance_array", math.pi / 2)
+
+
+def stack_elevations(optics: "Optics | Sequence[Optics]", robots: int) -> np.ndarray | None:
+    """Per-robot receptor elevations (n, kmax) beside ``stack_optics``' arrays, or None
+    when every receptor in the batch looks horizontally (the backends' fast path)."""
+    return _per_receptor(optics, robots, "elevations", "elevation_array", 0.0)
 
 
 # ---------------------------------------------------------------------------- observation

@@ -197,7 +197,7 @@ def ref_touch(a: Arena, pose, params: SimParams, kind: int = 0, normal: float = 
 
 
 def ref_robot_step(scene: Scene, pose, motors, acceptance: float, directions, grid: int, params: SimParams,
-                   noise=None, elevations=()):
+                   noise=None, elevations=(), acceptances=()):
     """One robot's whole step, one ray at a time: rates, drive, walls, touch, eyes.
 
     ``noise`` = (wheel pair, heading, bounce, eye values) standard normals, or None for
@@ -210,7 +210,8 @@ def ref_robot_step(scene: Scene, pose, motors, acceptance: float, directions, gr
     touch = ref_touch(scene.arena, final, params, kind, normal, struck)
     eyes = []
     for i, d in enumerate(directions):
-        v = ref_receptor(scene, final, acceptance, d, grid, rp.eye_height, elevations[i] if len(elevations) else 0.0)
+        v = ref_receptor(scene, final, acceptances[i] if len(acceptances) else acceptance, d, grid, rp.eye_height,
+                         elevations[i] if len(elevations) else 0.0)
         if eye_z is not None:
             v = max(0.0, min(1.0, v + rp.receptor_noise * eye_z[i]))
             q = rp.brightness_levels - 1

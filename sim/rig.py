@@ -29,7 +29,7 @@ from numba import njit
 
 from rig.interface import (
     NoiseStreams, Observation, Optics, RigBase, RigError, as_motor_array, quantise_motors, ray_offsets, robot_keys,
-    stack_elevations, stack_optics, stream_normals_calls,
+    stack_acceptances, stack_elevations, stack_optics, stream_normals_calls,
 )
 from rig.scene import Scene
 from sim.collision import (CIRCLE, NONE, Impact, arena_constants, body_clearance, collide, respond_compiled,
@@ -107,6 +107,7 @@ class SimRig(RigBase):
         try:
             self._acc, self._dirs, self._mask = stack_optics(per_robot, self.robots)
             self._elev = stack_elevations(per_robot, self.robots)
+            self._accs = stack_acceptances(per_robot, self.robots)
         except ValueError as e:
             raise RigError(f"SimRig.reset: {e}") from None
         self._grid = per_robot[0].grid
@@ -219,7 +220,7 @@ class SimRig(RigBase):
             rp.receptor_noise if self.noise else 0.0,
             rp.brightness_levels if self.noise else None,
             self._rng,
-            time=self.time, elevations=self._elev,
+            time=self.time, elevations=self._elev, acceptances=self._accs,
         )
 
 
@@ -262,7 +263,8 @@ class CompiledStep:
         self.block_steps = 0
         self.zeros = np.zeros((n, max(k, 2)))
         self.zeros1 = np.zeros(n)
-        self.plain = not scene.objects and not scene.shapes and scene.wall_stripes <= 0 and rig._elev is None
+        self.plain = (not scene.objects and not scene.shapes and scene.wall_stripes <= 0
+                      and rig._elev is None and rig._accs is None)   # tilted or own-width eyes: numpy's eyes
         self.obstacles = rig._obstacles
         self.ones = np.ones((n, 2))
 
@@ -375,7 +377,8 @@ class CompiledStep:
         rig = self.rig
         rp = rig.params.robot
         v = receptor_values(rig._scene, poses, rig._acc, rig._dirs, rig._mask, rig._grid, rp.eye_height, 0.0, None,
-                            None, time=(rig._steps + 1) * rp.control_period, elevations=rig._elev)
+                            None, time=(rig._steps + 1) * rp.control_period, elevations=rig._elev,
+                            acceptances=rig._accs)
         if self.noise_std > 0:
             v += self.noise_std * eyes_z
             np.clip(v, 0.0, 1.0, out=v)

@@ -146,6 +146,7 @@ def receptor_values(
     *,
     time: float = 0.0,
     elevations: np.ndarray | None = None,
+    acceptances: np.ndarray | None = None,
 ) -> np.ndarray:
     """Every robot's receptor readings: an (n, k) array in [0, 1].
 
@@ -157,16 +158,21 @@ def receptor_values(
     switch noise and quantisation off (``rng`` may then be None). ``time`` places the
     scene's moving objects. ``elevations`` (n, k) tilt each receptor's axis
     (``rig.interface.Optics.elevations``); None is every axis horizontal.
+    ``acceptances`` (n, k) give each receptor its own α (``Optics.acceptances``); None is
+    each robot's ``acceptance`` for all its receptors.
     """
     poses = np.asarray(poses, dtype=float)
     n, k = np.shape(directions)
     if k == 0:
         return np.zeros((n, 0))
-    off = ray_offsets(np.asarray(acceptance, dtype=float), grid)        # (n, g)
+    if acceptances is None:
+        off = ray_offsets(np.asarray(acceptance, dtype=float), grid)[:, None, :]   # (n, 1, g)
+    else:
+        off = ray_offsets(np.asarray(acceptances, dtype=float), grid)              # (n, k, g)
     x = poses[:, 0, None, None]
     y = poses[:, 1, None, None]
-    az = (poses[:, 2, None] + directions)[:, :, None] + off[:, None, :]  # (n, k, g) ray azimuths
-    el = off[:, None, :] if elevations is None else tilt(off[:, None, :], np.asarray(elevations, dtype=float)[:, :, None])
+    az = (poses[:, 2, None] + directions)[:, :, None] + off              # (n, k, g) ray azimuths
+    el = off if elevations is None else tilt(off, np.asarray(elevations, dtype=float)[:, :, None])
     if scene.objects or scene.shapes:
         v = _receptors_in_world(scene, x, y, az, el, mask, grid, eye_height, time)
     else:

@@ -283,13 +283,14 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
     colours = plt.cm.tab10.colors
     for j, (seed, reached, o) in enumerate(bests):
         a = math.degrees(o.acceptance)
-        for dirn, elev in zip(o.directions, o.elevation_array()):
+        for dirn, elev, width in zip(o.directions, o.elevation_array(), o.acceptance_array()):
             c = math.degrees(math.remainder(dirn, 2 * math.pi))
-            e = math.degrees(elev)
-            ax.add_patch(mp.Rectangle((c - a / 2, e - a / 2), a, a, fill=False, color=colours[j % 10], lw=1.2))
+            e, w = math.degrees(elev), math.degrees(width)
+            ax.add_patch(mp.Rectangle((c - w / 2, e - w / 2), w, w, fill=False, color=colours[j % 10], lw=1.2))
             ax.plot(c, e, "+", color=colours[j % 10])
         ax.plot([], [], color=colours[j % 10],
-                label=f"seed {seed}: {o.count} eyes, α {a:.0f}°{' (reached)' if reached is not None else ''}")
+                label=f"seed {seed}: {o.count} eyes, α {'≤ ' if o.acceptances else ''}{a:.0f}°"
+                      f"{' (reached)' if reached is not None else ''}")
     ax.set_xlim(-225, 225)
     ax.set_ylim(-90, 90)
     ax.set_xlabel("azimuth relative to the heading (°, left +); a robot at the centre faces the triangle (0°), "

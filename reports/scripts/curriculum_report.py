@@ -9,7 +9,8 @@ Usage (from the repository root)::
 
 ``extend TASK G`` continues a copy of each incremental run's TASK stage to G generations;
 ``elevate TASK G`` runs the TASK stage again from the previous stage's population with the
-receptors' elevations under genetic control (``elevated-TASK-sN/``), to the level or G.
+receptors' elevations under genetic control (``elevated-TASK-sN/``), to the level or G;
+``elevate --fields`` with each receptor's acceptance angle genetic as well (``fields-TASK-sN/``).
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -117,12 +118,13 @@ def _extend(job) -> str:
 def _elevate(job) -> str:
     """A new triangle stage for one seed: generation 0 is the seed's follow-target stage's
     last population with every receptor's elevation put under genetic control (each starts
-    horizontal, so the robots are unchanged: ``evolution.genotype.with_elevations``); the
-    experiment is the incremental stage's but for ``receptor_elevation``. It runs to the
+    horizontal, so the robots are unchanged: ``evolution.genotype.with_elevations``) and,
+    with ``fields``, each one's acceptance angle (each starts at the shared one:
+    ``with_acceptances``); the experiment is the incremental stage's but for those. It runs to the
     level (judged on fresh trials, as ``evolution.curriculum`` does) or ``budget``;
     ``elevated.json`` records the generation that reached it (or None), the best champion
     fitness on fresh trials and the generations run."""
-    src, task_name, budget = job
+    src, task_name, budget, fields = job
     import json
 
     from evolution.loop import Evolution
@@ -136,7 +138,7 @@ def _elevate(job) -> str:
     seed_stage = Evolution.resume(cur.run_dir(i - 1), get_task(cur.stages[i - 1].task).scene)
     seed_stage.close()
     task = get_task(task_name)
-    dst = RUNS / f"elevated-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
+    dst = RUNS / f"{'fields' if fields else 'elevated'}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
     rec_path = dst / "elevated.json"
     run = RunDir(dst / "run")
     if run.checkpoint.exists():
@@ -145,7 +147,7 @@ def _elevate(job) -> str:
     else:
         stored = Evolution.resume(cur.run_dir(i), task.scene)
         stored.close()
-        exp = stored.exp.replace(receptor_elevation=True, generations=budget)
+        exp = stored.exp.replace(receptor_elevation=True, receptor_acceptance=fields, generations=budget)
         ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
         ev.start(population=seed_stage.population)
         rec = {"reached_at": None, "best_fresh": None, "generations": 0, "seeded_from": cur.run_dir(i - 1).root.name}
@@ -154,7 +156,7 @@ def _elevate(job) -> str:
 
 
 def elevate(args) -> None:
-    jobs = [(d, args.task, args.generations) for d in sorted(RUNS.glob("incremental-gantry-s*"))
+    jobs = [(d, args.task, args.generations, args.fields) for d in sorted(RUNS.glob("incremental-gantry-s*"))
             if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_elevate, jobs):
@@ -165,7 +167,10 @@ def extend(args) -> None:
     from evolution.curriculum import Curriculum
 
     jobs = []
+    seeds = {str(s) for s in _seeds(args.seeds)} if args.seeds else None
     for d in sorted(RUNS.glob("incremental-*-s*")):
+        if seeds is not None and d.name.rsplit("-s", 1)[1] not in seeds:
+            continue
         cur = Curriculum.load(d)
         for i, st in enumerate(cur.stages):
             if st.task == args.task and st.done and st.reached_at is None:  # only the stages that did not reach it
@@ -208,6 +213,7 @@ def main(argv=None) -> None:
     e.add_argument("task")
     e.add_argument("generations", type=int)
     e.add_argument("--workers", type=int, default=2)
+    e.add_argument("--seeds", default="", help="only these seeds (a-b) [all]")
     e.add_argument("--elitism", type=int, default=0,
                    help="continue with this many elites (not in the paper; a separate copy, extended-eliteK-...)")
     v = sub.add_parser("elevate", help="the TASK stage again from the previous stage's population, with every "
@@ -216,6 +222,8 @@ def main(argv=None) -> None:
     v.add_argument("generations", type=int)
     v.add_argument("--seeds", default="1-8")
     v.add_argument("--workers", type=int, default=2)
+    v.add_argument("--fields", action="store_true",
+                   help="each receptor's acceptance angle genetic too (fields-TASK-sN/, genotype format 4)")
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":

@@ -34,10 +34,13 @@ import click
               help="Put the receptor count and directions under genetic control (1-6 eyes).")
 @click.option("--receptor-elevation", is_flag=True, default=False,
               help="With --genetic-receptors: each receptor's elevation too, anywhere on the panorama.")
+@click.option("--receptor-acceptance", is_flag=True, default=False,
+              help="With --receptor-elevation: each receptor's own acceptance angle too.")
 @click.option("--link-cost", type=click.FloatRange(min=0.0), default=0.0, show_default=True,
               help="Fitness cost per network link.")
 def command(task_list, levels, budget, backend, blind, population, trials, steps, seed, record, out, resume, executor,
-            workers, ray_address, port, camera, calibration, touch_port, genetic_receptors, receptor_elevation, link_cost):
+            workers, ray_address, port, camera, calibration, touch_port, genetic_receptors, receptor_elevation,
+            receptor_acceptance, link_cost):
     """Evolve task after task, each task's population seeded from the last one's."""
     from evolution.curriculum import Curriculum
     from evolution.rundir import RunDir
@@ -59,7 +62,7 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
         attach_run_log(root_dir.root / "rig.log")
         _curriculum(root_dir.root, resume, task_list, levels, budget, backend, blind, population, trials, steps,
                     seed, record, executor, workers, ray_address, port, camera, calibration, touch_port,
-                    genetic_receptors, receptor_elevation, link_cost)
+                    genetic_receptors, receptor_elevation, receptor_acceptance, link_cost)
     finally:
         root_dir.unlock()
         if resume is None and root_dir.root.is_dir() and not any(root_dir.root.iterdir()):
@@ -68,7 +71,7 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
 
 def _curriculum(root, resume, task_list, levels, budget, backend, blind, population, trials, steps, seed, record,
                 executor, workers, ray_address, port, camera, calibration, touch_port, genetic_receptors,
-                receptor_elevation, link_cost):
+                receptor_elevation, receptor_acceptance, link_cost):
     from evolution.config import Experiment
     from evolution.curriculum import Curriculum
     from evolution.executors import make_executor
@@ -89,7 +92,8 @@ def _curriculum(root, resume, task_list, levels, budget, backend, blind, populat
             raise click.BadParameter(f"--levels must be finite numbers, got {levels!r}")
         base = Experiment(backend=backend, blind=blind, population=population, trials=trials, steps=steps,
                           seed=seed, record=record, genetic_receptors=genetic_receptors,
-                          receptor_elevation=receptor_elevation, link_cost=link_cost)
+                          receptor_elevation=receptor_elevation, receptor_acceptance=receptor_acceptance,
+                          link_cost=link_cost)
         from evolution.resources import check_experiment_fits
         check_experiment_fits(base)  # before the directory is made
         cur = Curriculum.plan(root, tasks, base, budget=budget, levels=lv)

@@ -68,12 +68,13 @@ class Unwarper:
 
 
 class Retina:
-    """One robot's virtual photoreceptors (``acceptance`` α, ``directions`` relative to the
-    heading, ``elevations`` of their axes, none for horizontal): each receptor's rays are
+    """One robot's virtual photoreceptors (``acceptance`` α, one for all or one each,
+    ``directions`` relative to the heading, ``elevations`` of their axes, none for
+    horizontal): each receptor's rays are
     sampled from the panorama at their azimuth and elevation, so a receptor the genotype
     tilts up or down reads a higher or lower row of the unwarped image."""
 
-    def __init__(self, unwarper: Unwarper, brightness: BrightnessCalibration, acceptance: float,
+    def __init__(self, unwarper: Unwarper, brightness: BrightnessCalibration, acceptance,
                  directions: np.ndarray, grid: int, elevations: np.ndarray | None = None) -> None:
         self.unwarper = unwarper
         self.dark, self.span = brightness.dark, brightness.bright - brightness.dark
@@ -83,7 +84,9 @@ class Retina:
         if self.elevations.size != self.directions.size:
             raise ValueError(f"got {self.elevations.size} elevations for {self.directions.size} receptors")
         self.grid = int(grid)
-        self.offsets = ray_offsets(float(acceptance), self.grid)            # (g,)
+        # one α for all, or one per receptor (Optics.acceptances): offsets (k, g) either way
+        acc = np.broadcast_to(np.asarray(acceptance, dtype=float), self.directions.shape)
+        self.offsets = ray_offsets(acc, self.grid)                          # (k, g)
         lo, hi = unwarper.band
         if self.directions.size:
             low, high = float(tilt(self.offsets.min(), self.elevations.min())), float(tilt(self.offsets.max(), self.elevations.max()))
@@ -99,8 +102,8 @@ class Retina:
         """Mean brightness in [0, 1] of each receptor's rays (k,), noise-free; ``heading`` in machine axes."""
         if not self.count:
             return np.zeros(0)
-        az = (heading + self.directions)[:, None, None] + self.offsets[None, None, :]   # (k, 1, g): azimuth columns
-        el = tilt(self.offsets[None, :, None], self.elevations[:, None, None])        # (k, g, 1): elevation rows
+        az = (heading + self.directions)[:, None, None] + self.offsets[:, None, :]      # (k, 1, g): azimuth columns
+        el = tilt(self.offsets[:, :, None], self.elevations[:, None, None])           # (k, g, 1): elevation rows
         levels = self.unwarper.sample(panorama, az, el)                                # (k, g, g)
         b = np.clip((levels - self.dark) / self.span, 0.0, 1.0)
         return b.reshape(self.count, -1).mean(axis=1)

@@ -69,7 +69,7 @@ from rig.gantry.obstacles import Footprints, nearest_contact
 from rig.gantry.safety import SoftLimits, Watchdog, absorb_interrupts
 from rig.gantry.touch import TouchBoard, body_clearance, virtual_touch
 from rig.interface import (
-    Observation, Optics, RigBase, RigError, RobotParams, as_motor_array, quantise_motors, stack_elevations, stack_optics,
+    Observation, Optics, RigBase, RigError, RobotParams, as_motor_array, quantise_motors, stack_acceptances, stack_elevations, stack_optics,
     wheel_kinematics,
 )
 from rig.scene import Scene
@@ -154,6 +154,7 @@ class GantryRig(RigBase):
         try:
             acc, dirs, mask = stack_optics(optics, 1)
             elev = stack_elevations(optics, 1)
+            accs = stack_acceptances(optics, 1)
         except ValueError as e:
             raise RigError(f"{self.name}: reset: {e}") from None
         grid = optics.grid if isinstance(optics, Optics) else optics[0].grid
@@ -170,8 +171,8 @@ class GantryRig(RigBase):
             raise RigError(f"{self.name}: reset: start pose ({p[0, 0]:.3f}, {p[0, 1]:.3f}) puts the body {-gap:.3f} m into "
                            f"{self._what_at(p[0, :2], 0.0)} of scene {scene.name}")
         p[0, 2] = math.atan2(math.sin(p[0, 2]), math.cos(p[0, 2]))
-        self._retina = Retina(self.unwarper, self.cal.brightness, float(acc[0]), dirs[0, mask[0]], grid,
-                              None if elev is None else elev[0, mask[0]])
+        self._retina = Retina(self.unwarper, self.cal.brightness, float(acc[0]) if accs is None else accs[0, mask[0]],
+                              dirs[0, mask[0]], grid, None if elev is None else elev[0, mask[0]])
         if np.ndim(seed) > 0:
             seed = int(np.asarray(seed).reshape(-1)[0])
         self._rng = np.random.default_rng(seed if seed is not None else self._seeds.spawn(1)[0])

@@ -53,10 +53,12 @@ class EpisodeMeta:
     fitness: float = float("nan")       # filled in at the end of the episode
     trial_score: float = float("nan")
     elevations: tuple[float, ...] = ()  # receptor axis elevations (() = all horizontal; rig.interface.Optics)
+    acceptances: tuple[float, ...] = ()  # each receptor's own α (() = all ``acceptance``)
 
     def __post_init__(self) -> None:
         self.directions = tuple(float(d) for d in self.directions)
         self.elevations = tuple(float(e) for e in self.elevations)
+        self.acceptances = tuple(float(a) for a in self.acceptances)
 
     @property
     def eccentricity(self) -> float:
@@ -150,7 +152,7 @@ def default_meta(slot: int, scene=None, optics: Optics | None = None) -> Episode
         acceptance=optics.acceptance if optics and optics.count else 0.0,
         directions=optics.directions if optics else (), network=None,
         scene=scene.to_dict() if hasattr(scene, "to_dict") else {},
-        elevations=optics.elevations if optics else (),
+        elevations=optics.elevations if optics else (), acceptances=optics.acceptances if optics else (),
     )
 
 

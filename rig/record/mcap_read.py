@@ -192,6 +192,7 @@ def _meta(d: dict) -> EpisodeMeta:
         acceptance=d["acceptance"], directions=tuple(d.get("directions", ())), network=d.get("network"),
         scene=d.get("scene") or {}, task=d.get("task", "cylinder"), robot_radius=float(d.get("robot_radius", 0.1)),
         fitness=d["fitness"], trial_score=d["trial_score"], elevations=tuple(d.get("elevations", ())),
+        acceptances=tuple(d.get("acceptances", ())),
     )
 
 

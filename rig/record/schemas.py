@@ -47,6 +47,8 @@ META_JSON_SCHEMA: dict[str, Any] = {
                        "description": "receptor directions relative to heading, radians"},
         "elevations": {"type": "array", "items": {"type": "number"},
                        "description": "receptor axis elevations, radians (absent: all horizontal)"},
+        "acceptances": {"type": "array", "items": {"type": "number"},
+                        "description": "each receptor's acceptance angle, radians (absent: all 'acceptance')"},
         "network": {"type": ["object", "null"]},
         "scene": {"type": ["object", "null"]},
         "task": {"type": "string"},
@@ -302,6 +304,8 @@ def encode_meta(ep, log_start_ns: int, refs: dict[str, str] | None = None) -> by
     }
     if m.elevations:
         d["elevations"] = [float(x) for x in m.elevations]
+    if m.acceptances:
+        d["acceptances"] = [float(x) for x in m.acceptances]
     for key, ref in (refs or {}).items():
         d[key] = None
         d[key + "_ref"] = ref

@@ -202,3 +202,25 @@ def test_a_format_3_tag_on_format_2_optics_is_refused():
             + "0" * GENETIC_OPTICS_BITS + '", "blind": false}')
     with pytest.raises(GenotypeError, match="does not match"):
         genotype_from_json(text, "g.json")
+
+
+def test_format_4_optics_give_each_receptor_its_own_acceptance_and_with_acceptances_keeps_the_robot():
+    import math as _m
+
+    from evolution.genotype import (ELEVATION_OPTICS_BITS, FIELD_OPTICS_BITS, decode_optics, genotype_from_json,
+                                    genotype_to_json, random_genotype, with_acceptances)
+    f3 = "0111" + "001" + "1000" + "0111" + "0000" * 4 + "1000" * 6            # α π/2, 2 receptors, level
+    bits = f3 + "0000" + "1111" + "0101" * 4
+    assert len(bits) == FIELD_OPTICS_BITS
+    o = decode_optics(bits)
+    assert o.acceptances == (_m.pi / 16, _m.pi) and o.acceptance == _m.pi   # the shared field is not expressed
+    rng = np.random.default_rng(7)
+    for make in ({"genetic_receptors": True}, {"genetic_receptors": True, "receptor_elevation": True}):
+        g = random_genotype(rng, **make)
+        h = with_acceptances(g)
+        assert len(h.optics) == FIELD_OPTICS_BITS and h.decode_optics() == g.decode_optics()
+        text = genotype_to_json(h)
+        assert '"toytown-genotype/4"' in text and genotype_from_json(text) == h
+    assert len(random_genotype(rng, genetic_receptors=True, receptor_elevation=True,
+                               receptor_acceptance=True).optics) == FIELD_OPTICS_BITS
+    assert ELEVATION_OPTICS_BITS < FIELD_OPTICS_BITS

@@ -181,28 +181,44 @@ def test_run_files_are_readable_like_any_other_file(tmp_path):
     assert (ev.run.checkpoint.stat().st_mode & 0o777) == 0o666 & ~umask
 
 
-def test_a_run_with_receptor_elevations_evolves_tilted_eyes_records_them_and_resumes_exactly(tmp_path):
-    from evolution.genotype import ELEVATION_OPTICS_BITS, genotype_from_json, random_genotype
+def _shape_stage(root, seeds, **optics):
+    """A 3-generation triangle-not-square stage seeded from ``seeds``: it must start from
+    the same robots, whatever optics format the stage converts them to; returns the finished
+    run and its recorded episodes with their decoded optics."""
+    from evolution.genotype import OPTICS_LENGTHS, genotype_from_json
     from evolution.tasks import get_task
 
     task = get_task("triangle-not-square")
-    exp = SMALL.replace(genetic_receptors=True, receptor_elevation=True, task=task.name, scene=task.scene_name,
-                        generations=3, record="all", reevaluate=1, reevaluate_trials=2)
-    # seeded from format-2 robots, as a curriculum stage is: each starts with its eyes level
-    rng = np.random.default_rng(8)
-    seeds = [random_genotype(rng, genes=24, genetic_receptors=True) for _ in range(exp.population)]
-    whole = Evolution(exp, RunDir(tmp_path / "whole"), task.scene, backend_options=task.backend_options)
-    whole.start(population=seeds)
-    assert all(len(g.optics) == ELEVATION_OPTICS_BITS for g in whole.population)
-    assert [g.decode_optics() for g in whole.population] == [g.decode_optics() for g in seeds]
-    while not whole.done:
-        whole.step(LocalExecutor())
-    whole.close()
-    episodes = [ep for g in range(3) for ep in read_episodes(whole.run.episode_file(g))]
-    assert any(ep.meta.elevations for ep in episodes)            # mutation tilted some eyes by generation 2
-    for ep in episodes:
-        assert ep.meta.elevations == genotype_from_json(ep.meta.genotype).decode_optics().elevations
+    exp = SMALL.replace(genetic_receptors=True, task=task.name, scene=task.scene_name, generations=3, record="all",
+                        reevaluate=1, reevaluate_trials=2, **optics)
+    ev = Evolution(exp, RunDir(root), task.scene, backend_options=task.backend_options)
+    ev.start(population=seeds)
+    assert [g.decode_optics() for g in ev.population] == [g.decode_optics() for g in seeds]
+    lengths = {len(g.optics) for g in ev.population}
+    while not ev.done:
+        ev.step(LocalExecutor())
+    ev.close()
+    episodes = [ep for g in range(3) for ep in read_episodes(ev.run.episode_file(g))]
+    decoded = [genotype_from_json(ep.meta.genotype).decode_optics() for ep in episodes]
+    return ev, exp, [OPTICS_LENGTHS[n] for n in lengths], list(zip(episodes, decoded))
 
+
+def _format_2(n):
+    from evolution.genotype import random_genotype
+    rng = np.random.default_rng(8)
+    return [random_genotype(rng, genes=24, genetic_receptors=True) for _ in range(n)]
+
+
+def test_a_run_with_receptor_elevations_evolves_tilted_eyes_records_them_and_resumes_exactly(tmp_path):
+    from evolution.tasks import get_task
+
+    seeds = _format_2(SMALL.population)            # format-2 robots, as a curriculum stage is seeded
+    whole, exp, formats, episodes = _shape_stage(tmp_path / "whole", seeds, receptor_elevation=True, mutation=4.0)
+    assert formats == ["toytown-genotype/3"]
+    assert any(ep.meta.elevations for ep, _ in episodes)          # mutation tilted some eyes by generation 2
+    assert all(ep.meta.elevations == o.elevations for ep, o in episodes)
+
+    task = get_task(exp.task)
     cut = Evolution(exp, RunDir(tmp_path / "cut"), task.scene, backend_options=task.backend_options)
     cut.start(population=seeds)
     cut.step(LocalExecutor())
@@ -215,6 +231,16 @@ def test_a_run_with_receptor_elevations_evolves_tilted_eyes_records_them_and_res
     assert again.run.checkpoint.read_text() == whole.run.checkpoint.read_text()
 
 
-def test_receptor_elevation_needs_the_genetic_receptors():
+def test_receptor_elevation_needs_the_genetic_receptors_and_own_widths_need_elevation():
     with pytest.raises(ConfigError, match="needs genetic_receptors"):
         SMALL.replace(receptor_elevation=True)
+    with pytest.raises(ConfigError, match="needs receptor_elevation"):
+        SMALL.replace(genetic_receptors=True, receptor_acceptance=True)
+
+
+def test_a_stage_with_own_receptor_widths_starts_from_format_2_robots_unchanged_and_evolves_the_widths(tmp_path):
+    _, _, formats, episodes = _shape_stage(tmp_path / "run", _format_2(SMALL.population), receptor_elevation=True,
+                                           receptor_acceptance=True, mutation=4.0)
+    assert formats == ["toytown-genotype/4"]
+    assert any(ep.meta.acceptances for ep, _ in episodes)
+    assert all((ep.meta.acceptances, ep.meta.elevations) == (o.acceptances, o.elevations) for ep, o in episodes)

@@ -104,6 +104,7 @@ def test_fuzz_scenes(judge, fuzz_dir, genotype_file, text, via_evolve):
 G1 = {"format": "toytown-genotype/1", "network": "011000010110" * 4, "optics": "01100101", "blind": False}
 G2 = {"format": "toytown-genotype/2", "network": "110000010111" * 3, "optics": "0" * 31, "blind": False}
 G3 = {"format": "toytown-genotype/3", "network": "110000010111" * 3, "optics": "0" * 55, "blind": False}
+G4 = {"format": "toytown-genotype/4", "network": "110000010111" * 3, "optics": "0" * 79, "blind": False}
 GB = {"format": "toytown-genotype/1", "network": "011000010110", "optics": "", "blind": True}
 BITS_BAD = st.one_of(WRONG_TYPES, st.just(""), st.text(min_size=1, max_size=30).filter(lambda t: set(t) - {"0", "1"}),
                      st.just("0" * (12 * 100_000 + 12)))
@@ -111,10 +112,10 @@ BITS_BAD = st.one_of(WRONG_TYPES, st.just(""), st.text(min_size=1, max_size=30).
 
 def _geno_bad(g):
     return {
-        "format": st.one_of(st.sampled_from(["toytown-genotype/4", "toytown-genotype", ""]), WRONG_TYPES),
+        "format": st.one_of(st.sampled_from(["toytown-genotype/5", "toytown-genotype", ""]), WRONG_TYPES),
         "network": BITS_BAD,
         "optics": st.one_of(BITS_BAD.filter(lambda b: not (isinstance(b, str) and b == "" and g["blind"])),
-                            st.integers(1, 60).filter(lambda n: n not in (0, 8, 31, 55)).map(lambda n: "1" * n)),
+                            st.integers(1, 90).filter(lambda n: n not in (0, 8, 31, 55, 79)).map(lambda n: "1" * n)),
         "blind": st.one_of(st.sampled_from(["true", 0, 1, None]), WRONG_TYPES.filter(lambda v: not isinstance(v, bool))),
         "info": st.just(json.loads(deep_json(40, "list"))),
         "network ": DROP,
@@ -126,8 +127,8 @@ def _drop_key(g):
 
 
 MALFORMED_GENOTYPE_TEXT = st.one_of(
-    *(damaged(g, {k: v for k, v in _geno_bad(g).items() if k != "network "}).map(json.dumps) for g in (G1, G2, G3, GB)),
-    *(_drop_key(g).map(json.dumps) for g in (G1, G2, G3, GB)),
+    *(damaged(g, {k: v for k, v in _geno_bad(g).items() if k != "network "}).map(json.dumps) for g in (G1, G2, G3, G4, GB)),
+    *(_drop_key(g).map(json.dumps) for g in (G1, G2, G3, G4, GB)),
     st.sampled_from([[], "x", 5, None, [G1]]).map(json.dumps),
     DEEP.map(lambda t: deep_json(*t)),
     st.integers(1, 60).map(lambda n: json.dumps(G1)[:n]),          # a strict prefix is never valid JSON
