@@ -305,64 +305,134 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
     return len(bests)
 
 
-def elevated_section(runs: Path, task_name: str = "triangle-not-square") -> list[str]:
-    """The shape task run again from each seed's follow-target population with the receptors'
-    elevations genetic (``curriculum_report.py elevate``), beside the same seeds' stage with
-    level receptors (its 100 generations, then continued to 1000: ``extend``)."""
+ARMS = (("elevated", "elevations genetic"), ("fields", "elevations and each receptor's width genetic"))
+"""The shape task's optics variants (``curriculum_report.py elevate [--fields]``): directory prefix, what changes."""
+
+
+def _arm_runs(runs: Path, prefix: str, task_name: str) -> dict:
+    """seed → (elevated.json record, generations run) for one arm's runs."""
     import csv
-
-    from evolution.stats import paired_permutation_test, wilson_interval
-
-    elevated = {}
-    for d in sorted(runs.glob(f"elevated-{task_name}-s*"), key=_seed_of):
+    out = {}
+    for d in sorted(runs.glob(f"{prefix}-{task_name}-s*"), key=_seed_of):
+        f = d / "run" / "fitness.csv"
         rec = json.loads((d / "elevated.json").read_text()) if (d / "elevated.json").exists() else {}
-        rows = list(csv.DictReader((d / "run" / "fitness.csv").read_text().splitlines())) if (
-            d / "run" / "fitness.csv").exists() else []
-        if rows:
-            elevated[_seed_of(d)] = (rec, rows)
-    if not elevated:
-        return []
-    level_eyes = {}
+        if f.exists():
+            out[_seed_of(d)] = (rec, len(list(csv.DictReader(f.read_text().splitlines()))))
+    return out
+
+
+def _level_receptor_stage(runs: Path, task_name: str) -> dict:
+    """seed → (generation that reached the level or None, generations run, α of the previous
+    stage's best in degrees) for the incremental stage with level receptors, its continuation
+    (``extend``) counted in. Where ``runs/regenerated/`` holds a seed's succession run again
+    on this machine (the one the variants were seeded from, where it went its own way:
+    README, "Same seed, same run"), that one is the seed's pair."""
+    import csv
+    out = {}
     for d in sorted(runs.glob("incremental-gantry-s*"), key=_seed_of):
+        home = runs / "regenerated" if (runs / "regenerated" / d.name).exists() else runs
+        d = home / d.name
         cur = _load(d)
-        st = next((st for st in cur.stages if st.task == task_name), None) if cur else None
-        if st is None or not st.generations:
+        i = next((i for i, st in enumerate(cur.stages) if st.task == task_name), None) if cur else None
+        if i is None or not cur.stages[i].generations:
             continue
+        st = cur.stages[i]
         reached, gens = st.reached_at, st.generations
-        ext = runs / f"extended-{task_name}-s{_seed_of(d)}" / "extended.json"
+        ext = home / f"extended-{task_name}-s{_seed_of(d)}" / "extended.json"
         if reached is None and ext.exists():
             e = json.loads(ext.read_text())
             reached, gens = e.get("reached_at"), e.get("generations", gens)
-        level_eyes[_seed_of(d)] = (reached, gens)
-    budget = max(int(r["generations"]) if "generations" in r else len(rows) for r, rows in elevated.values())
-    seeds = sorted(set(elevated) & set(level_eyes))
-    a = [elevated[s][0].get("reached_at") is not None for s in seeds]
-    b = [level_eyes[s][0] is not None for s in seeds]
-    ka, kb = sum(a), sum(b)
-    (la, ha), (lb, hb) = wilson_interval(ka, len(seeds)), wilson_interval(kb, len(seeds))
-    out = [f"## `{task_name}` with the receptors' elevations genetic", "",
-           "The shape task again, from each seed's own follow-target population (the same generation 0 as "
-           "the incremental stage), the receptors' elevations now under genetic control (genotype format 3: "
-           "each receptor's axis −22.5° to +19.7° in 2.8° steps, every one starting level, so generation 0 is "
-           "the same robots), the experiment otherwise the incremental stage's. Judged as the curriculum "
-           "judges: the generation whose champion reached the level on fresh trials. Beside it, the same "
-           "seeds' stage with level receptors, its 100 generations and then its continuation to 1000.", "",
-           f"- With elevations: **{ka} of {len(seeds)}** reached the level [Wilson 95 % {100 * la:.0f}%, "
-           f"{100 * ha:.0f}%] within {budget} generations.",
-           f"- With level receptors: {kb} of {len(seeds)} [{100 * lb:.0f}%, {100 * hb:.0f}%] within 1000.",
-           f"- Paired on the seeds: {sum(x and not y for x, y in zip(a, b))} reached it only with elevations, "
-           f"{sum(y and not x for x, y in zip(a, b))} only without; exact sign-flip test p = "
-           f"{paired_permutation_test(a, b):.2g}.", "",
-           "| seed | elevations: reached at | generations run | best on fresh trials | level receptors: reached at "
-           "| generations run |", "|---|---|---|---|---|---|"]
-    for s in seeds:
-        rec, rows = elevated[s]
-        fresh = rec.get("best_fresh")
-        r2, g2 = level_eyes[s]
-        out.append(f"| {s} | {'—' if rec.get('reached_at') is None else rec['reached_at']} | {len(rows)} | "
-                   f"{'' if fresh is None else f'{fresh:.3g}'} | {'—' if r2 is None else r2} | {g2} |")
+        prev = list(csv.DictReader((cur.run_dir(i - 1).root / "fitness.csv").read_text().splitlines()))
+        out[_seed_of(d)] = (reached, gens, math.degrees(float(prev[-1]["best_acceptance"])))
+    return out
+
+
+def elevated_section(runs: Path, task_name: str = "triangle-not-square") -> list[str]:
+    """The shape task run again from each seed's follow-target population with more of the
+    receptors' placement genetic (``ARMS``), beside the same seeds' stage with level
+    receptors (its 100 generations, then continued to 1000: ``extend``), and the acceptance
+    angle each seed's lineage brought from the earlier stages."""
+    from evolution.stats import paired_permutation_test, wilson_interval
+
+    arms = {prefix: _arm_runs(runs, prefix, task_name) for prefix, _ in ARMS}
+    if not any(arms.values()):
+        return []
+    level = _level_receptor_stage(runs, task_name)
+
+    def reached_by(entry, budget):
+        return entry is not None and entry <= budget
+
+    out = [f"## `{task_name}`: the receptors placed on the panorama", "",
+           "The shape task again, from each seed's own follow-target population (the same generation 0 as the "
+           "incremental stage), with more of the receptors' placement under genetic control: their elevations "
+           "(genotype format 3: each axis −22.5° to +19.7° in 2.8° steps), and in the second variant each "
+           "receptor's own acceptance angle too (format 4). Every receptor starts level and as wide as before, so "
+           "generation 0 is the same robots. The experiment is otherwise the incremental stage's; a level counts "
+           "as reached as the curriculum judges it (the champion on fresh trials). Beside them, the same seeds' "
+           "stage with level receptors: its 100 generations, then its continuation to 1000.", ""]
+    budgets = sorted({max((g for _, g in a.values()), default=0) for a in arms.values() if a} | {1000})
+    for budget in budgets:
+        base = [s for s in sorted(level)]
+        b_hits = [reached_by(level[s][0], budget) for s in base]
+        line = [f"- **Within {budget} generations**: level receptors {sum(b_hits)} of {len(base)}"]
+        for prefix, what in ARMS:
+            a = arms[prefix]
+            ran = max((g for rec, g in a.values() if rec.get("reached_at") is None), default=budget)
+            seeds = [s for s in base if s in a]
+            if not seeds or ran < budget:       # an arm is counted only at budgets all its seeds had
+                continue
+            hits = [reached_by(a[s][0].get("reached_at"), budget) for s in seeds]
+            paired = [reached_by(level[s][0], budget) for s in seeds]
+            lo, hi = wilson_interval(sum(hits), len(seeds))
+            line.append(f"{what}: {sum(hits)} of {len(seeds)} [Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%] "
+                        f"({sum(x and not y for x, y in zip(hits, paired))} seeds only with it, "
+                        f"{sum(y and not x for x, y in zip(hits, paired))} only without; sign-flip p = "
+                        f"{paired_permutation_test(hits, paired):.2g})")
+        out.append("; ".join(line) + ".")
+    narrow = [s for s in level if level[s][2] <= 60]
+    wide = [s for s in level if level[s][2] > 60]
+
+    def any_arm(s):
+        return level[s][0] is not None or any(s in arms[p] and arms[p][s][0].get("reached_at") is not None
+                                             for p, _ in ARMS)
+
+    out += ["", f"- **By the acceptance angle the lineage brought** (the follow-target champion's α): of the "
+            f"{len(narrow)} seeds whose α was at most 60°, {sum(map(any_arm, narrow))} reached the level in some "
+            f"variant; of the {len(wide)} whose α was wider (101° to 169°), {sum(map(any_arm, wide))}. "
+            f"{_fisher_line(sum(map(any_arm, narrow)), len(narrow), sum(map(any_arm, wide)), len(wide))} "
+            "A hypothesis, not a finding: the 60° split was chosen after seeing these runs, and each seed counts "
+            "as reached if any of its three variants did.", "",
+            "| seed | α brought (°) | level receptors: reached at | generations | "
+            + " | ".join(f"{what}: reached at | generations | best on fresh trials" for _, what in ARMS) + " |",
+            "|---|---|---|---|" + "---|---|---|" * len(ARMS)]
+    for s in sorted(level):
+        r, g, alpha = level[s]
+        cells = [str(s), f"{alpha:.0f}", "—" if r is None else str(r), str(g)]
+        for prefix, _ in ARMS:
+            if s in arms[prefix]:
+                rec, gens = arms[prefix][s]
+                fresh = rec.get("best_fresh")
+                cells += ["—" if rec.get("reached_at") is None else str(rec["reached_at"]), str(gens),
+                          "" if fresh is None else f"{fresh:.3g}"]
+            else:
+                cells += ["not run", "", ""]
+        out.append("| " + " | ".join(cells) + " |")
     out.append("")
     return out
+
+
+def _fisher_line(k1: int, n1: int, k2: int, n2: int) -> str:
+    """Fisher's exact test (two-sided) of k1/n1 against k2/n2, as a sentence."""
+    from math import comb
+    total, hits = n1 + n2, k1 + k2
+
+    def prob(k):
+        return comb(n1, k) * comb(n2, hits - k) / comb(total, hits)
+
+    ks = range(max(0, hits - n2), min(n1, hits) + 1)
+    p0 = prob(k1)
+    p = sum(prob(k) for k in ks if prob(k) <= p0 + 1e-12)
+    return f"Fisher's exact test, two-sided: p = {p:.2g}."
 
 
 def extended_section(runs: Path) -> list[str]:

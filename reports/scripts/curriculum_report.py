@@ -62,10 +62,11 @@ def _one(job) -> str:
     return f"{root.name}: " + ", ".join(f"{s.task} {s.reached_at}" for s in cur.stages)
 
 
-def _climb(ev, level: float, rec: dict, rec_path: Path) -> None:
-    """Step ``ev`` until it is done or its champion reaches ``level`` on fresh trials (as
-    ``evolution.curriculum`` judges), keeping in ``rec`` (written to ``rec_path`` each
-    generation) the generation that reached it, the best fresh fitness and the generations run."""
+def _climb(ev, level: float, rec: dict, rec_path: Path, cap: int = 0) -> None:
+    """Step ``ev`` until it is done, its champion reaches ``level`` on fresh trials (as
+    ``evolution.curriculum`` judges) or (``cap`` > 0) it has run ``cap`` generations, keeping
+    in ``rec`` (written to ``rec_path`` each generation) the generation that reached it, the
+    best fresh fitness and the generations run."""
     import json
     import math
 
@@ -73,7 +74,7 @@ def _climb(ev, level: float, rec: dict, rec_path: Path) -> None:
     from evolution.rundir import atomic_write
 
     try:
-        while not ev.done and rec["reached_at"] is None:
+        while not ev.done and rec["reached_at"] is None and not (cap and ev.generation >= cap):
             rep = ev.step(LocalExecutor())
             ev.flush()
             if rep.champion_fitness is not None and math.isfinite(rep.champion_fitness):
@@ -124,7 +125,7 @@ def _elevate(job) -> str:
     level (judged on fresh trials, as ``evolution.curriculum`` does) or ``budget``;
     ``elevated.json`` records the generation that reached it (or None), the best champion
     fitness on fresh trials and the generations run."""
-    src, task_name, budget, fields = job
+    src, task_name, budget, fields, cap = job
     import json
 
     from evolution.loop import Evolution
@@ -151,12 +152,12 @@ def _elevate(job) -> str:
         ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
         ev.start(population=seed_stage.population)
         rec = {"reached_at": None, "best_fresh": None, "generations": 0, "seeded_from": cur.run_dir(i - 1).root.name}
-    _climb(ev, task.level, rec, rec_path)
+    _climb(ev, task.level, rec, rec_path, cap)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
 
 
 def elevate(args) -> None:
-    jobs = [(d, args.task, args.generations, args.fields) for d in sorted(RUNS.glob("incremental-gantry-s*"))
+    jobs = [(d, args.task, args.generations, args.fields, args.cap) for d in sorted(RUNS.glob("incremental-gantry-s*"))
             if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_elevate, jobs):
@@ -224,6 +225,8 @@ def main(argv=None) -> None:
     v.add_argument("--workers", type=int, default=2)
     v.add_argument("--fields", action="store_true",
                    help="each receptor's acceptance angle genetic too (fields-TASK-sN/, genotype format 4)")
+    v.add_argument("--cap", type=int, default=0,
+                   help="stop each run at this many generations (resumable to GENERATIONS later) [no cap]")
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
