@@ -305,8 +305,10 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
     return len(bests)
 
 
-ARMS = (("elevated", "elevations genetic"), ("fields", "elevations and each receptor's width genetic"))
-"""The shape task's optics variants (``curriculum_report.py elevate [--fields]``): directory prefix, what changes."""
+ARMS = (("elevated", "elevations genetic"), ("fields", "elevations and each receptor's width genetic"),
+        ("narrowed2", "elevations genetic, every α set to 22.5° first (a test, run on the wide seeds)"))
+"""The shape task's optics variants (``curriculum_report.py elevate [--fields | --narrow 2]``):
+directory prefix, what changes."""
 
 
 def _arm_runs(runs: Path, prefix: str, task_name: str) -> dict:
@@ -392,16 +394,23 @@ def elevated_section(runs: Path, task_name: str = "triangle-not-square") -> list
     narrow = [s for s in level if level[s][2] <= 60]
     wide = [s for s in level if level[s][2] > 60]
 
-    def any_arm(s):
+    def any_arm(s):  # the variants every seed had (not the narrowing test)
         return level[s][0] is not None or any(s in arms[p] and arms[p][s][0].get("reached_at") is not None
-                                             for p, _ in ARMS)
+                                             for p, _ in ARMS if not p.startswith("narrowed"))
 
     out += ["", f"- **By the acceptance angle the lineage brought** (the follow-target champion's α): of the "
             f"{len(narrow)} seeds whose α was at most 60°, {sum(map(any_arm, narrow))} reached the level in some "
             f"variant; of the {len(wide)} whose α was wider (101° to 169°), {sum(map(any_arm, wide))}. "
             f"{_fisher_line(sum(map(any_arm, narrow)), len(narrow), sum(map(any_arm, wide)), len(wide))} "
             "A hypothesis, not a finding: the 60° split was chosen after seeing these runs, and each seed counts "
-            "as reached if any of its three variants did.", "",
+            "as reached if any of its variants (not counting the narrowing test) did."]
+    for prefix, what in ARMS:
+        if prefix.startswith("narrowed") and arms[prefix]:
+            a = arms[prefix]
+            k = sum(a[s][0].get("reached_at") is not None for s in a)
+            out.append(f"- **The test of it** ({what}): {k} of {len(a)} wide seeds reached the level within "
+                       f"{max(g for _, g in a.values())} generations.")
+    out += ["",
             "| seed | α brought (°) | level receptors: reached at | generations | "
             + " | ".join(f"{what}: reached at | generations | best on fresh trials" for _, what in ARMS) + " |",
             "|---|---|---|---|" + "---|---|---|" * len(ARMS)]

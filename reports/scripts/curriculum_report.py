@@ -125,7 +125,7 @@ def _elevate(job) -> str:
     level (judged on fresh trials, as ``evolution.curriculum`` does) or ``budget``;
     ``elevated.json`` records the generation that reached it (or None), the best champion
     fitness on fresh trials and the generations run."""
-    src, task_name, budget, fields, cap = job
+    src, task_name, budget, fields, cap, narrow = job
     import json
 
     from evolution.loop import Evolution
@@ -139,7 +139,8 @@ def _elevate(job) -> str:
     seed_stage = Evolution.resume(cur.run_dir(i - 1), get_task(cur.stages[i - 1].task).scene)
     seed_stage.close()
     task = get_task(task_name)
-    dst = RUNS / f"{'fields' if fields else 'elevated'}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
+    prefix = "fields" if fields else f"narrowed{narrow}" if narrow else "elevated"
+    dst = RUNS / f"{prefix}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
     rec_path = dst / "elevated.json"
     run = RunDir(dst / "run")
     if run.checkpoint.exists():
@@ -150,14 +151,20 @@ def _elevate(job) -> str:
         stored.close()
         exp = stored.exp.replace(receptor_elevation=True, receptor_acceptance=fields, generations=budget)
         ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
-        ev.start(population=seed_stage.population)
+        population = seed_stage.population
+        if narrow:  # the test of the acceptance-angle hypothesis: every robot's shared α field set to ``narrow``
+            from evolution.genotype import FIELD_BITS, Genotype
+            field = format(narrow - 1, f"0{FIELD_BITS}b")
+            population = [Genotype(g.network, field + g.optics[FIELD_BITS:], g.blind, g.framing) for g in population]
+        ev.start(population=population)
         rec = {"reached_at": None, "best_fresh": None, "generations": 0, "seeded_from": cur.run_dir(i - 1).root.name}
     _climb(ev, task.level, rec, rec_path, cap)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
 
 
 def elevate(args) -> None:
-    jobs = [(d, args.task, args.generations, args.fields, args.cap) for d in sorted(RUNS.glob("incremental-gantry-s*"))
+    jobs = [(d, args.task, args.generations, args.fields, args.cap, args.narrow)
+            for d in sorted(RUNS.glob("incremental-gantry-s*"))
             if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_elevate, jobs):
@@ -225,6 +232,9 @@ def main(argv=None) -> None:
     v.add_argument("--workers", type=int, default=2)
     v.add_argument("--fields", action="store_true",
                    help="each receptor's acceptance angle genetic too (fields-TASK-sN/, genotype format 4)")
+    v.add_argument("--narrow", type=int, default=0, choices=range(0, 17), metavar="N",
+                   help="set every robot's shared acceptance angle to N·π/16 first (narrowedN-TASK-sN/): "
+                        "a test, not a method [off]")
     v.add_argument("--cap", type=int, default=0,
                    help="stop each run at this many generations (resumable to GENERATIONS later) [no cap]")
     sub.add_parser("report")
