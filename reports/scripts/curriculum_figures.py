@@ -386,8 +386,9 @@ def elevated_section(runs: Path, task_name: str = "triangle-not-square") -> list
             hits = [reached_by(a[s][0].get("reached_at"), budget) for s in seeds]
             paired = [reached_by(level[s][0], budget) for s in seeds]
             lo, hi = wilson_interval(sum(hits), len(seeds))
+            only = sum(x and not y for x, y in zip(hits, paired))
             line.append(f"{what}: {sum(hits)} of {len(seeds)} [Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%] "
-                        f"({sum(x and not y for x, y in zip(hits, paired))} seeds only with it, "
+                        f"({only} seed{'' if only == 1 else 's'} only with it, "
                         f"{sum(y and not x for x, y in zip(hits, paired))} only without; sign-flip p = "
                         f"{paired_permutation_test(hits, paired):.2g})")
         out.append("; ".join(line) + ".")
