@@ -225,16 +225,10 @@ class Optics:
     def ray_angles(self) -> tuple[np.ndarray, np.ndarray]:
         """Azimuth (relative to heading) and elevation of every ray: two (k, g*g) arrays."""
         d = np.asarray(self.directions, dtype=float).reshape(-1, 1)
-        if self.acceptances:
-            off = ray_offsets(self.acceptance_array(), self.grid)            # (k, g)
-            du = np.broadcast_to(off[:, None, :], (len(d), self.grid, self.grid)).reshape(len(d), -1)
-            dv = np.broadcast_to(off[:, :, None], (len(d), self.grid, self.grid)).reshape(len(d), -1)
-            az, el = d + du, dv.copy()
-        else:
-            off = self.ray_offsets()
-            du, dv = np.meshgrid(off, off, indexing="xy")  # du azimuth offset, dv elevation
-            az = d + du.reshape(1, -1)
-            el = dv.reshape(1, -1) + np.zeros((len(d), 1))
+        k, g = len(d), self.grid
+        off = ray_offsets(self.acceptance_array(), g)                         # (k, g), each receptor's own
+        az = d + np.broadcast_to(off[:, None, :], (k, g, g)).reshape(k, -1)    # azimuth offset along a row
+        el = np.broadcast_to(off[:, :, None], (k, g, g)).reshape(k, -1).copy()  # elevation offset down a column
         if self.elevations:
             el = tilt(el, self.elevation_array().reshape(-1, 1))
         return az, el

@@ -203,14 +203,12 @@ def _receptors_in_world(scene: Scene, x, y, az, el, mask, grid: int, eye_height:
     its rows the grid's elevations ``el`` (n, k or 1, g); receptors masked out are not cast."""
     n, k, _ = az.shape
     live = np.asarray(mask, dtype=bool)
-    rob = np.broadcast_to(np.arange(n)[:, None], (n, k))[live]           # robot of each live receptor
     a = az[live]                                                         # (m, g)
     px = np.repeat(np.broadcast_to(x[:, :, 0], (n, k))[live], grid)
     py = np.repeat(np.broadcast_to(y[:, :, 0], (n, k))[live], grid)
     ux, uy = np.cos(a).ravel(), np.sin(a).ravel()
     s, wall = wall_hits(scene, px, py, ux, uy)
-    k_of = np.broadcast_to(np.arange(k)[None, :], (n, k))[live]          # receptor of each live receptor
-    tan_el = np.repeat(np.tan(el[rob, np.minimum(k_of, el.shape[1] - 1)]), grid, axis=0)   # (m·g, g)
+    tan_el = np.repeat(np.tan(np.broadcast_to(el, az.shape)[live]), grid, axis=0)   # (m·g, g)
     out = cast_world(world_for(scene), time, eye_height, px, py, ux, uy, s, wall, tan_el)
     v = np.zeros((n, k))
     v[live] = out.reshape(-1, grid * grid).sum(axis=1) / (grid * grid)
