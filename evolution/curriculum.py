@@ -64,12 +64,21 @@ class Curriculum:
         self.base = base
 
     @classmethod
-    def plan(cls, root: Path, tasks: list[str], base: Experiment, *, budget: int, levels: list[float] | None = None):
+    def plan(cls, root: Path, tasks: list[str], base: Experiment, *, budget: int | list[int],
+             levels: list[float] | None = None):
+        """A new curriculum in ``root``: ``budget`` is one generation budget for every
+        task, or a list of one per task (a first stage that must teach a lineage to see
+        can be given longer than the later ones)."""
         for t in tasks:
             get_task(t)  # an unknown name fails before anything is written
         if levels is not None and len(levels) != len(tasks):
             raise RunError(f"{len(levels)} levels for {len(tasks)} tasks")
-        stages = [Stage(t, levels[i] if levels else get_task(t).level, budget) for i, t in enumerate(tasks)]
+        budgets = list(budget) if isinstance(budget, (list, tuple)) else [budget] * len(tasks)
+        if len(budgets) != len(tasks):
+            raise RunError(f"{len(budgets)} budgets for {len(tasks)} tasks")
+        if not all(isinstance(b, int) and not isinstance(b, bool) and b >= 1 for b in budgets):
+            raise RunError(f"budgets must be whole numbers of generations >= 1, got {budgets}")
+        stages = [Stage(t, levels[i] if levels else get_task(t).level, budgets[i]) for i, t in enumerate(tasks)]
         root = Path(root)
         if root.exists() and any(p.name not in ("rig.lock", "rig.log") for p in root.iterdir()):
             raise RunError(f"{root}: curriculum directory exists and is not empty (use --resume {root})")

@@ -44,12 +44,12 @@ def _seeds(spec: str) -> list[int]:
 
 
 def _one(job) -> str:
-    kind, tag, seed, tasks, budget, population, steps = job
+    kind, tag, seed, tasks, budget, population, steps, name = job
     from evolution.config import Experiment
     from evolution.curriculum import Curriculum
     from evolution.executors import LocalExecutor
 
-    root = RUNS / (f"incremental-{tag}-s{seed}" if kind == "inc" else f"scratch-{tasks[0]}-s{seed}")
+    root = RUNS / (f"{name}-{tag}-s{seed}" if kind == "inc" else f"scratch-{tasks[0]}-s{seed}")
     if (root / "curriculum.json").exists():
         cur = Curriculum.load(root)
         if all(s.done for s in cur.stages):
@@ -194,11 +194,16 @@ def run(args) -> None:
     scratch = [t for t in args.scratch.split(",") if t]
     for tag in args.successions.split(","):
         budget = args.budget or BUDGETS[tag]
-        jobs += [("inc", tag, s, SUCCESSIONS[tag], budget, args.population, args.steps) for s in seeds]
+        if args.budgets:
+            budget = [int(b) for b in args.budgets.split(",")]
+            if len(budget) != len(SUCCESSIONS[tag]):
+                sys.exit(f"--budgets gives {len(budget)} budgets for the {len(SUCCESSIONS[tag])} tasks of {tag}")
+        jobs += [("inc", tag, s, SUCCESSIONS[tag], budget, args.population, args.steps, args.name) for s in seeds]
         # a succession's first stage starts from a random population: its scratch run is that stage
-        jobs += [("scratch", tag, s, [t], budget, args.population, args.steps)
+        jobs += [("scratch", tag, s, [t], budget, args.population, args.steps, args.name)
                  for t in SUCCESSIONS[tag][1:] if t in scratch for s in seeds]
-    jobs.sort(key=lambda j: -len(j[3]) * j[4])  # the longest first, so no long run is left alone at the end
+    # the longest first, so no long run is left alone at the end
+    jobs.sort(key=lambda j: -(sum(j[4]) if isinstance(j[4], list) else len(j[3]) * j[4]))
     RUNS.mkdir(parents=True, exist_ok=True)
     with mp.get_context("spawn").Pool(args.workers) as pool:
         for line in pool.imap_unordered(_one, jobs):
@@ -211,6 +216,10 @@ def main(argv=None) -> None:
     r = sub.add_parser("run")
     r.add_argument("--seeds", default="1-8")
     r.add_argument("--budget", type=int, default=0, help="generations per stage [BUDGETS of the succession]")
+    r.add_argument("--budgets", default="",
+                   help="comma-separated generation budgets, one per task of the succession [--budget for each]")
+    r.add_argument("--name", default="incremental",
+                   help="the incremental runs' directory prefix (NAME-SUCCESSION-sN) [incremental]")
     r.add_argument("--population", type=int, default=30)
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)

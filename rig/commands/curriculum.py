@@ -12,8 +12,8 @@ import click
 @click.command("curriculum")
 @click.option("--tasks", "task_list", default=None, help="Comma-separated task names (see `rig tasks`).")
 @click.option("--levels", default=None, help="Comma-separated fitness levels, one per task [each task's own].")
-@click.option("--budget", type=click.IntRange(min=1), default=30, show_default=True,
-              help="Generation budget per task.")
+@click.option("--budget", default="30", show_default=True,
+              help="Generation budget per task: one number for every task, or comma-separated, one per task.")
 @click.option("--backend", type=click.Choice(["sim", "gantry"]), default="sim", show_default=True)
 @click.option("--blind/--sighted", default=False)
 @click.option("--population", type=click.IntRange(min=2), default=40, show_default=True)
@@ -55,6 +55,8 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
         for t in task_list.split(","):  # an unknown task: refused before anything is written
             if t.strip():
                 get_task(t.strip())
+        _levels(levels)  # so are bad levels and budgets
+        _budgets(budget, len([t for t in task_list.split(",") if t.strip()]))
     root_dir.lock()  # one writer: a second rig on this curriculum (or --out on it) is refused, naming the first
     try:
         if resume is None and any(p.name != "rig.lock" for p in root_dir.root.iterdir()):
@@ -67,6 +69,33 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
         root_dir.unlock()
         if resume is None and root_dir.root.is_dir() and not any(root_dir.root.iterdir()):
             root_dir.root.rmdir()
+
+
+def _levels(text: str | None) -> list[float] | None:
+    """``--levels``: finite numbers, comma-separated (None: each task's own)."""
+    try:
+        lv = [float(x) for x in text.split(",")] if text else None
+    except ValueError:
+        raise click.BadParameter(f"--levels must be numbers, got {text!r}") from None
+    if lv is not None and not all(math.isfinite(x) for x in lv):
+        raise click.BadParameter(f"--levels must be finite numbers, got {text!r}")
+    return lv
+
+
+def _budgets(text: str, n: int) -> list[int]:
+    """``--budget``: one whole number for all ``n`` tasks, or ``n`` of them comma-separated."""
+    parts = [p.strip() for p in str(text).split(",")]
+    try:
+        b = [int(p) for p in parts]
+    except ValueError:
+        raise click.BadParameter(f"--budget must be whole numbers of generations, got {text!r}") from None
+    if any(x < 1 for x in b):
+        raise click.BadParameter(f"--budget must be at least 1 generation, got {text!r}")
+    if len(b) == 1:
+        return b * n
+    if len(b) != n:
+        raise click.BadParameter(f"--budget gives {len(b)} budgets for {n} tasks (one, or one per task)")
+    return b
 
 
 def _curriculum(root, resume, task_list, levels, budget, backend, blind, population, trials, steps, seed, record,
@@ -84,19 +113,15 @@ def _curriculum(root, resume, task_list, levels, budget, backend, blind, populat
         if not task_list:
             raise click.UsageError("give --tasks a,b,c (see `rig tasks`) or --resume DIR")
         tasks = [t.strip() for t in task_list.split(",") if t.strip()]
-        try:
-            lv = [float(x) for x in levels.split(",")] if levels else None
-        except ValueError:
-            raise click.BadParameter(f"--levels must be numbers, got {levels!r}") from None
-        if lv is not None and not all(math.isfinite(x) for x in lv):
-            raise click.BadParameter(f"--levels must be finite numbers, got {levels!r}")
+        lv = _levels(levels)
+        bud = _budgets(budget, len(tasks))
         base = Experiment(backend=backend, blind=blind, population=population, trials=trials, steps=steps,
                           seed=seed, record=record, genetic_receptors=genetic_receptors,
                           receptor_elevation=receptor_elevation, receptor_acceptance=receptor_acceptance,
                           link_cost=link_cost)
         from evolution.resources import check_experiment_fits
         check_experiment_fits(base)  # before the directory is made
-        cur = Curriculum.plan(root, tasks, base, budget=budget, levels=lv)
+        cur = Curriculum.plan(root, tasks, base, budget=bud, levels=lv)
     if cur.base.backend == "gantry" and executor != "local":
         raise click.UsageError("the gantry drives one robot: use --executor local")
     from evolution.resources import check_experiment_fits, check_workers_fit

@@ -29,6 +29,18 @@ def test_each_task_stops_at_its_level_or_budget_and_the_record_says_which_and_wh
     assert record["stages"][0]["reached_at"] == 0 and record["stages"][1]["done"]
 
 
+def test_each_task_can_have_its_own_budget_and_a_wrong_count_is_refused_before_anything_is_written(tmp_path):
+    cur = Curriculum.plan(tmp_path / "c", ["wander", "face-moving"], BASE, budget=[3, 1], levels=[1e9, 1e9])
+    stages = cur.run(LocalExecutor())
+    assert [s.generations for s in stages] == [3, 1]
+    assert "budget 3 spent" in stages[0].stop_reasons()[0] and "budget 1 spent" in stages[1].stop_reasons()[0]
+    assert [s.budget for s in Curriculum.load(tmp_path / "c").stages] == [3, 1]
+    for bad, match in (([3], "1 budgets for 2 tasks"), ([3, 0], "budgets must be"), ([3, 1.5], "budgets must be")):
+        with pytest.raises(RunError, match=match):
+            Curriculum.plan(tmp_path / "bad", ["wander", "face-moving"], BASE, budget=bad)
+        assert not (tmp_path / "bad").exists()
+
+
 def test_a_tasks_first_population_is_the_last_population_of_the_task_before(tmp_path):
     cur = Curriculum.plan(tmp_path / "c", ["wander", "approach-mark"], BASE, budget=2)
     cur.run(LocalExecutor())

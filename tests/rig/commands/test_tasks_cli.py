@@ -32,3 +32,17 @@ def test_rig_curriculum_refuses_an_unknown_task_in_one_line(tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and len(r.stderr.strip().splitlines()) == 1 and "unknown task" in r.stderr
     assert not (tmp_path / "c").exists()
+
+
+def test_rig_curriculum_takes_one_budget_per_task_and_refuses_a_wrong_count_in_one_line(tmp_path):
+    common = ["--population", "4", "--trials", "1", "--steps", "20", "--levels", "1e9,1e9"]
+    r = subprocess.run(RIG + ["curriculum", "--tasks", "wander,approach-mark", "--budget", "3,1", *common,
+                              "--out", str(tmp_path / "c")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    plan = json.loads((tmp_path / "c" / "curriculum.json").read_text())
+    assert [(s["budget"], s["generations"]) for s in plan["stages"]] == [(3, 3), (1, 1)]
+    for bad in ("3,1,2", "3,x", "0"):
+        r = subprocess.run(RIG + ["curriculum", "--tasks", "wander,approach-mark", "--budget", bad, *common,
+                                  "--out", str(tmp_path / "bad")], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--budget" in r.stderr, r.stderr
+        assert not (tmp_path / "bad").exists()
