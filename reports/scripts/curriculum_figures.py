@@ -431,6 +431,77 @@ def elevated_section(runs: Path, task_name: str = "triangle-not-square") -> list
     return out
 
 
+def _stage_cell(st) -> list[str]:
+    """reached at, generations run, best on fresh trials, for one curriculum stage."""
+    if st is None or not st.generations:
+        return ["not run", "", ""]
+    return ["—" if st.reached_at is None else str(st.reached_at), str(st.generations),
+            "" if st.best_fresh is None else f"{st.best_fresh:.3g}"]
+
+
+def tolevel_section(runs: Path, prefix: str = "tolevel-gantry", gains: bool = True) -> list[str]:
+    """The gantry succession run again with a longer budget per stage (``curriculum_report.py
+    run --budgets A,F,T --name tolevel``): each stage given time to reach its level, so a
+    lineage that moves on has (in more seeds) learnt what the stage teaches. Beside it, the
+    same seeds' committed succession (100 generations a stage, the shape stage continued to
+    1000), and each follow-target champion's gain from sight (``sight_gain``, paired)."""
+    from evolution.stats import paired_permutation_test, wilson_interval
+
+    dirs = sorted(runs.glob(f"{prefix}-s*"), key=_seed_of)
+    curs = {_seed_of(d): _load(d) for d in dirs}
+    curs = {s: c for s, c in curs.items() if c is not None}
+    if not curs:
+        return []
+    tasks = [st.task for st in next(iter(curs.values())).stages]
+    budgets = [st.budget for st in next(iter(curs.values())).stages]
+    level = _level_receptor_stage(runs, tasks[-1])
+    out = ["## Succession `gantry` with each stage given longer: budgets "
+           + ", ".join(f"{t} {b}" for t, b in zip(tasks, budgets)), "",
+           "The same succession, experiment and seeds as the committed one (its first 100 generations are "
+           "the committed approach-target stage's, on this machine), with a budget per stage long enough "
+           "for a stage to reach its level before the lineage moves on (`rig curriculum --budget "
+           + ",".join(map(str, budgets)) + "`; the report script's `run --successions gantry --scratch '' "
+           f"--budgets {','.join(map(str, budgets))} --name tolevel`). A stage still moves on at its level.", ""]
+    for i, t in enumerate(tasks):
+        hits = [curs[s].stages[i].reached_at is not None for s in sorted(curs)]
+        lo, hi = wilson_interval(sum(hits), len(hits))
+        unfinished = sum(1 for s in curs if not curs[s].stages[i].done)
+        line = (f"- **{t}**: {sum(hits)} of {len(hits)} reached the level within {budgets[i]} generations "
+                f"[Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%]")
+        if unfinished:
+            line += f" ({unfinished} still running)"
+        if i == len(tasks) - 1:
+            seeds = [s for s in sorted(curs) if s in level]
+            a = [curs[s].stages[i].reached_at is not None for s in seeds]
+            b = [level[s][0] is not None and level[s][0] <= budgets[i] for s in seeds]
+            line += (f"; the committed succession on the same seeds, within {budgets[i]}: {sum(b)} of "
+                     f"{len(seeds)} ({sum(x and not y for x, y in zip(a, b))} only here, "
+                     f"{sum(y and not x for x, y in zip(a, b))} only there; sign-flip p = "
+                     f"{paired_permutation_test(a, b):.2g})")
+        out.append(line + ".")
+    gain = {}
+    if gains and len(tasks) >= 2:
+        from sight_gain import sight_gain
+        for s, c in curs.items():
+            i = tasks.index("follow-target") if "follow-target" in tasks else 1
+            if c.stages[i].done and c.run_dir(i).best.exists():
+                gain[s] = sight_gain(c.run_dir(i).best)["gain"]
+    out += ["", "| seed | " + " | ".join(f"{t}: reached at | generations | best on fresh trials" for t in tasks)
+            + " | follow-target champion's gain from sight [95 %] |",
+            "|---|" + "---|---|---|" * len(tasks) + "---|"]
+    for s in sorted(curs):
+        cells = [str(s)]
+        for st in curs[s].stages:
+            cells += _stage_cell(st)
+        g = gain.get(s)
+        cells.append("" if g is None else f"{g.mean:+.0f} [{g.lo:+.0f}, {g.hi:+.0f}]")
+        out.append("| " + " | ".join(cells) + " |")
+    out += ["", "The gain from sight: the champion's mean score on its task over 32 trials (`--seed 5`), minus "
+            "the same genotype's made blind on the same starts; paired Student-t interval "
+            "(`reports/scripts/sight_gain.py`).", ""]
+    return out
+
+
 def _fisher_line(k1: int, n1: int, k2: int, n2: int) -> str:
     """Fisher's exact test (two-sided) of k1/n1 against k2/n2, as a sentence."""
     from math import comb
@@ -537,6 +608,7 @@ def report(out: Path, runs: Path, successions: dict) -> None:
             lines += [f"(figures failed: {e})", ""]
     lines += extended_section(runs)
     lines += elevated_section(runs)
+    lines += tolevel_section(runs)
     n = receptor_figure(runs, out)
     if n:
         lines += ["## Evolved receptors on the panorama", "", "![receptors](receptors-panorama.png)", ""]

@@ -33,6 +33,12 @@ SUCCESSIONS = {
               "doorway", "maze", "return-to-place", "navigate-points", "dynamic-world"],
 }
 """The successions run here: the gantry papers' visual tasks, and the paper's eleven (§6.1, in order)."""
+VARIANTS = {
+    "wander-gantry": ["wander", "approach-target", "follow-target", "triangle-not-square"],
+}
+"""Successions run as tests of the committed ones, not in the main tables (``run --successions
+wander-gantry --name tolevel``): the gantry succession after the paper's first task, so that a
+lineage can move and get off walls before it must see."""
 BUDGETS = {"gantry": 100, "paper": 40}
 """Generations per stage by default: the visual tasks need more (a pilot of approach-target from
 scratch was still climbing at 100 generations); the paper's eleven get 40 each, for machine time."""
@@ -192,16 +198,19 @@ def run(args) -> None:
     seeds = _seeds(args.seeds)
     jobs = []
     scratch = [t for t in args.scratch.split(",") if t]
+    known = {**SUCCESSIONS, **VARIANTS}
     for tag in args.successions.split(","):
-        budget = args.budget or BUDGETS[tag]
+        if tag not in known:
+            sys.exit(f"unknown succession {tag!r}: one of {', '.join(known)}")
+        budget = args.budget or BUDGETS.get(tag, BUDGETS["gantry"])
         if args.budgets:
             budget = [int(b) for b in args.budgets.split(",")]
-            if len(budget) != len(SUCCESSIONS[tag]):
-                sys.exit(f"--budgets gives {len(budget)} budgets for the {len(SUCCESSIONS[tag])} tasks of {tag}")
-        jobs += [("inc", tag, s, SUCCESSIONS[tag], budget, args.population, args.steps, args.name) for s in seeds]
+            if len(budget) != len(known[tag]):
+                sys.exit(f"--budgets gives {len(budget)} budgets for the {len(known[tag])} tasks of {tag}")
+        jobs += [("inc", tag, s, known[tag], budget, args.population, args.steps, args.name) for s in seeds]
         # a succession's first stage starts from a random population: its scratch run is that stage
         jobs += [("scratch", tag, s, [t], budget, args.population, args.steps, args.name)
-                 for t in SUCCESSIONS[tag][1:] if t in scratch for s in seeds]
+                 for t in known[tag][1:] if t in scratch for s in seeds]
     # the longest first, so no long run is left alone at the end
     jobs.sort(key=lambda j: -(sum(j[4]) if isinstance(j[4], list) else len(j[3]) * j[4]))
     RUNS.mkdir(parents=True, exist_ok=True)
@@ -223,7 +232,7 @@ def main(argv=None) -> None:
     r.add_argument("--population", type=int, default=30)
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)
-    r.add_argument("--successions", default="gantry,paper", help="which SUCCESSIONS to run, in order")
+    r.add_argument("--successions", default="gantry,paper", help="which SUCCESSIONS (or VARIANTS) to run, in order")
     r.add_argument("--scratch", default=",".join(t for v in SUCCESSIONS.values() for t in v),
                    help="tasks also evolved from scratch")
     e = sub.add_parser("extend", help="continue each incremental run's TASK stage (a copy) to GENERATIONS")
