@@ -439,67 +439,108 @@ def _stage_cell(st) -> list[str]:
             "" if st.best_fresh is None else f"{st.best_fresh:.3g}"]
 
 
-def tolevel_section(runs: Path, prefix: str = "tolevel-gantry", gains: bool = True) -> list[str]:
-    """The gantry succession run again with a longer budget per stage (``curriculum_report.py
-    run --budgets A,F,T --name tolevel``): each stage given time to reach its level, so a
-    lineage that moves on has (in more seeds) learnt what the stage teaches. Beside it, the
-    same seeds' committed succession (100 generations a stage, the shape stage continued to
-    1000), and each follow-target champion's gain from sight (``sight_gain``, paired)."""
-    from evolution.stats import paired_permutation_test, wilson_interval
+def _arm_curricula(runs: Path, prefix: str) -> dict:
+    """seed → Curriculum for the runs ``PREFIX-sSEED``."""
+    curs = {_seed_of(d): _load(d) for d in sorted(runs.glob(f"{prefix}-s*"), key=_seed_of)}
+    return {s: c for s, c in curs.items() if c is not None}
 
-    dirs = sorted(runs.glob(f"{prefix}-s*"), key=_seed_of)
-    curs = {_seed_of(d): _load(d) for d in dirs}
-    curs = {s: c for s, c in curs.items() if c is not None}
-    if not curs:
+
+def _reached(cur, task: str, budget: int) -> bool | None:
+    """Whether ``cur``'s stage ``task`` reached its level within ``budget`` (None: no such stage)."""
+    st = next((st for st in cur.stages if st.task == task), None)
+    if st is None or not st.generations:
+        return None
+    return st.reached_at is not None and st.reached_at < budget
+
+
+def _paired_line(a: dict, b: dict, what: str) -> str:
+    """'k of n (x only here, y only there; sign-flip p)' for seed → bool dicts on their common seeds."""
+    from evolution.stats import paired_permutation_test
+    seeds = [s for s in sorted(a) if s in b and a[s] is not None and b[s] is not None]
+    if not seeds:
+        return ""
+    x, y = [a[s] for s in seeds], [b[s] for s in seeds]
+    return (f"{what}: {sum(y)} of {len(seeds)} ({sum(p and not q for p, q in zip(x, y))} only here, "
+            f"{sum(q and not p for p, q in zip(x, y))} only there; sign-flip p = "
+            f"{paired_permutation_test(x, y):.2g})")
+
+
+TOLEVEL_ARMS = (("tolevel-gantry", None, "each stage given longer"),
+                ("tolevel-wander-gantry", "tolevel-gantry", "after `wander`, each stage given longer"))
+"""The successions run with a budget per stage (``curriculum_report.py run --budgets ...
+--name tolevel``): directory prefix, the arm it is paired with beside the committed
+succession, what it changes."""
+
+
+def tolevel_section(runs: Path, gains: bool = True) -> list[str]:
+    """The gantry succession run again with a longer budget per stage, and once more after
+    the paper's first task (``TOLEVEL_ARMS``): each stage given time to reach its level, so a
+    lineage that moves on has (in more seeds) learnt what the stage teaches. Beside each, on
+    the same seeds, the committed succession (100 generations a stage; the shape stage
+    continued to 1000) and the arm it is paired with; and each follow-target champion's gain
+    from sight (``sight_gain``, paired by trial)."""
+    from evolution.stats import wilson_interval
+
+    arms = {p: _arm_curricula(runs, p) for p, _, _ in TOLEVEL_ARMS}
+    if not any(arms.values()):
         return []
-    tasks = [st.task for st in next(iter(curs.values())).stages]
-    budgets = [st.budget for st in next(iter(curs.values())).stages]
-    level = _level_receptor_stage(runs, tasks[-1])
-    out = ["## Succession `gantry` with each stage given longer: budgets "
-           + ", ".join(f"{t} {b}" for t, b in zip(tasks, budgets)), "",
-           "The same succession, experiment and seeds as the committed one (its first 100 generations are "
-           "the committed approach-target stage's, on this machine), with a budget per stage long enough "
-           "for a stage to reach its level before the lineage moves on (`rig curriculum --budget "
-           + ",".join(map(str, budgets)) + "`; the report script's `run --successions gantry --scratch '' "
-           f"--budgets {','.join(map(str, budgets))} --name tolevel`). A stage still moves on at its level.", ""]
-    for i, t in enumerate(tasks):
-        hits = [curs[s].stages[i].reached_at is not None for s in sorted(curs)]
-        lo, hi = wilson_interval(sum(hits), len(hits))
-        unfinished = sum(1 for s in curs if not curs[s].stages[i].done)
-        line = (f"- **{t}**: {sum(hits)} of {len(hits)} reached the level within {budgets[i]} generations "
-                f"[Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%]")
-        if unfinished:
-            line += f" ({unfinished} still running)"
-        if i == len(tasks) - 1:
-            seeds = [s for s in sorted(curs) if s in level]
-            a = [curs[s].stages[i].reached_at is not None for s in seeds]
-            b = [level[s][0] is not None and level[s][0] <= budgets[i] for s in seeds]
-            line += (f"; the committed succession on the same seeds, within {budgets[i]}: {sum(b)} of "
-                     f"{len(seeds)} ({sum(x and not y for x, y in zip(a, b))} only here, "
-                     f"{sum(y and not x for x, y in zip(a, b))} only there; sign-flip p = "
-                     f"{paired_permutation_test(a, b):.2g})")
-        out.append(line + ".")
-    gain = {}
-    if gains and len(tasks) >= 2:
-        from sight_gain import sight_gain
-        for s, c in curs.items():
-            i = tasks.index("follow-target") if "follow-target" in tasks else 1
-            if c.stages[i].done and c.run_dir(i).best.exists():
-                gain[s] = sight_gain(c.run_dir(i).best)["gain"]
-    out += ["", "| seed | " + " | ".join(f"{t}: reached at | generations | best on fresh trials" for t in tasks)
-            + " | follow-target champion's gain from sight [95 %] |",
-            "|---|" + "---|---|---|" * len(tasks) + "---|"]
-    for s in sorted(curs):
-        cells = [str(s)]
-        for st in curs[s].stages:
-            cells += _stage_cell(st)
-        g = gain.get(s)
-        cells.append("" if g is None else f"{g.mean:+.0f} [{g.lo:+.0f}, {g.hi:+.0f}]")
-        out.append("| " + " | ".join(cells) + " |")
-    out += ["", "The gain from sight: the champion's mean score on its task over 32 trials (`--seed 5`), minus "
-            "the same genotype's made blind on the same starts; paired Student-t interval "
-            "(`reports/scripts/sight_gain.py`).", ""]
+    out = ["## Succession `gantry` with each stage given time to reach its level", "",
+           "The committed succession's experiment and seeds, with a budget per stage long enough for a stage "
+           "to reach its level before the lineage moves on (`rig curriculum --budget A,F,T`; the report script's "
+           "`run --successions gantry --scratch '' --budgets 400,200,1000 --name tolevel`), and the same after "
+           "the paper's first task, `wander` (`--successions wander-gantry --budgets 40,400,200,1000`), so that "
+           "a lineage can move and keep off the walls before it must see. A stage still moves on at its level. "
+           "Without `wander`, a seed's first 100 generations are its committed approach-target stage's, run "
+           "again on this machine. Each comparison pairs the same seeds.", ""]
+    level = _level_receptor_stage(runs, "triangle-not-square")
+    committed = {s: (r is not None) for s, (r, _, _) in level.items()}
+    for prefix, against, what in TOLEVEL_ARMS:
+        curs = arms[prefix]
+        if not curs:
+            continue
+        first = next(iter(curs.values()))
+        tasks, budgets = [st.task for st in first.stages], [st.budget for st in first.stages]
+        out.append(f"**{what}** (budgets " + ", ".join(f"{t} {b}" for t, b in zip(tasks, budgets)) + "):")
+        for i, t in enumerate(tasks):
+            hit = {s: _reached(c, t, budgets[i]) for s, c in curs.items()}
+            k, n = sum(bool(v) for v in hit.values()), len(hit)
+            lo, hi = wilson_interval(k, n)
+            running = sum(1 for c in curs.values() if not c.stages[i].done)
+            line = (f"- `{t}`: {k} of {n} reached the level within {budgets[i]} generations "
+                    f"[Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%]" + (f" ({running} still running)" if running else ""))
+            pairs = []
+            if t == "triangle-not-square":
+                pairs.append(_paired_line(hit, {s: v for s, v in committed.items()},
+                                          "the committed succession (within 1000)"))
+            if against and arms.get(against):
+                other = {s: _reached(c, t, budgets[i]) for s, c in arms[against].items()}
+                pairs.append(_paired_line(hit, other, f"`{against}`"))
+            pairs = [p for p in pairs if p]
+            out.append(line + ("; " + "; ".join(pairs) if pairs else "") + ".")
+        gain = {}
+        if gains and "follow-target" in tasks:
+            i = tasks.index("follow-target")
+            for s, c in curs.items():
+                if c.stages[i].done and c.run_dir(i).best.exists():
+                    gain[s] = sight_gain(c.run_dir(i).best)["gain"]
+        out += ["", "| seed | " + " | ".join(f"{t}: reached at | generations | best on fresh trials" for t in tasks)
+                + " | follow-target champion's gain from sight [95 %] |",
+                "|---|" + "---|---|---|" * len(tasks) + "---|"]
+        for s in sorted(curs):
+            cells = [str(s)] + [c for st in curs[s].stages for c in _stage_cell(st)]
+            g = gain.get(s)
+            cells.append("" if g is None else f"{g.mean:+.0f} [{g.lo:+.0f}, {g.hi:+.0f}]")
+            out.append("| " + " | ".join(cells) + " |")
+        out.append("")
+    out += ["The gain from sight: the follow-target champion's mean score on follow-target over 32 trials "
+            "(`--seed 5`), minus the same genotype's made blind on the same starts; paired Student-t 95 % "
+            "interval (`reports/scripts/sight_gain.py`).", ""]
     return out
+
+
+def sight_gain(path):
+    from sight_gain import sight_gain as gain
+    return gain(path)
 
 
 def _fisher_line(k1: int, n1: int, k2: int, n2: int) -> str:
