@@ -25,29 +25,64 @@ def _seed_of(p: Path) -> int:
     return int(p.name.rsplit("-s", 1)[1])
 
 
-def gather(runs: Path, successions: dict) -> dict:
-    """Per succession and task: per seed, (generations to level or None, best, generations run, done)."""
+def _entry(st) -> tuple:
+    return (st.reached_at, st.best, st.generations, st.done, st.best_fresh, st.budget)
+
+
+def gather(runs: Path, successions: dict, inc_prefix: str = "incremental", scratch_prefix: str = "scratch",
+           first_stages: dict | None = None) -> dict:
+    """Per succession and task: per seed, (generations to level or None, best noisy, generations
+    run, done, best on fresh trials, budget), incrementally (``INC_PREFIX-TAG-sN``) and from
+    scratch (``SCRATCH_PREFIX-TASK-sN``; for a task in ``first_stages``, the first stage of the
+    runs ``first_stages[task]-sN``, which start from a random population)."""
     out = {}
     for tag, tasks in successions.items():
         inc = {t: {} for t in tasks}
-        for d in sorted(runs.glob(f"incremental-{tag}-s*"), key=_seed_of):
+        for d in sorted(runs.glob(f"{inc_prefix}-{tag}-s*"), key=_seed_of):
             cur = _load(d)
             if cur is None:
                 continue
             for st in cur.stages:
                 if st.generations:
-                    inc[st.task][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done, st.best_fresh,
-                                                 st.budget)
+                    inc[st.task][_seed_of(d)] = _entry(st)
         scratch = {t: {} for t in tasks}
         for t in tasks:
-            for d in sorted(runs.glob(f"scratch-{t}-s*"), key=_seed_of):
+            if first_stages and t in first_stages:
+                dirs, stage_of = runs.glob(f"{first_stages[t]}-s*"), t
+            else:
+                dirs, stage_of = runs.glob(f"{scratch_prefix}-{t}-s*"), None
+            for d in sorted(dirs, key=_seed_of):
                 cur = _load(d)
-                if cur is not None and cur.stages[0].generations:
-                    st = cur.stages[0]
-                    scratch[t][_seed_of(d)] = (st.reached_at, st.best, st.generations, st.done, st.best_fresh,
-                                               st.budget)
+                if cur is not None and cur.stages[0].generations and stage_of in (None, cur.stages[0].task):
+                    scratch[t][_seed_of(d)] = _entry(cur.stages[0])
         out[tag] = {"incremental": inc, "scratch": scratch}
     return out
+
+
+SUCCESSION_TABLE = ("Generations to level per seed (the generation whose re-evaluated champion reached the level "
+                    "on fresh trials — its worst of 4 averaged over two groups of 4 fresh trials, the level's own "
+                    "scale (`evolution.curriculum`); — = not within the budget), incrementally (each task seeded "
+                    "with the previous task's last population) and from scratch (a random population). Best = the "
+                    "median over seeds of the best champion fitness on fresh trials (and the largest), then the "
+                    "same of the best noisy fitness, the luckiest draw of each generation. The first task's "
+                    "incremental run starts from a random population, so it is its own scratch run. Shares of "
+                    "seeds carry their Wilson 95 % interval; the last column compares the two routes on the same "
+                    "seeds: the seeds that reached the level only incrementally vs only from scratch, and the exact "
+                    "sign-flip test's two-sided p.")
+
+
+def succession_table(r: dict, tasks: list[str]) -> list[str]:
+    """The rows of one succession's table (``gather``'s entry for it)."""
+    from evolution.tasks import TASKS
+    lines = ["| task | level | budget | incremental: reached, gens per seed | best (incr.) | "
+             "scratch: reached, gens per seed | best (scratch) | incremental vs scratch |",
+             "|---|---|---|---|---|---|---|---|"]
+    for i, t in enumerate(tasks):
+        inc, scr = r['incremental'][t], r['scratch'][t]
+        sc, sb, pv = (_cell(scr), _best(scr), _paired(inc, scr)) if i else ("= incremental", "", "")
+        lines.append(f"| {t} | {TASKS[t].level:g} | {_budget(inc)} | {_cell(inc)} | "
+                     f"{_best(inc)} | {sc} | {sb} | {pv} |")
+    return lines
 
 
 def measure_panel(names) -> dict:
@@ -465,8 +500,8 @@ def _paired_line(a: dict, b: dict, what: str) -> str:
             f"{paired_permutation_test(x, y):.2g})")
 
 
-TOLEVEL_ARMS = (("tolevel-gantry", None, "each stage given longer"),
-                ("tolevel-wander-gantry", "tolevel-gantry", "after `wander`, each stage given longer"))
+TOLEVEL_ARMS = (("tolevel-gantry", None, "Without `wander`, each stage given longer"),
+                ("tolevel-wander-gantry", "tolevel-gantry", "After `wander`, each stage given longer"))
 """The successions run with a budget per stage (``curriculum_report.py run --budgets ...
 --name tolevel``): directory prefix, the arm it is paired with beside the committed
 succession, what it changes."""
@@ -487,11 +522,22 @@ def tolevel_section(runs: Path, gains: bool = True) -> list[str]:
     out = ["## Succession `gantry` with each stage given time to reach its level", "",
            "The committed succession's experiment and seeds, with a budget per stage long enough for a stage "
            "to reach its level before the lineage moves on (`rig curriculum --budget A,F,T`; the report script's "
-           "`run --successions gantry --scratch '' --budgets 400,200,1000 --name tolevel`), and the same after "
-           "the paper's first task, `wander` (`--successions wander-gantry --budgets 40,400,200,1000`), so that "
+           "`run --successions gantry --scratch '' --budgets 400,200,500 --name tolevel`), and the same after "
+           "the paper's first task, `wander` (`--successions wander-gantry --budgets 40,400,200,500`), so that "
            "a lineage can move and keep off the walls before it must see. A stage still moves on at its level. "
            "Without `wander`, a seed's first 100 generations are its committed approach-target stage's, run "
            "again on this machine. Each comparison pairs the same seeds.", ""]
+    wander = arms.get("tolevel-wander-gantry")
+    if wander:
+        tasks = [st.task for st in next(iter(wander.values())).stages]
+        r = gather(runs, {"wander-gantry": tasks}, inc_prefix="tolevel", scratch_prefix="tolevel-scratch",
+                   first_stages={"approach-target": "tolevel-gantry"})["wander-gantry"]
+        out += ["**After `wander`, incrementally and from scratch.** " + SUCCESSION_TABLE
+                + " From scratch, `approach-target` is the first stage of the runs without `wander` (a random "
+                "population, 400 generations); the other tasks' scratch runs have the same budgets as their "
+                "incremental stages (`run --successions wander-gantry --no-incremental --scratch "
+                "follow-target,triangle-not-square --budgets 40,400,200,500 --name tolevel`).", ""]
+        out += succession_table(r, tasks) + [""]
     level = _level_receptor_stage(runs, "triangle-not-square")
     committed = {s: (r is not None) for s, (r, _, _) in level.items()}
     for prefix, against, what in TOLEVEL_ARMS:
@@ -619,25 +665,8 @@ def report(out: Path, runs: Path, successions: dict) -> None:
     lines += ["", "Full panel per task: `panel.json`.", ""]
     for tag, tasks in successions.items():
         r = results[tag]
-        lines += [f"## Succession `{tag}`: " + " → ".join(tasks), "",
-                  "Generations to level per seed (the generation whose re-evaluated champion reached the level "
-                  "on fresh trials — its worst of 4 averaged over two groups of 4 fresh trials, the level's own "
-                  "scale (`evolution.curriculum`); — = not within the budget), incrementally (each task seeded "
-                  "with the previous task's last population) and from scratch (a random population). Best = the "
-                  "median over seeds of the best champion fitness on fresh trials (and the largest), then the "
-                  "same of the best noisy fitness, the luckiest draw of each generation. The first task's "
-                  "incremental run starts from a random population, so it is its own scratch run. Shares of "
-                  "seeds carry their Wilson 95 % interval; the last column compares the two routes on the same "
-                  "seeds: the seeds that reached the level only incrementally vs only from scratch, and the exact "
-                  "sign-flip test's two-sided p.", "",
-                  "| task | level | budget | incremental: reached, gens per seed | best (incr.) | "
-                  "scratch: reached, gens per seed | best (scratch) | incremental vs scratch |",
-                  "|---|---|---|---|---|---|---|---|"]
-        for i, t in enumerate(tasks):
-            inc, scr = r['incremental'][t], r['scratch'][t]
-            sc, sb, pv = (_cell(scr), _best(scr), _paired(inc, scr)) if i else ("= incremental", "", "")
-            lines.append(f"| {t} | {TASKS[t].level:g} | {_budget(inc)} | {_cell(inc)} | "
-                         f"{_best(inc)} | {sc} | {sb} | {pv} |")
+        lines += [f"## Succession `{tag}`: " + " → ".join(tasks), "", SUCCESSION_TABLE, ""]
+        lines += succession_table(r, tasks)
         lines += [""]
         try:
             curriculum_figure(runs, out, tag, tasks)

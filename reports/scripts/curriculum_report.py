@@ -55,7 +55,8 @@ def _one(job) -> str:
     from evolution.curriculum import Curriculum
     from evolution.executors import LocalExecutor
 
-    root = RUNS / (f"{name}-{tag}-s{seed}" if kind == "inc" else f"scratch-{tasks[0]}-s{seed}")
+    scratch = f"scratch-{tasks[0]}-s{seed}" if name == "incremental" else f"{name}-scratch-{tasks[0]}-s{seed}"
+    root = RUNS / (f"{name}-{tag}-s{seed}" if kind == "inc" else scratch)
     if (root / "curriculum.json").exists():
         cur = Curriculum.load(root)
         if all(s.done for s in cur.stages):
@@ -207,10 +208,12 @@ def run(args) -> None:
             budget = [int(b) for b in args.budgets.split(",")]
             if len(budget) != len(known[tag]):
                 sys.exit(f"--budgets gives {len(budget)} budgets for the {len(known[tag])} tasks of {tag}")
-        jobs += [("inc", tag, s, known[tag], budget, args.population, args.steps, args.name) for s in seeds]
+        if not args.no_incremental:
+            jobs += [("inc", tag, s, known[tag], budget, args.population, args.steps, args.name) for s in seeds]
         # a succession's first stage starts from a random population: its scratch run is that stage
-        jobs += [("scratch", tag, s, [t], budget, args.population, args.steps, args.name)
-                 for t in known[tag][1:] if t in scratch for s in seeds]
+        per_task = budget if isinstance(budget, list) else [budget] * len(known[tag])
+        jobs += [("scratch", tag, s, [t], per_task[i], args.population, args.steps, args.name)
+                 for i, t in enumerate(known[tag]) if i and t in scratch for s in seeds]
     # the longest first, so no long run is left alone at the end
     jobs.sort(key=lambda j: -(sum(j[4]) if isinstance(j[4], list) else len(j[3]) * j[4]))
     RUNS.mkdir(parents=True, exist_ok=True)
@@ -229,6 +232,8 @@ def main(argv=None) -> None:
                    help="comma-separated generation budgets, one per task of the succession [--budget for each]")
     r.add_argument("--name", default="incremental",
                    help="the incremental runs' directory prefix (NAME-SUCCESSION-sN) [incremental]")
+    r.add_argument("--no-incremental", action="store_true",
+                   help="only the scratch runs (NAME-scratch-TASK-sN when --name is given)")
     r.add_argument("--population", type=int, default=30)
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)
