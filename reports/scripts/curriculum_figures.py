@@ -148,7 +148,7 @@ def _budget(entries: dict) -> str:
     return "/".join(str(x) for x in b) if b else ""
 
 
-def trajectory_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> list[str]:
+def trajectory_figure(runs: Path, out: Path, tag: str, tasks: list[str], inc_prefix: str = "incremental") -> list[str]:
     """Each task's evolved best (from the incremental run of the seed that reached its level
     first, else the best one) driven for four trials from its task's start poses."""
     import matplotlib
@@ -160,7 +160,7 @@ def trajectory_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> list
     from evolution.genotype import load_genotype
     from evolution.tasks import get_task
     from rig.interface import RobotParams
-    from sim import SimRig
+    from sim import SimParams, SimRig
 
     made = []
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 4.2), squeeze=False)
@@ -168,7 +168,7 @@ def trajectory_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> list
         task = get_task(name)
         scene = task.scene
         best_dir, best_key = None, None
-        for d in runs.glob(f"incremental-{tag}-s*"):
+        for d in runs.glob(f"{inc_prefix}-{tag}-s*"):
             cur = _load(d)
             if cur is None:
                 continue
@@ -176,15 +176,19 @@ def trajectory_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> list
                 if st.task == name and st.generations and (cur.run_dir(i).best.exists()):
                     key = (st.reached_at is not None, -(st.reached_at or 0), st.best)
                     if best_key is None or key > best_key:
-                        best_key, best_dir = key, (cur.run_dir(i).best, _seed_of(d), st)
+                        best_key, best_dir = key, (cur.run_dir(i).best, _seed_of(d), st, cur.base)
         _draw_scene(ax, scene)
         if best_dir is None:
             ax.set_title(f"{name}: no run")
             continue
         g = load_genotype(best_dir[0])
         specs = [EpisodeSpec(0, t, 900 + t) for t in range(4)]
-        res = run_batch(SimRig(4), scene, [g], specs, steps=300, fitness="e3", robot=RobotParams(),
-                        network=NetworkParams(), record=True, task=task)
+        base = best_dir[3]  # the run's own collision model and pose lattice, as its evolution scored it
+        rig = SimRig(4, SimParams(robot=RobotParams(), wall_response=base.wall_response, pose_grid=base.pose_grid),
+                     **task.backend_options)
+        res = run_batch(rig, scene, [g], specs, steps=base.steps, fitness="e3", robot=RobotParams(),
+                        network=NetworkParams(), record=True, task=task, distance_point=base.distance_point)
+        rig.close()
         for e, sc in zip(res.episodes, res.scores):
             ax.plot(e.poses[:, 0], e.poses[:, 1], lw=1)
             ax.plot(e.poses[0, 0], e.poses[0, 1], "k>", ms=5)
@@ -231,7 +235,7 @@ def _draw_scene(ax, scene) -> None:
     ax.tick_params(labelsize=6)
 
 
-def curriculum_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> None:
+def curriculum_figure(runs: Path, out: Path, tag: str, tasks: list[str], inc_prefix: str = "incremental") -> None:
     """Best fitness / level per generation along each seed's incremental run, a mark where
     each stage moved on (filled: reached its level; open: budget spent)."""
     import csv
@@ -241,7 +245,7 @@ def curriculum_figure(runs: Path, out: Path, tag: str, tasks: list[str]) -> None
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(10, 4))
-    for d in sorted(runs.glob(f"incremental-{tag}-s*"), key=_seed_of):
+    for d in sorted(runs.glob(f"{inc_prefix}-{tag}-s*"), key=_seed_of):
         cur = _load(d)
         if cur is None:
             continue
@@ -281,11 +285,13 @@ def _elevated_bests(runs: Path, task_name: str) -> list:
     return out
 
 
-def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square", elevated: bool = False) -> int:
+def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square", elevated: bool = False,
+                    prefix: str = "incremental-*", name: str = "", note: str = "") -> int:
     """The evolved receptors' directions and fields of each seed's best at the shape task,
     drawn on the panorama a robot at the centre facing the triangle sees (sim ray caster);
     with ``elevated``, the bests of the stages whose receptors' elevations were genetic
-    (``curriculum_report.py elevate``), each field drawn at its evolved elevation."""
+    (``curriculum_report.py elevate``), each field drawn at its evolved elevation. ``prefix``
+    picks the successions (``PREFIX-sN``), ``name`` the file, ``note`` goes in the title."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.patches as mp
@@ -304,7 +310,7 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
     if elevated:
         bests = [(seed, rec.get("reached_at"), o) for seed, rec, o in _elevated_bests(runs, task_name)]
     else:
-        for d in sorted(runs.glob("incremental-*-s*"), key=_seed_of):
+        for d in sorted(runs.glob(f"{prefix}-s*"), key=_seed_of):
             cur = _load(d)
             if cur is None:
                 continue
@@ -333,9 +339,9 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
     ax.set_ylabel("elevation (°)")
     ax.legend(fontsize=6, loc="upper left", ncol=4)
     ax.set_title(f"Evolved receptor fields of each seed's best at {task_name}"
-                 f"{', elevations genetic' if elevated else ''}, on the panorama", fontsize=9)
+                 f"{', elevations genetic' if elevated else ''}{note}, on the panorama", fontsize=9)
     fig.tight_layout()
-    fig.savefig(out / ("receptors-panorama-elevated.png" if elevated else "receptors-panorama.png"), dpi=90)
+    fig.savefig(out / (name or ("receptors-panorama-elevated.png" if elevated else "receptors-panorama.png")), dpi=90)
     plt.close(fig)
     return len(bests)
 
@@ -507,7 +513,7 @@ TOLEVEL_ARMS = (("tolevel-gantry", None, "Without `wander`, each stage given lon
 succession, what it changes."""
 
 
-def tolevel_section(runs: Path, gains: bool = True) -> list[str]:
+def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None) -> list[str]:
     """The gantry succession run again with a longer budget per stage, and once more after
     the paper's first task (``TOLEVEL_ARMS``): each stage given time to reach its level, so a
     lineage that moves on has (in more seeds) learnt what the stage teaches. Beside each, on
@@ -538,6 +544,17 @@ def tolevel_section(runs: Path, gains: bool = True) -> list[str]:
                 "incremental stages (`run --successions wander-gantry --no-incremental --scratch "
                 "follow-target,triangle-not-square --budgets 40,400,200,500 --name tolevel`).", ""]
         out += succession_table(r, tasks) + [""]
+        if out_dir is not None:
+            try:
+                curriculum_figure(runs, out_dir, "wander-gantry", tasks, inc_prefix="tolevel")
+                trajectory_figure(runs, out_dir, "wander-gantry", tasks, inc_prefix="tolevel")
+                receptor_figure(runs, out_dir, prefix="tolevel-wander-gantry", name="receptors-panorama-wander.png",
+                                note=" (after wander, each stage to its level)")
+                out += ["![curriculum wander-gantry](curriculum-wander-gantry.png)", "",
+                        "![trajectories wander-gantry](trajectories-wander-gantry.png)", "",
+                        "![receptors after wander](receptors-panorama-wander.png)", ""]
+            except Exception as e:                               # a figure must not lose the tables
+                out += [f"(figures failed: {e})", ""]
     level = _level_receptor_stage(runs, "triangle-not-square")
     committed = {s: (r is not None) for s, (r, _, _) in level.items()}
     for prefix, against, what in TOLEVEL_ARMS:
@@ -678,7 +695,7 @@ def report(out: Path, runs: Path, successions: dict) -> None:
             lines += [f"(figures failed: {e})", ""]
     lines += extended_section(runs)
     lines += elevated_section(runs)
-    lines += tolevel_section(runs)
+    lines += tolevel_section(runs, out_dir=out)
     n = receptor_figure(runs, out)
     if n:
         lines += ["## Evolved receptors on the panorama", "", "![receptors](receptors-panorama.png)", ""]
