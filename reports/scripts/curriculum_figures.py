@@ -538,11 +538,16 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
         tasks = [st.task for st in next(iter(wander.values())).stages]
         r = gather(runs, {"wander-gantry": tasks}, inc_prefix="tolevel", scratch_prefix="tolevel-scratch",
                    first_stages={"approach-target": "tolevel-gantry"})["wander-gantry"]
+        missing = [t for t in tasks[2:] if not r["scratch"][t]]
+        how = ("(`run --successions wander-gantry --no-incremental --scratch follow-target,triangle-not-square "
+               "--budgets 40,400,200,500 --name tolevel`)")
         out += ["**After `wander`, incrementally and from scratch.** " + SUCCESSION_TABLE
                 + " From scratch, `approach-target` is the first stage of the runs without `wander` (a random "
-                "population, 400 generations); the other tasks' scratch runs have the same budgets as their "
-                "incremental stages (`run --successions wander-gantry --no-incremental --scratch "
-                "follow-target,triangle-not-square --budgets 40,400,200,500 --name tolevel`).", ""]
+                "population, 400 generations). "
+                + (f"The other tasks' scratch runs at these budgets {how} were not made for this report, for "
+                   "machine time; at 100 generations from scratch, `follow-target` reached its level in 2 of 8 "
+                   "seeds and `triangle-not-square` in 0 of 8 (the committed table above)." if missing else
+                   f"The other tasks' scratch runs have the same budgets as their incremental stages {how}."), ""]
         out += succession_table(r, tasks) + [""]
         if out_dir is not None:
             try:
