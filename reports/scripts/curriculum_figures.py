@@ -495,19 +495,22 @@ def _reached(cur, task: str, budget: int) -> bool | None:
 
 
 def _paired_line(a: dict, b: dict, what: str) -> str:
-    """'k of n (x only here, y only there; sign-flip p)' for seed → bool dicts on their common seeds."""
+    """'x of n here against y of n for WHAT (only here, only there; sign-flip p)' for
+    seed → bool dicts on their common seeds."""
     from evolution.stats import paired_permutation_test
     seeds = [s for s in sorted(a) if s in b and a[s] is not None and b[s] is not None]
     if not seeds:
         return ""
     x, y = [a[s] for s in seeds], [b[s] for s in seeds]
-    return (f"{what}: {sum(y)} of {len(seeds)} ({sum(p and not q for p, q in zip(x, y))} only here, "
-            f"{sum(q and not p for p, q in zip(x, y))} only there; sign-flip p = "
-            f"{paired_permutation_test(x, y):.2g})")
+    return (f"{sum(x)} of {len(seeds)} against {sum(y)} of {len(seeds)} for {what} "
+            f"({sum(p and not q for p, q in zip(x, y))} only here, {sum(q and not p for p, q in zip(x, y))} "
+            f"only there; sign-flip p = {paired_permutation_test(x, y):.2g})")
 
 
 TOLEVEL_ARMS = (("tolevel-gantry", None, "Without `wander`, each stage given longer"),
                 ("tolevel-wander-gantry", "tolevel-gantry", "After `wander`, each stage given longer"))
+TOLEVEL_NAMES = {"tolevel-gantry": "the same budgets without `wander`",
+                 "tolevel-wander-gantry": "the same budgets after `wander`"}
 """The successions run with a budget per stage (``curriculum_report.py run --budgets ...
 --name tolevel``): directory prefix, the arm it is paired with beside the committed
 succession, what it changes."""
@@ -561,7 +564,6 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
             except Exception as e:                               # a figure must not lose the tables
                 out += [f"(figures failed: {e})", ""]
     level = _level_receptor_stage(runs, "triangle-not-square")
-    committed = {s: (r is not None) for s, (r, _, _) in level.items()}
     for prefix, against, what in TOLEVEL_ARMS:
         curs = arms[prefix]
         if not curs:
@@ -570,19 +572,28 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
         tasks, budgets = [st.task for st in first.stages], [st.budget for st in first.stages]
         out.append(f"**{what}** (budgets " + ", ".join(f"{t} {b}" for t, b in zip(tasks, budgets)) + "):")
         for i, t in enumerate(tasks):
-            hit = {s: _reached(c, t, budgets[i]) for s, c in curs.items()}
+            here = max(c.stages[i].budget for c in curs.values())
+            hit = {s: _reached(c, t, here) for s, c in curs.items()}
             k, n = sum(bool(v) for v in hit.values()), len(hit)
             lo, hi = wilson_interval(k, n)
             running = sum(1 for c in curs.values() if not c.stages[i].done)
-            line = (f"- `{t}`: {k} of {n} reached the level within {budgets[i]} generations "
+            line = (f"- `{t}`: {k} of {n} reached the level within {here} generations "
                     f"[Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%]" + (f" ({running} still running)" if running else ""))
             pairs = []
-            if t == "triangle-not-square":
-                pairs.append(_paired_line(hit, {s: v for s, v in committed.items()},
-                                          "the committed succession (within 1000)"))
+            if t == "triangle-not-square":                  # the committed stage, continued to 1000
+                common = min(here, 1000)
+                pairs.append(_paired_line({s: _reached(c, t, common) for s, c in curs.items()},
+                                          {s: r is not None and r < common for s, (r, _, _) in level.items()},
+                                          f"the committed succession, within {common}"))
             if against and arms.get(against):
-                other = {s: _reached(c, t, budgets[i]) for s, c in arms[against].items()}
-                pairs.append(_paired_line(hit, other, f"`{against}`"))
+                other_arm = arms[against]
+                there = max((c.stages[j].budget for c in other_arm.values() for j, st in enumerate(c.stages)
+                             if st.task == t), default=0)
+                if there:
+                    common = min(here, there)
+                    pairs.append(_paired_line({s: _reached(c, t, common) for s, c in curs.items()},
+                                              {s: _reached(c, t, common) for s, c in other_arm.items()},
+                                              f"{TOLEVEL_NAMES[against]}, within {common}"))
             pairs = [p for p in pairs if p]
             out.append(line + ("; " + "; ".join(pairs) if pairs else "") + ".")
         gain = {}
