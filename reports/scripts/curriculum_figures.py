@@ -531,8 +531,8 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
     out = ["## Succession `gantry` with each stage given time to reach its level", "",
            "The committed succession's experiment and seeds, with a budget per stage long enough for a stage "
            "to reach its level before the lineage moves on (`rig curriculum --budget A,F,T`; the report script's "
-           "`run --successions gantry --scratch '' --budgets 400,200,500 --name tolevel`), and the same after "
-           "the paper's first task, `wander` (`--successions wander-gantry --budgets 40,400,200,500`), so that "
+           "`run --successions gantry --scratch '' --budgets 400,200,1000 --name tolevel`), and the same after "
+           "the paper's first task, `wander` (`--successions wander-gantry --budgets 40,400,200,1000`), so that "
            "a lineage can move and keep off the walls before it must see. A stage still moves on at its level. "
            "Without `wander`, a seed's first 100 generations are its committed approach-target stage's, run "
            "again on this machine. Each comparison pairs the same seeds.", ""]
@@ -543,7 +543,7 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
                    first_stages={"approach-target": "tolevel-gantry"})["wander-gantry"]
         missing = [t for t in tasks[2:] if not r["scratch"][t]]
         how = ("(`run --successions wander-gantry --no-incremental --scratch follow-target,triangle-not-square "
-               "--budgets 40,400,200,500 --name tolevel`)")
+               "--budgets 40,400,200,1000 --name tolevel`)")
         out += ["**After `wander`, incrementally and from scratch.** " + SUCCESSION_TABLE
                 + " From scratch, `approach-target` is the first stage of the runs without `wander` (a random "
                 "population, 400 generations). "
