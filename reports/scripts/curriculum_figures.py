@@ -7,6 +7,7 @@ writes ``report.md``, ``panel.json``, ``results.json`` and the figures.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from pathlib import Path
@@ -238,7 +239,6 @@ def _draw_scene(ax, scene) -> None:
 def curriculum_figure(runs: Path, out: Path, tag: str, tasks: list[str], inc_prefix: str = "incremental") -> None:
     """Best fitness / level per generation along each seed's incremental run, a mark where
     each stage moved on (filled: reached its level; open: budget spent)."""
-    import csv
 
     import matplotlib
     matplotlib.use("Agg")
@@ -354,7 +354,6 @@ directory prefix, what changes."""
 
 def _arm_runs(runs: Path, prefix: str, task_name: str) -> dict:
     """seed → (elevated.json record, generations run) for one arm's runs."""
-    import csv
     out = {}
     for d in sorted(runs.glob(f"{prefix}-{task_name}-s*"), key=_seed_of):
         f = d / "run" / "fitness.csv"
@@ -370,7 +369,6 @@ def _level_receptor_stage(runs: Path, task_name: str) -> dict:
     (``extend``) counted in. Where ``runs/regenerated/`` holds a seed's succession run again
     on this machine (the one the variants were seeded from, where it went its own way:
     README, "Same seed, same run"), that one is the seed's pair."""
-    import csv
     out = {}
     for d in sorted(runs.glob("incremental-gantry-s*"), key=_seed_of):
         home = runs / "regenerated" if (runs / "regenerated" / d.name).exists() else runs
@@ -508,9 +506,11 @@ def _paired_line(a: dict, b: dict, what: str) -> str:
 
 
 TOLEVEL_ARMS = (("tolevel-gantry", None, "Without `wander`, each stage given longer"),
-                ("tolevel-wander-gantry", "tolevel-gantry", "After `wander`, each stage given longer"))
+                ("tolevel-wander-gantry", "tolevel-gantry", "After `wander`, each stage given longer"),
+                ("pop40-wander-gantry", "tolevel-wander-gantry",
+                 "After `wander`, each stage given longer, population 40 (the paper's)"))
 TOLEVEL_NAMES = {"tolevel-gantry": "the same budgets without `wander`",
-                 "tolevel-wander-gantry": "the same budgets after `wander`"}
+                 "tolevel-wander-gantry": "the same budgets after `wander` with population 30"}
 """The successions run with a budget per stage (``curriculum_report.py run --budgets ...
 --name tolevel``): directory prefix, the arm it is paired with beside the committed
 succession, what it changes."""
@@ -533,7 +533,9 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
            "to reach its level before the lineage moves on (`rig curriculum --budget A,F,T`; the report script's "
            "`run --successions gantry --scratch '' --budgets 400,200,1000 --name tolevel`), and the same after "
            "the paper's first task, `wander` (`--successions wander-gantry --budgets 40,400,200,1000`), so that "
-           "a lineage can move and keep off the walls before it must see. A stage still moves on at its level. "
+           "a lineage can move and keep off the walls before it must see, and that once more with the paper's "
+           "population of 40 rather than 30 (`--successions wander-gantry --budgets 40,400,200,1000 --population 40 "
+           "--name pop40`). A stage still moves on at its level. "
            "Without `wander`, a seed's first 100 generations are its committed approach-target stage's, run "
            "again on this machine. Each comparison pairs the same seeds.", ""]
     wander = arms.get("tolevel-wander-gantry")
@@ -596,24 +598,68 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
                                               f"{TOLEVEL_NAMES[against]}, within {common}"))
             pairs = [p for p in pairs if p]
             out.append(line + ("; " + "; ".join(pairs) if pairs else "") + ".")
-        gain = {}
-        if gains and "follow-target" in tasks:
+        gain, alpha = {}, {}
+        if "follow-target" in tasks:
             i = tasks.index("follow-target")
             for s, c in curs.items():
                 if c.stages[i].done and c.run_dir(i).best.exists():
-                    gain[s] = sight_gain(c.run_dir(i).best)["gain"]
+                    alpha[s] = _alpha_brought(c.run_dir(i).root)
+                    if gains:
+                        gain[s] = sight_gain(c.run_dir(i).best)["gain"]
+        out += _hypothesis_lines(curs, alpha, gain)
         out += ["", "| seed | " + " | ".join(f"{t}: reached at | generations | best on fresh trials" for t in tasks)
-                + " | follow-target champion's gain from sight [95 %] |",
-                "|---|" + "---|---|---|" * len(tasks) + "---|"]
+                + " | α brought (°) | follow-target champion's gain from sight [95 %] |",
+                "|---|" + "---|---|---|" * len(tasks) + "---|---|"]
         for s in sorted(curs):
             cells = [str(s)] + [c for st in curs[s].stages for c in _stage_cell(st)]
             g = gain.get(s)
+            cells.append("" if s not in alpha else f"{alpha[s]:.0f}")
             cells.append("" if g is None else f"{g.mean:+.0f} [{g.lo:+.0f}, {g.hi:+.0f}]")
             out.append("| " + " | ".join(cells) + " |")
         out.append("")
     out += ["The gain from sight: the follow-target champion's mean score on follow-target over 32 trials "
             "(`--seed 5`), minus the same genotype's made blind on the same starts; paired Student-t 95 % "
             "interval (`reports/scripts/sight_gain.py`).", ""]
+    return out
+
+
+def _alpha_brought(run_root: Path) -> float:
+    """The acceptance angle (degrees) of a stage's last best: what its lineage takes on."""
+    rows = list(csv.DictReader((run_root / "fitness.csv").read_text().splitlines()))
+    return math.degrees(float(rows[-1]["best_acceptance"]))
+
+
+def _hypothesis_lines(curs: dict, alpha: dict, gain: dict, task: str = "triangle-not-square") -> list[str]:
+    """The two candidates the committed succession left (``elevated_section``: the stuck seeds
+    brought a field wider than 60°; their lineages barely used their eyes), stated before these
+    runs and so tested on them: Fisher's exact test of reaching ``task``'s level by α ≤ 60°
+    against wider, and the exact Mann–Whitney test (a permutation test of ranks, two-sided)
+    of the follow-target champions' gains from sight, seeds that reached against seeds that
+    did not."""
+    from evolution.stats import permutation_test
+    hit = {s: _reached(c, task, 10 ** 9) for s, c in curs.items()}
+    hit = {s: h for s, h in hit.items() if h is not None and all(st.done for st in curs[s].stages)}
+    out = []
+    seeds = [s for s in sorted(hit) if s in alpha]
+    if seeds:
+        narrow = [s for s in seeds if alpha[s] <= 60]
+        wide = [s for s in seeds if alpha[s] > 60]
+        kn, kw = sum(hit[s] for s in narrow), sum(hit[s] for s in wide)
+        out.append(f"- *The field the lineage brought* (a test of the committed succession's hypothesis, "
+                   f"its 60° split fixed before these runs): of {len(narrow)} seeds with α ≤ 60°, {kn} reached "
+                   f"the `{task}` level; of {len(wide)} with α wider, {kw}. "
+                   + _fisher_line(kn, len(narrow), kw, len(wide)))
+    seeds = [s for s in sorted(hit) if s in gain]
+    yes, no = [gain[s].mean for s in seeds if hit[s]], [gain[s].mean for s in seeds if not hit[s]]
+    if yes and no:
+        allg = sorted(yes + no)
+        rank = {v: i + 1 + (allg.count(v) - 1) / 2 for i, v in enumerate(allg) if allg.index(v) == i}
+        p = permutation_test([rank[v] for v in yes], [rank[v] for v in no])
+        out.append(f"- *The use of sight the lineage brought* (the same, for the other candidate): the "
+                   f"follow-target champions' gains from sight were {', '.join(f'{v:+.0f}' for v in sorted(yes))} "
+                   f"in the {len(yes)} seeds that reached the `{task}` level and "
+                   f"{', '.join(f'{v:+.0f}' for v in sorted(no))} in the {len(no)} that did not (exact "
+                   f"Mann–Whitney, two-sided: p = {p:.2g}).")
     return out
 
 
@@ -639,7 +685,6 @@ def _fisher_line(k1: int, n1: int, k2: int, n2: int) -> str:
 def extended_section(runs: Path) -> list[str]:
     """The incremental stages that did not reach their level, continued for longer
     (``curriculum_report.py extend``), judged on fresh trials as the curriculum judges."""
-    import csv
 
 
     by_task: dict = {}
