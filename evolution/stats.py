@@ -5,6 +5,8 @@
 - ``bootstrap_interval``: a percentile bootstrap 95 % interval of a mean (seeds of a
   condition; no normality assumed).
 - ``permutation_test``: two unpaired groups (different seeds, or different conditions).
+- ``rank_test``: the exact Mann–Whitney test of two unpaired groups (a permutation test of
+  their midranks), for scores whose scale should not carry weight.
 - ``paired_permutation_test``: a sign-flip test for paired samples (the same seeds early
   and late in their runs).
 - ``wilson_interval``: a proportion's 95 % interval (share of seeds showing a behaviour).
@@ -117,6 +119,18 @@ def permutation_test(a, b, rounds: int = 20000, seed: int = 0) -> float:
         diffs = np.array([abs(np.subtract(*[x.mean() for x in np.split(rng.permutation(pooled), [n])]))
                           for _ in range(rounds)])
     return float((diffs >= obs - 1e-12).mean())
+
+
+def rank_test(a, b, rounds: int = 20000, seed: int = 0) -> float:
+    """Two-sided p-value of the Mann–Whitney test of unpaired ``a`` and ``b``: the permutation
+    test of their ranks in the pooled sample (ties share their mean rank); exact when small."""
+    a, b = list(a), list(b)
+    pooled = sorted(a + b)
+    first = {}
+    for i, v in enumerate(pooled):
+        first.setdefault(v, i)
+    rank = {v: first[v] + 1 + (pooled.count(v) - 1) / 2 for v in first}
+    return permutation_test([rank[v] for v in a], [rank[v] for v in b], rounds, seed)
 
 
 def paired_permutation_test(a, b, rounds: int = 20000, seed: int = 0) -> float:

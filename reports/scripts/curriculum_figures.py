@@ -633,10 +633,10 @@ def _hypothesis_lines(curs: dict, alpha: dict, gain: dict, task: str = "triangle
     """The two candidates the committed succession left (``elevated_section``: the stuck seeds
     brought a field wider than 60°; their lineages barely used their eyes), stated before these
     runs and so tested on them: Fisher's exact test of reaching ``task``'s level by α ≤ 60°
-    against wider, and the exact Mann–Whitney test (a permutation test of ranks, two-sided)
+    against wider, and the exact Mann–Whitney test (``evolution.stats.rank_test``)
     of the follow-target champions' gains from sight, seeds that reached against seeds that
     did not."""
-    from evolution.stats import permutation_test
+    from evolution.stats import rank_test
     hit = {s: _reached(c, task, 10 ** 9) for s, c in curs.items()}
     hit = {s: h for s, h in hit.items() if h is not None and all(st.done for st in curs[s].stages)}
     out = []
@@ -652,9 +652,7 @@ def _hypothesis_lines(curs: dict, alpha: dict, gain: dict, task: str = "triangle
     seeds = [s for s in sorted(hit) if s in gain]
     yes, no = [gain[s].mean for s in seeds if hit[s]], [gain[s].mean for s in seeds if not hit[s]]
     if yes and no:
-        allg = sorted(yes + no)
-        rank = {v: i + 1 + (allg.count(v) - 1) / 2 for i, v in enumerate(allg) if allg.index(v) == i}
-        p = permutation_test([rank[v] for v in yes], [rank[v] for v in no])
+        p = rank_test(yes, no)
         out.append(f"- *The use of sight the lineage brought* (the same, for the other candidate): the "
                    f"follow-target champions' gains from sight were {', '.join(f'{v:+.0f}' for v in sorted(yes))} "
                    f"in the {len(yes)} seeds that reached the `{task}` level and "

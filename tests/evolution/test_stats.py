@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from evolution.stats import Interval, mean_interval, welch_difference
+from evolution.stats import Interval, mean_interval, rank_test, welch_difference
 
 
 def test_the_welch_interval_of_a_difference_matches_the_formula():
@@ -36,3 +37,13 @@ def test_two_samples_of_one_distribution_agree_about_95_percent_of_the_time_and_
     assert shifted / runs < 0.4                    # a mean 137 higher (z about 2.6) is usually told apart
     # the other check, "the fresh mean inside the stated interval", is the weaker one
     assert inside / runs < same / runs
+
+
+def test_the_rank_test_is_exact_and_ignores_the_scale():
+    # 4 against 4, every value of one group above every value of the other: 2 of the C(8,4) = 70
+    # splits are as extreme, whatever the values
+    assert rank_test([10, 11, 12, 13], [1, 2, 3, 4]) == pytest.approx(2 / 70)
+    assert rank_test([1000, 11, 12, 13], [1, 2, 3, 4]) == pytest.approx(2 / 70)
+    # the same values in both groups: no evidence at all; ties share their mean rank
+    assert rank_test([5, 5, 7], [5, 5, 7]) == pytest.approx(1.0)
+    assert rank_test([1, 2, 3], [3, 4, 5]) > rank_test([1, 2, 3], [4, 5, 6])
