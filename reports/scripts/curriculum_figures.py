@@ -606,21 +606,59 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
                     alpha[s] = _alpha_brought(c.run_dir(i).root)
                     if gains:
                         gain[s] = sight_gain(c.run_dir(i).best)["gain"]
+        again = {}
+        if gains and "triangle-not-square" in tasks:
+            i = tasks.index("triangle-not-square")
+            for s, c in curs.items():
+                if c.stages[i].done and c.run_dir(i).best.exists():
+                    again[s] = fresh_level(c.run_dir(i).best)
         out += _hypothesis_lines(curs, alpha, gain)
+        out += _again_line(curs, again)
         out += ["", "| seed | " + " | ".join(f"{t}: reached at | generations | best on fresh trials" for t in tasks)
-                + " | α brought (°) | follow-target champion's gain from sight [95 %] |",
-                "|---|" + "---|---|---|" * len(tasks) + "---|---|"]
+                + " | α brought (°) | follow-target champion's gain from sight [95 %] "
+                "| shape champion on 64 new trials [95 %] |",
+                "|---|" + "---|---|---|" * len(tasks) + "---|---|---|"]
         for s in sorted(curs):
             cells = [str(s)] + [c for st in curs[s].stages for c in _stage_cell(st)]
-            g = gain.get(s)
+            g, a = gain.get(s), again.get(s)
             cells.append("" if s not in alpha else f"{alpha[s]:.0f}")
             cells.append("" if g is None else f"{g.mean:+.0f} [{g.lo:+.0f}, {g.hi:+.0f}]")
+            cells.append("" if a is None else f"{a.mean:.0f} [{a.lo:.0f}, {a.hi:.0f}]")
             out.append("| " + " | ".join(cells) + " |")
         out.append("")
     out += ["The gain from sight: the follow-target champion's mean score on follow-target over 32 trials "
             "(`--seed 5`), minus the same genotype's made blind on the same starts; paired Student-t 95 % "
-            "interval (`reports/scripts/sight_gain.py`).", ""]
+            "interval (`reports/scripts/sight_gain.py`). The shape champion on 64 new trials: the stage's saved "
+            "best (`best.json`: the champion of the generation that reached the level, or the best re-evaluated "
+            "one) on 64 trials of `rig run`'s own seeds (`--seed 11`), the worst of each group of 4 averaged over "
+            "the 16 groups, the level's own scale, with its Student-t 95 % interval "
+            "(`reports/scripts/fresh_level.py`).", ""]
     return out
+
+
+def _again_line(curs: dict, again: dict, task: str = "triangle-not-square") -> list[str]:
+    """How the shape champions score on 64 new trials against the curriculum's judgment."""
+    if not again:
+        return []
+    level = next(st.level for st in curs[next(iter(again))].stages if st.task == task)
+    hit = {s: _reached(curs[s], task, 10 ** 9) for s in again}
+    reached = [s for s in sorted(again) if hit[s]]
+    above = [s for s in sorted(again) if again[s].mean >= level]
+    clear = [s for s in sorted(again) if again[s].lo >= level]
+    top = max(again.values(), key=lambda iv: iv.mean)
+    return [f"- *The shape champions on 64 new trials* (independent of every choice the run made): "
+            f"{len(above)} of {len(again)} score at or above the level of {level:.0f} "
+            f"({len(clear)} with the whole 95 % interval above it; the highest {top.mean:.0f} "
+            f"[{top.lo:.0f}, {top.hi:.0f}]), against {len(reached)} of {len(again)} that the curriculum judged "
+            f"to have reached it. The curriculum judges each generation's re-evaluated champion on 8 fresh "
+            f"trials (2 groups of 4), so over hundreds of generations the first estimate at or above the level "
+            f"is the luckiest of many: a stage that reached its level has shown that estimate, not a champion "
+            f"of that fitness."]
+
+
+def fresh_level(path):
+    from fresh_level import fresh_level as level
+    return level(path)
 
 
 def _alpha_brought(run_root: Path) -> float:
