@@ -73,6 +73,25 @@ def confirm(ev, executor, individual: int, seeds: np.ndarray) -> dict:
             "worst": float(np.min(scores)), "trials": iv.n}
 
 
+LEVEL_STREAM = 0x6C6576656C
+"""Mixed with the run's seed and the generation into the seeds of a level's own trials
+(``confirm_level``): drawn from their own stream, so a run that confirms a level draws
+the same episodes, and breeds the same populations, as one that does not."""
+
+
+def confirm_level(ev, executor, individual: int, generation: int, trials: int) -> float:
+    """A champion put to its level's own trials: its ``fresh_fitness`` on ``trials`` fresh
+    trials whose seeds come from (run seed, generation, ``LEVEL_STREAM``), used by nothing
+    else. The champion was picked as the best of the re-evaluated on the re-evaluation's
+    trials, and a level is tried every generation, so the first re-evaluated fitness at or
+    above a level is the luckiest of many; this score is free of both choices."""
+    seeds = np.random.default_rng([int(ev.exp.seed), int(generation), LEVEL_STREAM]).integers(
+        0, 2**63 - 1, size=trials, dtype=np.int64)
+    specs = [(individual, t, int(s)) for t, s in enumerate(seeds)]
+    scores, _ = executor.evaluate(_job(ev, specs))
+    return fresh_fitness(scores, ev.exp.trials)
+
+
 def best_file_info(best: dict, exp, scene, robot, network) -> dict:
     """The ``info`` object of ``best.json`` (module docstring)."""
     stated = best.get("reevaluated")

@@ -18,6 +18,19 @@ trials (``evolution.champions.fresh_fitness``: the mean of the worst of each gro
 ``trials`` fresh trials, so on the same scale as the level) is at or above it; without
 re-evaluation, when the best noisy fitness is. ``Stage.best`` keeps the best noisy
 fitness, ``Stage.best_fresh`` the best fitness on fresh trials, side by side.
+
+*Confirmed* on trials of its own: the re-evaluated champion is the best of several on
+the re-evaluation's trials, and a level is tried every generation, so over hundreds of
+generations the first re-evaluated fitness at or above the level is the luckiest of many
+(on 64 new trials, none of the 2026-12 report's shape champions judged to have reached
+175 scored it: ``reports/curriculum/``). So in a plan made now each stage has
+``level_trials`` (``LEVEL_TRIALS``; ``rig curriculum --level-trials``): a champion whose
+re-evaluated fitness reaches the level is scored on that many more fresh trials, drawn
+for that alone (``evolution.champions.confirm_level``), and the stage reaches its level
+only if that score does too; ``Stage.confirmed`` keeps the score that did,
+``Stage.unconfirmed`` how many generations reached the level on the re-evaluation but
+not on their own trials. ``level_trials = 0`` (every plan written before this, whose
+record has no such field) judges on the re-evaluation alone, as before.
 """
 
 from __future__ import annotations
@@ -34,6 +47,8 @@ from evolution.rundir import RunDir, RunError, atomic_write
 from evolution.tasks import get_task
 
 PLAN_FORMAT = "toytown-curriculum/1"
+LEVEL_TRIALS = 32
+"""A new plan's trials to confirm a level on: 8 groups of the default 4 (module docstring)."""
 
 
 @dataclass
@@ -46,6 +61,9 @@ class Stage:
     best: float = float("-inf")   # best noisy fitness
     done: bool = False
     best_fresh: float | None = None  # best champion fitness on fresh trials (None: no re-evaluation)
+    level_trials: int = 0            # fresh trials a level is confirmed on (0: not confirmed; module docstring)
+    confirmed: float | None = None   # the confirming score of the generation that reached the level
+    unconfirmed: int = 0             # generations that reached the level on re-evaluation but not on their own trials
 
     def stop_reasons(self) -> list[str]:
         """Why this stage stops (empty while it goes on)."""
@@ -65,10 +83,11 @@ class Curriculum:
 
     @classmethod
     def plan(cls, root: Path, tasks: list[str], base: Experiment, *, budget: int | list[int],
-             levels: list[float] | None = None):
+             levels: list[float] | None = None, level_trials: int = LEVEL_TRIALS):
         """A new curriculum in ``root``: ``budget`` is one generation budget for every
         task, or a list of one per task (a first stage that must teach a lineage to see
-        can be given longer than the later ones)."""
+        can be given longer than the later ones); each stage's level is confirmed on
+        ``level_trials`` fresh trials of its own (0: judged on the re-evaluation alone)."""
         for t in tasks:
             get_task(t)  # an unknown name fails before anything is written
         if levels is not None and len(levels) != len(tasks):
@@ -78,7 +97,10 @@ class Curriculum:
             raise RunError(f"{len(budgets)} budgets for {len(tasks)} tasks")
         if not all(isinstance(b, int) and not isinstance(b, bool) and b >= 1 for b in budgets):
             raise RunError(f"budgets must be whole numbers of generations >= 1, got {budgets}")
-        stages = [Stage(t, levels[i] if levels else get_task(t).level, budgets[i]) for i, t in enumerate(tasks)]
+        if isinstance(level_trials, bool) or not isinstance(level_trials, int) or level_trials < 0:
+            raise RunError(f"level_trials must be a whole number >= 0, got {level_trials!r}")
+        stages = [Stage(t, levels[i] if levels else get_task(t).level, budgets[i], level_trials=level_trials)
+                  for i, t in enumerate(tasks)]
         root = Path(root)
         if root.exists() and any(p.name not in ("rig.lock", "rig.log") for p in root.iterdir()):
             raise RunError(f"{root}: curriculum directory exists and is not empty (use --resume {root})")
@@ -118,6 +140,10 @@ class Curriculum:
                 raise RunError(f"{w}.done must be true or false")
             if st.best_fresh is not None:
                 safeio.number(st.best_fresh, f"{w}.best_fresh", error=RunError)
+            safeio.integer(st.level_trials, f"{w}.level_trials", lo=0, error=RunError)
+            if st.confirmed is not None:
+                safeio.number(st.confirmed, f"{w}.confirmed", error=RunError)
+            safeio.integer(st.unconfirmed, f"{w}.unconfirmed", lo=0, error=RunError)
         return cls(root, plan, experiment_from_dict(d.get("experiment"), f"{path} experiment"))
 
     def save(self) -> None:
@@ -145,6 +171,7 @@ class Curriculum:
             else:
                 ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
                 ev.start(population=previous)
+            ev.level, ev.level_trials = st.level, st.level_trials
             try:
                 while not st.stop_reasons():
                     rep = ev.step(executor)
@@ -156,6 +183,9 @@ class Curriculum:
                                             rep.champion_fitness)
                     if st.reached_at is None and rep.level_fitness >= st.level:
                         st.reached_at = rep.generation
+                        st.confirmed = rep.level_confirmed
+                    elif rep.level_confirmed is not None:
+                        st.unconfirmed += 1
                     self.save()
                     if on_generation:
                         on_generation(i, rep)

@@ -40,7 +40,7 @@ import numpy as np
 
 from controller import NetworkParams
 from evolution.breeding import next_generation
-from evolution.champions import best_file_info, confirm, reevaluate
+from evolution.champions import best_file_info, confirm, confirm_level, reevaluate
 from evolution.config import ConfigError, Experiment, dump_toml, stored_experiment
 from evolution.episode import genotype_summary
 from evolution.executors import Job
@@ -69,11 +69,16 @@ class GenerationReport:
     best_episode: object | None = None   # the best individual's worst trial, if recorded
     champion_mean: float | None = None    # the re-evaluated champion's mean trial score (None: no re-evaluation)
     champion_fitness: float | None = None  # its worst-of-trials on the fresh trials (evolution.champions.fresh_fitness)
+    level_confirmed: float | None = None  # its fitness on the level's own trials, when it was put to them
 
     @property
     def level_fitness(self) -> float:
         """What a level is judged on (``evolution.curriculum``): the champion's fitness on
-        fresh trials, or the best noisy fitness when the run re-evaluates no champions."""
+        the level's own fresh trials when it was put to them (``Evolution.level``), else
+        its fitness on the re-evaluation's fresh trials, or the best noisy fitness when the
+        run re-evaluates no champions."""
+        if self.level_confirmed is not None:
+            return self.level_confirmed
         return self.best if self.champion_fitness is None else self.champion_fitness
 
 
@@ -110,6 +115,10 @@ class Evolution:
         self.network = network or NetworkParams()
         self.backend_options = backend_options or {}
         self.generation = 0
+        # a level to confirm (set by evolution.curriculum): a champion whose re-evaluated
+        # fitness reaches ``level`` is scored on ``level_trials`` more fresh trials of its own
+        self.level: float | None = None
+        self.level_trials = 0
         self.population: list = []
         self.rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(exp.seed)))
         self.best: dict | None = None
@@ -375,7 +384,7 @@ class Evolution:
         held = self.best
         champion = self._update_best(executor, fitness, best_i, g)
         if champion is not None:
-            report.champion_mean, report.champion_fitness = champion
+            report.champion_mean, report.champion_fitness, report.level_confirmed = champion
         improved = self.best is not held  # a new best was kept (rig.record.retention keeps its generation)
         self.population = next_generation(
             self.population, fitness, self.rng, crossover=self.exp.crossover, mutation=self.exp.mutation,
@@ -394,10 +403,12 @@ class Evolution:
             self._checkpoint()
         return report
 
-    def _update_best(self, executor, fitness: np.ndarray, best_i: int, g: int) -> tuple[float, float] | None:
+    def _update_best(self, executor, fitness: np.ndarray, best_i: int, g: int) -> tuple | None:
         """Re-evaluate this generation's champions and keep the run's best (``best.json``);
-        returns the champion's re-evaluated mean trial score and its fitness on the same
-        fresh trials (``champions.fresh_fitness``), or None without re-evaluation.
+        returns the champion's re-evaluated mean trial score, its fitness on the same
+        fresh trials (``champions.fresh_fitness``) and, when that reaches ``self.level``,
+        its fitness on the level's own trials (``champions.confirm_level``; else None), or
+        None without re-evaluation.
 
         The seeds of both re-evaluations are drawn from the run's RNG every generation, in
         a fixed number, so the run (and its resume) does not depend on whether the best
@@ -423,7 +434,10 @@ class Evolution:
                          "genotype": genotype_to_json(self.population[i]), "selected_on": picked["selected_on"],
                          "selection_trials": n, "reevaluated": stated}
             self._write_best()
-        return picked["selected_on"], picked["fitness"]
+        confirmed = None
+        if self.level is not None and self.level_trials and picked["fitness"] >= self.level:
+            confirmed = confirm_level(self, executor, picked["individual"], g, self.level_trials)
+        return picked["selected_on"], picked["fitness"], confirmed
 
     def _write_best(self) -> None:
         g = genotype_from_json(self.best["genotype"], "<best>")

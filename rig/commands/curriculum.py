@@ -38,9 +38,12 @@ import click
               help="With --receptor-elevation: each receptor's own acceptance angle too.")
 @click.option("--link-cost", type=click.FloatRange(min=0.0), default=0.0, show_default=True,
               help="Fitness cost per network link.")
+@click.option("--level-trials", type=click.IntRange(min=0), default=None,
+              help="Fresh trials a level is confirmed on before a task moves on, drawn for that alone "
+                   "(0: judged on the champions' re-evaluation alone) [32].")
 def command(task_list, levels, budget, backend, blind, population, trials, steps, seed, record, out, resume, executor,
             workers, ray_address, port, camera, calibration, touch_port, genetic_receptors, receptor_elevation,
-            receptor_acceptance, link_cost):
+            receptor_acceptance, link_cost, level_trials):
     """Evolve task after task, each task's population seeded from the last one's."""
     from evolution.curriculum import Curriculum
     from evolution.rundir import RunDir
@@ -50,6 +53,8 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
     root_dir = RunDir(resume if resume is not None else out or default_run_dir("curriculum", blind))
     if resume is not None:
         Curriculum.load(resume)  # not a curriculum: refused before anything is written into it
+        if level_trials is not None:
+            raise click.UsageError("--level-trials is part of the plan: a resumed curriculum keeps its own")
     elif task_list:
         from evolution.tasks import get_task
         for t in task_list.split(","):  # an unknown task: refused before anything is written
@@ -64,7 +69,7 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
         attach_run_log(root_dir.root / "rig.log")
         _curriculum(root_dir.root, resume, task_list, levels, budget, backend, blind, population, trials, steps,
                     seed, record, executor, workers, ray_address, port, camera, calibration, touch_port,
-                    genetic_receptors, receptor_elevation, receptor_acceptance, link_cost)
+                    genetic_receptors, receptor_elevation, receptor_acceptance, link_cost, level_trials)
     finally:
         root_dir.unlock()
         if resume is None and root_dir.root.is_dir() and not any(root_dir.root.iterdir()):
@@ -100,9 +105,9 @@ def _budgets(text: str, n: int) -> list[int]:
 
 def _curriculum(root, resume, task_list, levels, budget, backend, blind, population, trials, steps, seed, record,
                 executor, workers, ray_address, port, camera, calibration, touch_port, genetic_receptors,
-                receptor_elevation, receptor_acceptance, link_cost):
+                receptor_elevation, receptor_acceptance, link_cost, level_trials=None):
     from evolution.config import Experiment
-    from evolution.curriculum import Curriculum
+    from evolution.curriculum import LEVEL_TRIALS, Curriculum
     from evolution.executors import make_executor
 
     from rig.commands.evolve import _open_gantry
@@ -121,7 +126,8 @@ def _curriculum(root, resume, task_list, levels, budget, backend, blind, populat
                           link_cost=link_cost)
         from evolution.resources import check_experiment_fits
         check_experiment_fits(base)  # before the directory is made
-        cur = Curriculum.plan(root, tasks, base, budget=bud, levels=lv)
+        cur = Curriculum.plan(root, tasks, base, budget=bud, levels=lv,
+                              level_trials=LEVEL_TRIALS if level_trials is None else level_trials)
     if cur.base.backend == "gantry" and executor != "local":
         raise click.UsageError("the gantry drives one robot: use --executor local")
     from evolution.resources import check_experiment_fits, check_workers_fit
@@ -137,6 +143,8 @@ def _curriculum(root, resume, task_list, levels, budget, backend, blind, populat
 
     def gen(i, rep):
         fresh = "" if rep.champion_fitness is None else f"  champion on fresh trials {rep.champion_fitness:9.4g}"
+        if rep.level_confirmed is not None:
+            fresh += f"  on the level's own trials {rep.level_confirmed:9.4g}"
         click.echo(f"[{cur.stages[i].task}] gen {rep.generation:4d}  best {rep.best:9.4g}  median {rep.median:9.4g}  "
                    f"worst {rep.worst:9.4g}{fresh}  ({rep.wall_time:.2f} s)")
 

@@ -112,13 +112,14 @@ def test_a_curriculum_stopped_at_any_stage_resumes_to_exactly_the_uninterrupted_
 def test_a_stage_reaches_its_level_on_its_champions_fresh_trials_not_on_the_luckiest_noisy_fitness(tmp_path):
     base = BASE.replace(trials=2, reevaluate=2, reevaluate_trials=4)
     seen = []
-    Curriculum.plan(tmp_path / "probe", ["wander"], base, budget=4, levels=[1e9]).run(
+    Curriculum.plan(tmp_path / "probe", ["wander"], base, budget=4, levels=[1e9], level_trials=0).run(
         LocalExecutor(), on_generation=lambda i, r: seen.append((r.best, r.champion_fitness)))
     best, fresh = (list(x) for x in zip(*seen))
     assert all(f is not None for f in fresh)
     level = max(fresh)
     # the same run (same seed) again, with the level at the best fresh fitness it will see
-    cur = Curriculum.plan(tmp_path / "c", ["wander"], base, budget=4, levels=[level])
+    # (judged on the re-evaluation alone, as a plan made before levels were confirmed)
+    cur = Curriculum.plan(tmp_path / "c", ["wander"], base, budget=4, levels=[level], level_trials=0)
     st = cur.run(LocalExecutor())[0]
     assert st.reached_at == next(g for g, f in enumerate(fresh) if f >= level)
     assert st.best_fresh == level and st.best == max(best[:st.reached_at + 1])
@@ -132,3 +133,76 @@ def test_fresh_fitness_is_the_mean_of_each_group_of_trials_worst():
     assert fresh_fitness([5, 1, 7, 3, 2, 8, 9, 4, 0], 4) == 1.5   # an incomplete group is left out
     assert fresh_fitness([5, 3], 4) == 3.0
     assert fresh_fitness([5, 3], 1) == 4.0
+
+
+CONFIRM = BASE.replace(seed=8, trials=2, reevaluate=2, reevaluate_trials=4)
+
+
+def _gen0(tmp_path, level_trials):
+    """Generation 0's champion: its re-evaluated fitness and its score on the level's own trials."""
+    seen = []
+    Curriculum.plan(tmp_path / f"probe{level_trials}", ["wander"], CONFIRM, budget=1, levels=[-1e9],
+                    level_trials=level_trials).run(
+        LocalExecutor(), on_generation=lambda i, r: seen.append((r.champion_fitness, r.level_confirmed)))
+    return seen[0]
+
+
+def test_a_level_the_reevaluation_reaches_but_the_levels_own_trials_do_not_is_not_reached(tmp_path):
+    fresh, confirmed = _gen0(tmp_path, 8)
+    # the champion is the best of 2 on the re-evaluation's 4 trials; with this seed, on 8 trials of its
+    # own it scores far less (about 2.5 against 0.08): the winner's curse the level's own trials remove
+    assert confirmed is not None and confirmed < fresh
+    level = (fresh + confirmed) / 2
+    st = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=1, levels=[level], level_trials=8).run(
+        LocalExecutor())[0]
+    assert st.reached_at is None and st.unconfirmed == 1 and st.confirmed is None
+    assert st.best_fresh == fresh                                  # the re-evaluation is still recorded
+    # the same plan judged on the re-evaluation alone reaches it at once
+    old = Curriculum.plan(tmp_path / "old", ["wander"], CONFIRM, budget=1, levels=[level], level_trials=0).run(
+        LocalExecutor())[0]
+    assert old.reached_at == 0 and old.confirmed is None and old.unconfirmed == 0
+    record = json.loads((tmp_path / "c" / "curriculum.json").read_text())["stages"][0]
+    assert record["level_trials"] == 8 and record["unconfirmed"] == 1
+
+
+def test_a_confirmed_level_records_the_score_that_confirmed_it(tmp_path):
+    fresh, confirmed = _gen0(tmp_path, 8)
+    st = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=3, levels=[confirmed - 1.0],
+                         level_trials=8).run(LocalExecutor())[0]
+    assert st.reached_at == 0 and st.confirmed == confirmed and st.unconfirmed == 0
+    assert Curriculum.load(tmp_path / "c").stages[0].confirmed == confirmed
+    assert _gen0(tmp_path / "no", 0)[1] is None                    # level_trials 0: never put to them
+
+
+def test_the_levels_own_trials_leave_the_run_exactly_as_it_would_be_without_them(tmp_path):
+    fresh, confirmed = _gen0(tmp_path, 8)
+    level = (fresh + confirmed) / 2                                # tried, and refused, in generation 0
+    tasks = ["wander", "face-moving"]
+    a = Curriculum.plan(tmp_path / "a", tasks, CONFIRM, budget=3, levels=[level, 1e9], level_trials=8)
+    b = Curriculum.plan(tmp_path / "b", tasks, CONFIRM, budget=3, levels=[1e9, 1e9], level_trials=0)
+    sa, _ = a.run(LocalExecutor()), b.run(LocalExecutor())
+    assert sa[0].unconfirmed >= 1 and sa[0].reached_at is None
+    assert _fitness_rows(tmp_path / "a") == _fitness_rows(tmp_path / "b")
+
+
+def test_a_plans_level_trials_must_be_a_whole_number(tmp_path):
+    for bad in (-1, 2.5, True):
+        with pytest.raises(RunError, match="level_trials"):
+            Curriculum.plan(tmp_path / "c", ["wander"], BASE, budget=1, level_trials=bad)
+    assert not (tmp_path / "c").exists()
+
+
+def test_a_plan_written_before_levels_were_confirmed_loads_as_judged_on_the_reevaluation(tmp_path):
+    Curriculum.plan(tmp_path / "c", ["wander"], BASE, budget=1)
+    path = tmp_path / "c" / "curriculum.json"
+    d = json.loads(path.read_text())
+    for st in d["stages"]:
+        for k in ("level_trials", "confirmed", "unconfirmed"):
+            del st[k]
+    path.write_text(json.dumps(d))
+    st = Curriculum.load(tmp_path / "c").stages[0]
+    assert st.level_trials == 0 and st.confirmed is None and st.unconfirmed == 0
+    d["stages"][0]["level_trials"] = "many"
+    path.write_text(json.dumps(d))
+    with pytest.raises(RunError, match="level_trials"):
+        Curriculum.load(tmp_path / "c")
