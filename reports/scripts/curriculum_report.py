@@ -50,7 +50,7 @@ def _seeds(spec: str) -> list[int]:
 
 
 def _one(job) -> str:
-    kind, tag, seed, tasks, budget, population, steps, name = job
+    kind, tag, seed, tasks, budget, population, steps, name, level_trials = job
     from evolution.config import Experiment
     from evolution.curriculum import Curriculum
     from evolution.executors import LocalExecutor
@@ -64,7 +64,7 @@ def _one(job) -> str:
     else:
         base = Experiment(seed=seed, record="none", population=population, steps=steps, trials=4,
                           genetic_receptors=True, pose_grid=False)  # the committed runs predate the pose lattice
-        cur = Curriculum.plan(root, tasks, base, budget=budget)
+        cur = Curriculum.plan(root, tasks, base, budget=budget, level_trials=level_trials)
     cur.run(LocalExecutor())
     return f"{root.name}: " + ", ".join(f"{s.task} {s.reached_at}" for s in cur.stages)
 
@@ -209,10 +209,11 @@ def run(args) -> None:
             if len(budget) != len(known[tag]):
                 sys.exit(f"--budgets gives {len(budget)} budgets for the {len(known[tag])} tasks of {tag}")
         if not args.no_incremental:
-            jobs += [("inc", tag, s, known[tag], budget, args.population, args.steps, args.name) for s in seeds]
+            jobs += [("inc", tag, s, known[tag], budget, args.population, args.steps, args.name, args.level_trials)
+                     for s in seeds]
         # a succession's first stage starts from a random population: its scratch run is that stage
         per_task = budget if isinstance(budget, list) else [budget] * len(known[tag])
-        jobs += [("scratch", tag, s, [t], per_task[i], args.population, args.steps, args.name)
+        jobs += [("scratch", tag, s, [t], per_task[i], args.population, args.steps, args.name, args.level_trials)
                  for i, t in enumerate(known[tag]) if i and t in scratch for s in seeds]
     # the longest first, so no long run is left alone at the end
     jobs.sort(key=lambda j: -(sum(j[4]) if isinstance(j[4], list) else len(j[3]) * j[4]))
@@ -235,6 +236,9 @@ def main(argv=None) -> None:
     r.add_argument("--no-incremental", action="store_true",
                    help="only the scratch runs (NAME-scratch-TASK-sN when --name is given)")
     r.add_argument("--population", type=int, default=30)
+    r.add_argument("--level-trials", type=int, default=0,
+                   help="fresh trials a level is confirmed on (evolution.curriculum; 0, as every committed run "
+                        "but the confirmed arm was judged: on the re-evaluation alone) [0]")
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)
     r.add_argument("--successions", default="gantry,paper", help="which SUCCESSIONS (or VARIANTS) to run, in order")
