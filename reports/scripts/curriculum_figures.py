@@ -508,7 +508,9 @@ def _paired_line(a: dict, b: dict, what: str) -> str:
 TOLEVEL_ARMS = (("tolevel-gantry", None, "Without `wander`, each stage given longer"),
                 ("tolevel-wander-gantry", "tolevel-gantry", "After `wander`, each stage given longer"),
                 ("pop40-wander-gantry", "tolevel-wander-gantry",
-                 "After `wander`, each stage given longer, population 40 (the paper's)"))
+                 "After `wander`, each stage given longer, population 40 (the paper's)"),
+                ("confirmed-wander-gantry", "tolevel-wander-gantry",
+                 "After `wander`, each stage given longer, each level confirmed on 32 fresh trials of its own"))
 TOLEVEL_NAMES = {"tolevel-gantry": "the same budgets without `wander`",
                  "tolevel-wander-gantry": "the same budgets after `wander` with population 30"}
 """The successions run with a budget per stage (``curriculum_report.py run --budgets ...
@@ -535,7 +537,10 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
            "the paper's first task, `wander` (`--successions wander-gantry --budgets 40,400,200,1000`), so that "
            "a lineage can move and keep off the walls before it must see, and that once more with the paper's "
            "population of 40 rather than 30 (`--successions wander-gantry --budgets 40,400,200,1000 --population 40 "
-           "--name pop40`). A stage still moves on at its level. "
+           "--name pop40`), and once more with each level confirmed before a stage moves on: a champion whose "
+           "re-evaluated fitness reaches the level is scored on 32 fresh trials drawn for that alone, and the stage "
+           "reaches its level only if that score does too (`--level-trials 32 --name confirmed`; "
+           "`evolution.curriculum`). A stage still moves on at its level. "
            "Without `wander`, a seed's first 100 generations are its committed approach-target stage's, run "
            "again on this machine. Each comparison pairs the same seeds.", ""]
     wander = arms.get("tolevel-wander-gantry")
@@ -614,6 +619,7 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
                     again[s] = fresh_level(c.run_dir(i).best)
         out += _hypothesis_lines(curs, alpha, gain)
         out += _again_line(curs, again)
+        out += _confirmation_line(curs, tasks)
         out += ["", "| seed | " + " | ".join(f"{t}: reached at | generations | best on fresh trials" for t in tasks)
                 + " | α brought (°) | follow-target champion's gain from sight [95 %] "
                 "| shape champion on 64 new trials [95 %] |",
@@ -654,6 +660,21 @@ def _again_line(curs: dict, again: dict, task: str = "triangle-not-square") -> l
             f"trials (2 groups of 4), so over hundreds of generations the first estimate at or above the level "
             f"is the luckiest of many: a stage that reached its level has shown that estimate, not a champion "
             f"of that fitness."]
+
+
+def _confirmation_line(curs: dict, tasks: list[str]) -> list[str]:
+    """For an arm whose levels were confirmed: per task, the tries its level's own trials refused."""
+    trials = {st.level_trials for c in curs.values() for st in c.stages}
+    if trials == {0}:
+        return []
+    parts = []
+    for i, t in enumerate(tasks):
+        refused = sum(c.stages[i].unconfirmed for c in curs.values())
+        tried = [s for s, c in curs.items() if c.stages[i].unconfirmed or c.stages[i].confirmed is not None]
+        parts.append(f"`{t}` {refused} refused in {len(tried)} seed{'' if len(tried) == 1 else 's'}")
+    return [f"- *Confirmation* (levels confirmed on {', '.join(map(str, sorted(trials)))} trials of their own): "
+            "the generations whose re-evaluated champion reached the level and whose own trials did not, "
+            + "; ".join(parts) + "."]
 
 
 def fresh_level(path):
