@@ -638,7 +638,10 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
             "best (`best.json`: the champion of the generation that reached the level, or the best re-evaluated "
             "one) on 64 trials of `rig run`'s own seeds (`--seed 11`), the worst of each group of 4 averaged over "
             "the 16 groups, the level's own scale, with its Student-t 95 % interval "
-            "(`reports/scripts/fresh_level.py`).", ""]
+            "(`reports/scripts/fresh_level.py`). Without confirmation the curriculum judges each generation's "
+            "re-evaluated champion on 8 fresh trials (2 groups of 4), the best of 3 on those same trials, so over "
+            "hundreds of generations the first estimate at or above the level is the luckiest of many: a stage "
+            "that reached its level that way has shown that estimate, not a champion of that fitness.", ""]
     return out
 
 
@@ -656,10 +659,7 @@ def _again_line(curs: dict, again: dict, task: str = "triangle-not-square") -> l
             f"{len(above)} of {len(again)} score at or above the level of {level:.0f} "
             f"({len(clear)} with the whole 95 % interval above it; the highest {top.mean:.0f} "
             f"[{top.lo:.0f}, {top.hi:.0f}]), against {len(reached)} of {len(again)} that the curriculum judged "
-            f"to have reached it. The curriculum judges each generation's re-evaluated champion on 8 fresh "
-            f"trials (2 groups of 4), so over hundreds of generations the first estimate at or above the level "
-            f"is the luckiest of many: a stage that reached its level has shown that estimate, not a champion "
-            f"of that fitness."]
+            f"to have reached it."]
 
 
 def _confirmation_line(curs: dict, tasks: list[str]) -> list[str]:
