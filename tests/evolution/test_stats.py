@@ -44,6 +44,8 @@ def test_the_rank_test_is_exact_and_ignores_the_scale():
     # splits are as extreme, whatever the values
     assert rank_test([10, 11, 12, 13], [1, 2, 3, 4]) == pytest.approx(2 / 70)
     assert rank_test([1000, 11, 12, 13], [1, 2, 3, 4]) == pytest.approx(2 / 70)
+    # an outlier that keeps its rank leaves p as it was (a test of the raw means would move: 0.34 to 1)
+    assert rank_test([-50, 5, 6, 7], [1, 2, 3, 4]) == pytest.approx(rank_test([0, 5, 6, 7], [1, 2, 3, 4]))
     # the same values in both groups: no evidence at all; ties share their mean rank
     assert rank_test([5, 5, 7], [5, 5, 7]) == pytest.approx(1.0)
     assert rank_test([1, 2, 3], [3, 4, 5]) > rank_test([1, 2, 3], [4, 5, 6])
