@@ -52,7 +52,7 @@ def kill_a_worker_when_busy(ex, times=1):
 
 @linux
 def test_a_killed_pool_worker_has_its_share_re_run_and_the_fitness_is_unchanged(caplog):
-    job = a_job()
+    job = a_job(steps=1500)  # long enough that the kill, 0.3 s into a share, lands mid-share
     want, _ = LocalExecutor().evaluate(job)
     ex = ProcessExecutor(2)
     try:
