@@ -20,6 +20,14 @@ sim; on the gantry, where that would be 40 real episodes a generation, only with
 ``reevaluate_on_gantry``. ``pose_grid`` puts the simulated robots' poses on a lattice of
 2^-16 m and 2π·2^-14 rad (``sim.lattice``), far below the noise, so that every episode is
 recorded exactly in a few bytes a step; runs made before it (no such key) ran without.
+
+``trial_groups`` (not in the paper; 1 = the paper) gives each individual that many groups
+of ``trials`` trials a generation, and its fitness is the mean over the groups of each
+group's worst: the same quantity as the paper's worst of four, the scale a task's level is
+set on (``evolution.champions.fresh_fitness``), estimated with less noise. Where a task's
+worst of four is decided by luck (a controller that picks the right shape three times in
+four has a worst of four that is its wrong choice two generations in three), selection on
+one draw climbs on luck; on several it sees the controller. Runs made before it ran with 1.
 """
 
 from __future__ import annotations
@@ -69,7 +77,8 @@ class Experiment:
     task: str = ""                  # a named task of the curriculum; "" = the paper's room
     population: int = 40
     generations: int = 50
-    trials: int = 4
+    trials: int = 4                 # trials per group, scored by the worst (§5)
+    trial_groups: int = 1           # groups of ``trials`` per individual; fitness the mean of their worsts
     steps: int = 300
     seed: int = 1
     crossover: float = 1.0          # probability that a child is made by crossover
@@ -108,6 +117,7 @@ class Experiment:
         need(self.population >= 2, f"population must be at least 2, got {self.population}")
         need(self.generations >= 1, f"generations must be at least 1, got {self.generations}")
         need(self.trials >= 1, f"trials must be at least 1, got {self.trials}")
+        need(self.trial_groups >= 1, f"trial_groups must be at least 1, got {self.trial_groups}")
         need(self.steps >= 1, f"steps must be at least 1, got {self.steps}")
         need(0 <= self.seed < 2**63, f"seed must be in [0, 2^63), got {self.seed}")
         need(0.0 <= self.crossover <= 1.0, f"crossover probability must be in [0, 1], got {self.crossover}")
@@ -133,6 +143,11 @@ class Experiment:
         need(self.reevaluate >= 0, f"reevaluate must be >= 0 (0 = no re-evaluation), got {self.reevaluate}")
         need(self.reevaluate_trials >= 2, f"reevaluate_trials must be at least 2, got {self.reevaluate_trials}")
         _check_round_trip(self)
+
+    @property
+    def trials_per_individual(self) -> int:
+        """Trials each individual is scored on a generation: ``trial_groups`` groups of ``trials``."""
+        return self.trials * self.trial_groups
 
     def replace(self, **changes: Any) -> "Experiment":
         return dataclasses.replace(self, **changes)

@@ -90,6 +90,16 @@ FITNESS: dict[str, Callable[..., np.ndarray]] = {
 NEEDS_EYES = {"e2"}
 
 
+def grouped_worst(scores: np.ndarray, trials: int) -> np.ndarray:
+    """The mean over consecutive groups of ``trials`` of each group's worst (``worst_of_trials``);
+    scores (individuals, groups × trials). One group is the paper's worst of trials."""
+    s = np.asarray(scores, dtype=float)
+    n, m = s.shape
+    if m % trials:
+        raise ValueError(f"{m} trial scores do not make groups of {trials}")
+    return worst_of_trials(s.reshape(n, m // trials, trials)).mean(axis=-1)
+
+
 def worst_of_trials(scores: np.ndarray) -> np.ndarray:
     """An individual's fitness: the worst of its trials (§5); scores (individuals, trials).
 

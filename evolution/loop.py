@@ -44,7 +44,7 @@ from evolution.champions import best_file_info, confirm, confirm_level, reevalua
 from evolution.config import ConfigError, Experiment, dump_toml, stored_experiment
 from evolution.episode import genotype_summary
 from evolution.executors import Job
-from evolution.fitness import worst_of_trials
+from evolution.fitness import grouped_worst
 from evolution.genotype import genotype_from_json, genotype_to_json, random_genotype, with_acceptances, with_elevations
 from evolution.rundir import RunDir, RunError, atomic_write
 from evolution.writer import PROCESS_MIN_STEPS, WriterProcess, robot_steps, write_generation
@@ -330,7 +330,8 @@ class Evolution:
         return self.generation >= self.exp.generations
 
     def make_job(self, seeds: np.ndarray) -> Job:
-        specs = tuple((i, t, int(seeds[i, t])) for i in range(self.exp.population) for t in range(self.exp.trials))
+        specs = tuple((i, t, int(seeds[i, t])) for i in range(self.exp.population)
+                      for t in range(self.exp.trials_per_individual))
         return Job(
             genotypes=tuple(genotype_to_json(g) for g in self.population), specs=specs, scene=self.scene.to_dict(),
             steps=self.exp.steps, fitness=self.exp.fitness, generation=self.generation,
@@ -345,7 +346,8 @@ class Evolution:
         """Evaluate, record and breed one generation; returns its report."""
         t0 = time.perf_counter()
         g = self.generation
-        seeds = self.rng.integers(0, 2**63 - 1, size=(self.exp.population, self.exp.trials), dtype=np.int64)
+        seeds = self.rng.integers(0, 2**63 - 1, size=(self.exp.population, self.exp.trials_per_individual),
+                                  dtype=np.int64)
         job = self.make_job(seeds)
         if job.record and getattr(executor, "name", "local") != "local":
             job = dataclasses.replace(job, pack=True)  # workers encode their episodes
@@ -355,8 +357,8 @@ class Evolution:
             scores, episodes = executor.evaluate(job, progress)
             partial = None
         self.flush()  # the last generation's episodes and checkpoint, written meanwhile
-        trial_scores = scores.reshape(self.exp.population, self.exp.trials)
-        fitness = worst_of_trials(trial_scores)
+        trial_scores = scores.reshape(self.exp.population, self.exp.trials_per_individual)
+        fitness = grouped_worst(trial_scores, self.exp.trials)
         best_i = int(np.argmax(fitness))
         best_episode = None
         path = None

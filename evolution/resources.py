@@ -65,7 +65,7 @@ def check_run_fits(population: int, trials: int, steps: int, genes: int, *, avai
 
 
 def check_experiment_fits(exp, *, available: int | None = None) -> int:
-    return check_run_fits(exp.population, exp.trials, exp.steps, exp.initial_genes, available=available)
+    return check_run_fits(exp.population, exp.trials_per_individual, exp.steps, exp.initial_genes, available=available)
 
 
 def check_workers_fit(executor: str, workers: int | None, *, local: bool = True, available: int | None = None) -> None:

@@ -10,7 +10,10 @@ Usage (from the repository root)::
 ``extend TASK G`` continues a copy of each incremental run's TASK stage to G generations;
 ``elevate TASK G`` runs the TASK stage again from the previous stage's population with the
 receptors' elevations under genetic control (``elevated-TASK-sN/``), to the level or G;
-``elevate --fields`` with each receptor's acceptance angle genetic as well (``fields-TASK-sN/``).
+``elevate --fields`` with each receptor's acceptance angle genetic as well (``fields-TASK-sN/``);
+``regroup TASK G --groups K`` runs the TASK stage again from each to-level run's previous stage's
+population with K groups of 4 trials per individual and levels confirmed on 32 fresh trials
+(``groupedK-TASK-sN/``), to the level or G.
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -89,6 +92,9 @@ def _climb(ev, level: float, rec: dict, rec_path: Path, cap: int = 0) -> None:
                                         rep.champion_fitness)
             if rep.level_fitness >= level:
                 rec["reached_at"] = rep.generation
+                rec["confirmed"] = rep.level_confirmed
+            elif rep.level_confirmed is not None:  # re-evaluated at the level, refused on the level's own trials
+                rec["unconfirmed"] = rec.get("unconfirmed", 0) + 1
             rec["generations"] = ev.generation
             atomic_write(rec_path, json.dumps(rec))
     finally:
@@ -167,6 +173,57 @@ def _elevate(job) -> str:
         rec = {"reached_at": None, "best_fresh": None, "generations": 0, "seeded_from": cur.run_dir(i - 1).root.name}
     _climb(ev, task.level, rec, rec_path, cap)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
+
+
+def _regroup(job) -> str:
+    """A new TASK stage for one seed of a to-level succession (``run --name tolevel``): generation 0
+    is the seed's previous stage's last population, the experiment the stored stage's but for
+    ``trial_groups`` groups of its 4 trials per individual (``Experiment.trial_groups``: the
+    fitness the mean of the groups' worsts, the level's own scale with less noise) and a level
+    confirmed on ``level_trials`` fresh trials (``evolution.curriculum``). It runs to the level or
+    ``budget``; ``grouped.json`` records the generation that reached it (or None), the best
+    champion fitness on fresh trials, the refused tries and the generations run."""
+    src, task_name, budget, groups, level_trials = job
+    import json
+
+    from evolution.curriculum import Curriculum
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    cur = Curriculum.load(src)
+    i = [s.task for s in cur.stages].index(task_name)
+    task = get_task(task_name)
+    dst = RUNS / f"grouped{groups}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
+    rec_path = dst / "grouped.json"
+    run = RunDir(dst / "run")
+    if run.checkpoint.exists():
+        ev = Evolution.resume(run, task.scene)
+        rec = json.loads(rec_path.read_text())
+    else:
+        seed_stage = Evolution.resume(cur.run_dir(i - 1), get_task(cur.stages[i - 1].task).scene)
+        seed_stage.close()
+        stored = Evolution.resume(cur.run_dir(i), task.scene)
+        stored.close()
+        ev = Evolution(stored.exp.replace(trial_groups=groups, generations=budget), run, task.scene,
+                       backend_options=task.backend_options)
+        ev.start(population=seed_stage.population)
+        rec = {"reached_at": None, "best_fresh": None, "generations": 0, "unconfirmed": 0, "confirmed": None,
+               "level_trials": level_trials, "seeded_from": cur.run_dir(i - 1).root.name}
+    ev.level, ev.level_trials = task.level, level_trials
+    _climb(ev, task.level, rec, rec_path)
+    return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
+
+
+def regroup(args) -> None:
+    jobs = [(d, args.task, args.generations, args.groups, args.level_trials)
+            for d in sorted(RUNS.glob(f"{args.source}-s*"))
+            if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
+    if not jobs:
+        sys.exit(f"no runs {RUNS / args.source}-s* for seeds {args.seeds}")
+    with mp.get_context("spawn").Pool(args.workers) as pool:
+        for line in pool.imap_unordered(_regroup, jobs):
+            print(line, flush=True)
 
 
 def elevate(args) -> None:
@@ -264,6 +321,15 @@ def main(argv=None) -> None:
                         "a test, not a method [off]")
     v.add_argument("--cap", type=int, default=0,
                    help="stop each run at this many generations (resumable to GENERATIONS later) [no cap]")
+    g = sub.add_parser("regroup", help="the TASK stage again from each to-level run's previous stage's population, "
+                                       "with GROUPS groups of 4 trials per individual and confirmed levels")
+    g.add_argument("task")
+    g.add_argument("generations", type=int)
+    g.add_argument("--groups", type=int, default=4)
+    g.add_argument("--level-trials", type=int, default=32)
+    g.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
+    g.add_argument("--seeds", default="1-8")
+    g.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
@@ -272,6 +338,8 @@ def main(argv=None) -> None:
         extend(args)
     elif args.what == "elevate":
         elevate(args)
+    elif args.what == "regroup":
+        regroup(args)
     else:
         from curriculum_figures import report
         report(OUT, RUNS, SUCCESSIONS)

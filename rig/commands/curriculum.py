@@ -18,6 +18,8 @@ import click
 @click.option("--blind/--sighted", default=False)
 @click.option("--population", type=click.IntRange(min=2), default=40, show_default=True)
 @click.option("--trials", type=click.IntRange(min=1), default=4, show_default=True)
+@click.option("--trial-groups", type=click.IntRange(min=1), default=None,
+              help="Groups of --trials per individual, fitness the mean of their worsts [1 = the paper].")
 @click.option("--steps", type=click.IntRange(min=1), default=300, show_default=True)
 @click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True)
 @click.option("--record", type=click.Choice(["all", "best", "none"]), default="best", show_default=True)
@@ -41,7 +43,7 @@ import click
 @click.option("--level-trials", type=click.IntRange(min=0), default=None,
               help="Fresh trials a level is confirmed on before a task moves on, drawn for that alone "
                    "(0: judged on the champions' re-evaluation alone) [32].")
-def command(task_list, levels, budget, backend, blind, population, trials, steps, seed, record, out, resume, executor,
+def command(task_list, levels, budget, backend, blind, population, trials, trial_groups, steps, seed, record, out, resume, executor,
             workers, ray_address, port, camera, calibration, touch_port, genetic_receptors, receptor_elevation,
             receptor_acceptance, link_cost, level_trials):
     """Evolve task after task, each task's population seeded from the last one's."""
@@ -55,6 +57,8 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
         Curriculum.load(resume)  # not a curriculum: refused before anything is written into it
         if level_trials is not None:
             raise click.UsageError("--level-trials is part of the plan: a resumed curriculum keeps its own")
+        if trial_groups is not None:
+            raise click.UsageError("--trial-groups is part of the plan: a resumed curriculum keeps its own")
     elif task_list:
         from evolution.tasks import get_task
         for t in task_list.split(","):  # an unknown task: refused before anything is written
@@ -69,7 +73,8 @@ def command(task_list, levels, budget, backend, blind, population, trials, steps
         attach_run_log(root_dir.root / "rig.log")
         _curriculum(root_dir.root, resume, task_list, levels, budget, backend, blind, population, trials, steps,
                     seed, record, executor, workers, ray_address, port, camera, calibration, touch_port,
-                    genetic_receptors, receptor_elevation, receptor_acceptance, link_cost, level_trials)
+                    genetic_receptors, receptor_elevation, receptor_acceptance, link_cost, level_trials,
+                    trial_groups=trial_groups)
     finally:
         root_dir.unlock()
         if resume is None and root_dir.root.is_dir() and not any(root_dir.root.iterdir()):
@@ -105,7 +110,7 @@ def _budgets(text: str, n: int) -> list[int]:
 
 def _curriculum(root, resume, task_list, levels, budget, backend, blind, population, trials, steps, seed, record,
                 executor, workers, ray_address, port, camera, calibration, touch_port, genetic_receptors,
-                receptor_elevation, receptor_acceptance, link_cost, level_trials=None):
+                receptor_elevation, receptor_acceptance, link_cost, level_trials=None, trial_groups=1):
     from evolution.config import Experiment
     from evolution.curriculum import LEVEL_TRIALS, Curriculum
     from evolution.executors import make_executor
@@ -120,7 +125,8 @@ def _curriculum(root, resume, task_list, levels, budget, backend, blind, populat
         tasks = [t.strip() for t in task_list.split(",") if t.strip()]
         lv = _levels(levels)
         bud = _budgets(budget, len(tasks))
-        base = Experiment(backend=backend, blind=blind, population=population, trials=trials, steps=steps,
+        base = Experiment(backend=backend, blind=blind, population=population, trials=trials,
+                          trial_groups=trial_groups or 1, steps=steps,
                           seed=seed, record=record, genetic_receptors=genetic_receptors,
                           receptor_elevation=receptor_elevation, receptor_acceptance=receptor_acceptance,
                           link_cost=link_cost)

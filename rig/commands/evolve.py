@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-OPTION_FIELDS = ("backend", "fitness", "blind", "population", "generations", "trials", "steps", "seed", "record",
+OPTION_FIELDS = ("backend", "fitness", "blind", "population", "generations", "trials", "trial_groups", "steps", "seed", "record",
                  "elitism", "scene", "task", "link_cost", "genetic_receptors", "crossover_framing", "wall_response",
                  "distance_point", "initial_genes", "reevaluate", "reevaluate_trials", "pose_grid", "receptor_elevation",
                  "receptor_acceptance")
@@ -33,6 +33,8 @@ def default_run_dir(fitness: str, blind: bool) -> Path:
 @click.option("--population", type=click.IntRange(min=2), default=None, help="Individuals per generation [40].")
 @click.option("--generations", type=click.IntRange(min=1), default=None, help="Generations to run [50].")
 @click.option("--trials", type=click.IntRange(min=1), default=None, help="Trials per individual, scored by the worst [4].")
+@click.option("--trial-groups", type=click.IntRange(min=1), default=None,
+              help="Groups of --trials per individual, fitness the mean of their worsts [1 = the paper].")
 @click.option("--steps", type=click.IntRange(min=1), default=None, help="Time steps per trial [300 = 30 s].")
 @click.option("--seed", type=click.IntRange(min=0), default=None, help="Seed of the whole run [1].")
 @click.option("--elitism", type=click.IntRange(min=0), default=None, help="Best individuals kept unchanged [0, not in the paper].")
@@ -164,7 +166,9 @@ def _evolve(run, exp, resume, requested, allow_config_change, executor, workers,
             ev.start()
             what = f"task {exp.task} (scene {exp.scene})" if exp.task else exp.fitness.upper()
             click.echo(f"run {run.root}: {what} {'blind' if exp.blind else 'sighted'}, "
-                       f"population {exp.population}, {exp.trials} trials x {exp.steps} steps, "
+                       f"population {exp.population}, "
+                       f"{exp.trials if exp.trial_groups == 1 else f'{exp.trial_groups} groups of {exp.trials}'} "
+                       f"trials x {exp.steps} steps, "
                        f"{exp.generations} generations, seed {exp.seed}, backend {exp.backend}, executor {ex.name}")
         from rig.commands.progress import GenerationProgress
         shown = GenerationProgress(ev.generation, ev.exp.generations, quiet=quiet)

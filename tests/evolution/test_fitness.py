@@ -58,3 +58,14 @@ def test_worst_of_trials_is_the_minimum_and_nan_is_worst():
     w = worst_of_trials(s)
     assert w[0] == 1.0 and w[2] == 7.0
     assert w[1] == -np.inf
+
+
+def test_grouped_worst_is_the_mean_of_each_groups_worst_and_one_group_is_the_worst_of_trials():
+    from evolution.fitness import grouped_worst
+    s = np.array([[3.0, 1.0, 2.0, 5.0, 9.0, 8.0], [4.0, 6.0, 9.0, 9.0, np.nan, 9.0]])
+    assert grouped_worst(s, 3).tolist() == [(1.0 + 5.0) / 2, -np.inf]  # a failed trial still counts as the worst
+    assert grouped_worst(s, 2).tolist()[0] == (1.0 + 2.0 + 8.0) / 3
+    one = np.random.default_rng(3).normal(size=(5, 4))
+    assert np.array_equal(grouped_worst(one, 4), worst_of_trials(one))  # the paper's fitness, bit for bit
+    with pytest.raises(ValueError, match="groups of 4"):
+        grouped_worst(s, 4)

@@ -244,3 +244,32 @@ def test_a_stage_with_own_receptor_widths_starts_from_format_2_robots_unchanged_
     assert formats == ["toytown-genotype/4"]
     assert any(ep.meta.acceptances for ep, _ in episodes)
     assert all((ep.meta.acceptances, ep.meta.elevations) == (o.acceptances, o.elevations) for ep, o in episodes)
+
+
+def test_trial_groups_score_each_individual_on_that_many_groups_and_take_the_mean_of_their_worsts(tmp_path):
+    from evolution.fitness import grouped_worst
+
+    class Recording(LocalExecutor):
+        def __init__(self):
+            super().__init__()
+            self.calls = []
+
+        def evaluate(self, job, progress=None, on_chunk=None):
+            out = super().evaluate(job, progress, on_chunk)
+            self.calls.append((job, np.asarray(out[0])))
+            return out
+
+    exp = SMALL.replace(generations=1, trials=2, trial_groups=3, reevaluate=0)
+    ex = Recording()
+    evolve(tmp_path / "g", exp, ex)
+    job, got = ex.calls[0]
+    assert len(job.specs) == exp.population * 6 and sorted({t for _, t, _ in job.specs}) == list(range(6))
+    want = grouped_worst(got.reshape(exp.population, 6), 2)
+    fit = [float(r["fitness"]) for r in rows(tmp_path / "g" / "population.csv")]
+    assert np.allclose(fit, want, rtol=1e-5)
+    assert not np.allclose(fit, got.reshape(exp.population, 6).min(axis=1), rtol=1e-5)  # not the worst of all six
+    with pytest.raises(ConfigError, match="trial_groups must be at least 1"):
+        SMALL.replace(trial_groups=0)
+    from evolution.config import stored_experiment
+    old = {k: v for k, v in SMALL.to_dict().items() if k != "trial_groups"}
+    assert stored_experiment(old, "old run").trial_groups == 1  # runs made before it ran with one group

@@ -63,3 +63,20 @@ def test_rig_curriculum_confirms_levels_on_32_trials_unless_told_and_a_resume_ke
     r = subprocess.run(RIG + ["curriculum", *common, "--level-trials", "-1", "--out", str(tmp_path / "bad")],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "--level-trials" in r.stderr and not (tmp_path / "bad").exists()
+
+
+def test_rig_curriculum_scores_on_groups_of_trials_when_told_and_a_resume_keeps_its_plans(tmp_path):
+    common = ["--tasks", "wander", "--budget", "1", "--population", "4", "--trials", "2", "--steps", "20"]
+    for extra, want in (([], 1), (["--trial-groups", "3"], 3)):
+        out = tmp_path / f"g{want}"
+        r = subprocess.run(RIG + ["curriculum", *common, *extra, "--out", str(out)],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        assert json.loads((out / "curriculum.json").read_text())["experiment"]["trial_groups"] == want
+        assert f"trial_groups = {want}" in (out / "01-wander" / "config.toml").read_text()
+    r = subprocess.run(RIG + ["curriculum", "--resume", str(tmp_path / "g1"), "--trial-groups", "2"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--trial-groups" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    r = subprocess.run(RIG + ["curriculum", *common, "--trial-groups", "0", "--out", str(tmp_path / "bad")],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--trial-groups" in r.stderr and not (tmp_path / "bad").exists()
