@@ -68,6 +68,24 @@ def score_shapes(poses, scene, *, radius: float = 0.1, square_credit: float = SQ
     return progress(poses, _front(scene, "triangle")) + square_credit * progress(poses, _front(scene, "rectangle"))
 
 
+REACH = 0.3
+"""How near (m) the point in front of a shape a robot's centre must come to have gone to it
+(``first_shape``): a body and a half from it, half the room's depth from the other shape."""
+
+
+def first_shape(poses: np.ndarray, scene, reach: float = REACH) -> str:
+    """Which shape a trial's robot went to first: "triangle" or "square", the first whose
+    front point (0.2 m before it, as the score's) its centre came within ``reach`` of, or
+    "neither"; poses (T+1, 3). The plain measure of discrimination beside the score: the
+    score's worst of four mixes choosing the wrong shape with reaching the right one slowly."""
+    p = np.asarray(poses, float)[:, :2]
+    at = [np.flatnonzero(np.hypot(*(p - _front(scene, k)).T) < reach) for k in ("triangle", "rectangle")]
+    first = [a[0] if a.size else np.inf for a in at]
+    if not np.isfinite(min(first)):
+        return "neither"
+    return "triangle" if first[0] <= first[1] else "square"
+
+
 def goal_points(task: Task, scene, seeds, t: float) -> np.ndarray:
     """Where the scripted controller of a visual task heads at scene time ``t``."""
     name = task.name.partition("+")[0]

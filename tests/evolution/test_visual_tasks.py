@@ -66,3 +66,22 @@ def test_the_triangle_task_swaps_every_odd_trial_and_keeps_going_to_the_nearer_s
     assert (fit < task.level).all() and fit.max() <= 0.3 * task.level
     still = run_policy(task, lambda p, t, s: np.zeros((len(p), 2)), range(64)).reshape(-1, 4).min(axis=1)
     assert np.median(fit) > np.median(still) + 20
+
+
+def test_first_shape_names_the_shape_whose_front_a_path_reaches_first():
+    from evolution.tasks import get_task
+    from evolution.visual_tasks import _front, first_shape
+    scene = get_task("triangle-not-square").scene
+    tri, sq = _front(scene, "triangle"), _front(scene, "rectangle")
+
+    def path(*points):  # straight legs through the points, 50 poses each
+        legs = [np.linspace(a, b, 50) for a, b in zip(points[:-1], points[1:])]
+        xy = np.concatenate(legs)
+        return np.column_stack([xy, np.zeros(len(xy))])
+
+    centre = np.zeros(2)
+    assert first_shape(path(centre, tri), scene) == "triangle"
+    assert first_shape(path(centre, sq), scene) == "square"
+    assert first_shape(path(centre, sq, tri), scene) == "square"   # the first one reached counts
+    assert first_shape(path(centre, tri, sq), scene) == "triangle"
+    assert first_shape(path(centre, np.array([0.0, 0.5])), scene) == "neither"

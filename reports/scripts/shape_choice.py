@@ -1,0 +1,75 @@
+"""Which shape a triangle-not-square champion goes to, trial by trial: the plain measure of
+discrimination beside the score (``evolution.visual_tasks.first_shape``). The champion is
+run on new trials (``rig run GENOTYPE --trials N --seed S --record``, the seeds
+``fresh_level.py`` uses); each trial counts the shape it came to first, apart for the
+trials with the shapes in their places (even) and swapped (odd). The share that went to
+the triangle carries its Wilson 95 % interval; a robot that does not tell the shapes apart
+goes to the triangle in about half its trials either way round.
+
+Usage (from the repository root)::
+
+    python reports/scripts/shape_choice.py [--trials 64] [--seed 11] BEST.json [BEST.json ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from collections import Counter
+from pathlib import Path
+
+
+def shape_choices(genotype: Path, trials: int = 64, seed: int = 11) -> list[str]:
+    """The first shape reached in each trial (``first_shape``), in trial order."""
+    from evolution.tasks import get_task
+    from rig.record import read_episodes
+    from rig.scene import scene_from_dict
+
+    from evolution.visual_tasks import first_shape
+
+    info = json.loads(Path(genotype).read_text(encoding="utf-8")).get("info") or {}
+    config = info.get("config") or {}
+    if config.get("experiment", {}).get("task", "").partition("+")[0] != "triangle-not-square":
+        sys.exit(f"{genotype}: not a triangle-not-square champion")
+    scene = scene_from_dict(config["scene"]) if "scene" in config else get_task("triangle-not-square").scene
+    with tempfile.TemporaryDirectory() as tmp:
+        rec = Path(tmp) / "trials.mcap"
+        r = subprocess.run([sys.executable, "-c", "from rig.cli import main; main()", "run", str(genotype),
+                            "--trials", str(trials), "--seed", str(seed), "--record", str(rec)],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            sys.exit(f"rig run {genotype}: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else r.returncode}")
+        episodes = sorted(read_episodes(rec), key=lambda e: e.meta.trial)
+    if len(episodes) != trials:
+        sys.exit(f"rig run {genotype}: {len(episodes)} episodes recorded, {trials} expected")
+    return [first_shape(e.poses, scene) for e in episodes]
+
+
+def tally(choices: list[str]) -> dict:
+    """Counts by arrangement (``placed``: even trials, ``swapped``: odd) and the triangle's share."""
+    from evolution.stats import wilson_interval
+    out = {"placed": Counter(choices[0::2]), "swapped": Counter(choices[1::2])}
+    k, n = sum(c == "triangle" for c in choices), len(choices)
+    out["triangle"] = (k, n, wilson_interval(k, n))
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("genotypes", nargs="+", type=Path)
+    ap.add_argument("--trials", type=int, default=64)
+    ap.add_argument("--seed", type=int, default=11)
+    args = ap.parse_args(argv)
+    for g in args.genotypes:
+        t = tally(shape_choices(g, args.trials, args.seed))
+        k, n, (lo, hi) = t["triangle"]
+        side = "; ".join(f"{w}: triangle {t[w]['triangle']}, square {t[w]['square']}, neither {t[w]['neither']}"
+                         for w in ("placed", "swapped"))
+        print(f"{g}: to the triangle first in {k} of {n} trials ({k / n:.0%}, Wilson 95 % [{lo:.0%}, {hi:.0%}]); {side}")
+
+
+if __name__ == "__main__":
+    main()

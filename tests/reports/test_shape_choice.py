@@ -1,0 +1,36 @@
+"""``reports/scripts/shape_choice.py``: which shape a champion goes to, on new trials."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "reports" / "scripts"))
+
+import shape_choice  # noqa: E402
+
+RUNS = ROOT / "reports" / "curriculum" / "runs"
+
+
+def test_the_tally_splits_the_arrangements_and_gives_the_triangles_share_an_interval():
+    t = shape_choice.tally(["triangle", "square", "triangle", "triangle", "neither", "square"])
+    assert t["placed"] == {"triangle": 2, "neither": 1} and t["swapped"] == {"square": 2, "triangle": 1}
+    k, n, (lo, hi) = t["triangle"]
+    assert (k, n) == (3, 6) and lo < 0.5 < hi
+
+
+def test_a_champion_that_tells_the_shapes_apart_goes_to_the_triangle_either_way_round():
+    good = shape_choice.tally(shape_choice.shape_choices(
+        RUNS / "pop40-wander-gantry-s6" / "04-triangle-not-square" / "best.json", 16, 11))
+    assert good["placed"]["triangle"] >= 7 and good["swapped"]["triangle"] >= 6   # of 8 each
+    poor = shape_choice.tally(shape_choice.shape_choices(
+        RUNS / "tolevel-wander-gantry-s1" / "04-triangle-not-square" / "best.json", 16, 11))
+    assert poor["triangle"][0] <= 9                                                # about half, or fewer
+
+
+def test_only_a_shape_champion_is_taken():
+    with pytest.raises(SystemExit, match="not a triangle-not-square champion"):
+        shape_choice.shape_choices(RUNS / "incremental-gantry-s4" / "02-follow-target" / "best.json", 4, 11)
