@@ -13,7 +13,8 @@ receptors' elevations under genetic control (``elevated-TASK-sN/``), to the leve
 ``elevate --fields`` with each receptor's acceptance angle genetic as well (``fields-TASK-sN/``);
 ``regroup TASK G --groups K`` runs the TASK stage again from each to-level run's previous stage's
 population with K groups of 4 trials per individual and levels confirmed on 32 fresh trials
-(``groupedK-TASK-sN/``), to the level or G.
+(``groupedK-TASK-sN/``), to the level or G; with ``--elevation``, the receptors' elevations
+genetic as well (``groupedK-elevated-TASK-sN/``).
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -182,8 +183,10 @@ def _regroup(job) -> str:
     fitness the mean of the groups' worsts, the level's own scale with less noise) and a level
     confirmed on ``level_trials`` fresh trials (``evolution.curriculum``). It runs to the level or
     ``budget``; ``grouped.json`` records the generation that reached it (or None), the best
-    champion fitness on fresh trials, the refused tries and the generations run."""
-    src, task_name, budget, groups, level_trials = job
+    champion fitness on fresh trials, the refused tries and the generations run. With
+    ``elevation`` every receptor's elevation is genetic too (``groupedK-elevated-TASK-sN/``),
+    each starting horizontal (``evolution.genotype.with_elevations``), as ``elevate`` does."""
+    src, task_name, budget, groups, level_trials, elevation = job
     import json
 
     from evolution.curriculum import Curriculum
@@ -194,7 +197,7 @@ def _regroup(job) -> str:
     cur = Curriculum.load(src)
     i = [s.task for s in cur.stages].index(task_name)
     task = get_task(task_name)
-    dst = RUNS / f"grouped{groups}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
+    dst = RUNS / f"grouped{groups}{'-elevated' if elevation else ''}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
     rec_path = dst / "grouped.json"
     run = RunDir(dst / "run")
     if run.checkpoint.exists():
@@ -205,8 +208,8 @@ def _regroup(job) -> str:
         seed_stage.close()
         stored = Evolution.resume(cur.run_dir(i), task.scene)
         stored.close()
-        ev = Evolution(stored.exp.replace(trial_groups=groups, generations=budget), run, task.scene,
-                       backend_options=task.backend_options)
+        exp = stored.exp.replace(trial_groups=groups, generations=budget, receptor_elevation=elevation)
+        ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
         ev.start(population=seed_stage.population)
         rec = {"reached_at": None, "best_fresh": None, "generations": 0, "unconfirmed": 0, "confirmed": None,
                "level_trials": level_trials, "seeded_from": cur.run_dir(i - 1).root.name}
@@ -216,7 +219,7 @@ def _regroup(job) -> str:
 
 
 def regroup(args) -> None:
-    jobs = [(d, args.task, args.generations, args.groups, args.level_trials)
+    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation)
             for d in sorted(RUNS.glob(f"{args.source}-s*"))
             if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
     if not jobs:
@@ -327,6 +330,8 @@ def main(argv=None) -> None:
     g.add_argument("generations", type=int)
     g.add_argument("--groups", type=int, default=4)
     g.add_argument("--level-trials", type=int, default=32)
+    g.add_argument("--elevation", action="store_true",
+                   help="each receptor's elevation under genetic control too (each starts horizontal)")
     g.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
     g.add_argument("--seeds", default="1-8")
     g.add_argument("--workers", type=int, default=2)

@@ -1,0 +1,50 @@
+"""``curriculum_report.py regroup``: a stage run again from the previous stage's population,
+with groups of trials and confirmed levels."""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "reports" / "scripts"))
+
+import curriculum_report  # noqa: E402
+
+
+def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_its_own_setting(tmp_path, monkeypatch):
+    from evolution.config import Experiment
+    from evolution.curriculum import Curriculum
+    from evolution.executors import LocalExecutor
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    monkeypatch.setattr(curriculum_report, "RUNS", tmp_path)
+    src = tmp_path / "tolevel-wander-gantry-s3"
+    base = Experiment(seed=3, record="none", population=4, steps=20, trials=2, genetic_receptors=True,
+                      initial_genes=24)
+    Curriculum.plan(src, ["approach-target", "triangle-not-square"], base, budget=1, levels=[1e9, 1e9],
+                    level_trials=0).run(LocalExecutor())
+    seed_stage = Evolution.resume(RunDir(src / "01-approach-target"), get_task("approach-target").scene)
+    seed_stage.close()
+
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True))
+    dst = tmp_path / "grouped3-elevated-triangle-not-square-s3"
+    assert line.startswith(dst.name) and "2 generations" in line
+    rec = json.loads((dst / "grouped.json").read_text())
+    assert (rec["generations"], rec["reached_at"], rec["level_trials"]) == (2, None, 8)
+    ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert (ev.exp.trial_groups, ev.exp.receptor_elevation, ev.exp.seed, ev.exp.trials) == (3, True, 3, 2)
+    assert ev.generation == 2
+    # generation 0 is the seed stage's last population: the same robots, row for row
+    with open(dst / "run" / "population.csv") as f:
+        rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]
+    from evolution.episode import genotype_summary
+    got = [(r["hidden"], r["links"], r["receptors"]) for r in rows]
+    want = [tuple(str(s[k]) for k in ("hidden", "links", "receptors"))
+            for s in (genotype_summary(g, seed_stage.network) for g in seed_stage.population)]
+    assert got == want and len(got) == 4
