@@ -14,7 +14,12 @@ independent of both selections, so free of their winner's curse — is what
     info.score         {"measure": "mean trial score", "mean", "ci95": [lo, hi] (Student t), "sd",
                         "worst", "trials", "fitness"}: the stated score, on trials not used to pick it
     info.selection     {"noisy_fitness": worst of the generation's trials it was bred on,
-                        "reevaluated_mean": the mean it was picked on, "reevaluated_trials"}
+                        "reevaluated_mean": the mean it was picked on, "reevaluated_trials",
+                        and, for the champion a curriculum stage moved on with, "level_confirmed":
+                        {"fitness" on the level's own trials, "trials", "level"}}
+                       A stage whose level is confirmed (``evolution.curriculum``) saves the
+                       confirmed champion as its best, even where an earlier champion that
+                       its level's trials refused was picked on a higher mean.
     info.generation, info.individual, info.run_seed, info.fitness, info.task, info.scene (name)
     info.config        {"experiment": …, "robot": …, "network": …, "scene": the scene table}:
                        everything ``rig run`` needs to score it again in the setting that made it
@@ -99,7 +104,8 @@ def best_file_info(best: dict, exp, scene, robot, network) -> dict:
         "what": "best re-evaluated individual" if stated else "best noisy fitness (not re-evaluated)",
         "score": ({**stated, "fitness": exp.task or exp.fitness} if stated else None),
         "selection": {"noisy_fitness": best["fitness"], "reevaluated_mean": best.get("selected_on"),
-                      "reevaluated_trials": best.get("selection_trials")},
+                      "reevaluated_trials": best.get("selection_trials"),
+                      **({"level_confirmed": best["level_confirmed"]} if "level_confirmed" in best else {})},
         "generation": best["generation"], "individual": best["individual"], "run_seed": exp.seed,
         "fitness": exp.fitness, "task": exp.task, "scene": scene.name,
         "config": {"experiment": exp.to_dict(), "robot": dict(robot.__dict__), "network": dict(network.__dict__),

@@ -438,7 +438,20 @@ class Evolution:
             self._write_best()
         confirmed = None
         if self.level is not None and self.level_trials and picked["fitness"] >= self.level:
-            confirmed = confirm_level(self, executor, picked["individual"], g, self.level_trials)
+            i = picked["individual"]
+            confirmed = confirm_level(self, executor, i, g, self.level_trials)
+            if confirmed >= self.level:
+                # the champion a stage moves on with is the one its level's own trials confirmed:
+                # it becomes the run's best even where an earlier champion, refused, scored higher
+                # on its re-evaluation
+                if self.best.get("generation") != g or self.best.get("individual") != i:
+                    self.best = {"fitness": float(fitness[i]), "generation": g, "individual": i,
+                                 "genotype": genotype_to_json(self.population[i]),
+                                 "selected_on": picked["selected_on"], "selection_trials": n,
+                                 "reevaluated": confirm(self, executor, i, confirm_seeds)}
+                self.best["level_confirmed"] = {"fitness": confirmed, "trials": self.level_trials,
+                                                "level": self.level}
+                self._write_best()
         return picked["selected_on"], picked["fitness"], confirmed
 
     def _write_best(self) -> None:

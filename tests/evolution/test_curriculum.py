@@ -206,3 +206,21 @@ def test_a_plan_written_before_levels_were_confirmed_loads_as_judged_on_the_reev
     path.write_text(json.dumps(d))
     with pytest.raises(RunError, match="level_trials"):
         Curriculum.load(tmp_path / "c")
+
+
+def test_the_champion_a_stage_moves_on_with_is_the_one_its_levels_trials_confirmed(tmp_path, monkeypatch):
+    import evolution.loop
+    # seed 8's generation-0 champion is picked on a higher re-evaluated mean (4.2) than generation 1's (2.1):
+    # without confirmation it stays the run's best. Let the level's trials refuse the first and accept the second.
+    monkeypatch.setattr(evolution.loop, "confirm_level", lambda ev, ex, i, g, n: 1e9 if g == 1 else -1e9)
+    st = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=4, levels=[-1e6], level_trials=8).run(
+        LocalExecutor())[0]
+    assert (st.reached_at, st.unconfirmed, st.confirmed) == (1, 1, 1e9)
+    info = json.loads((tmp_path / "c" / "01-wander" / "best.json").read_text())["info"]
+    assert info["generation"] == 1
+    assert info["selection"]["level_confirmed"] == {"fitness": 1e9, "trials": 8, "level": -1e6}
+    assert info["score"]["trials"] == 2 * CONFIRM.reevaluate_trials   # stated on trials of its own, as any best
+    held = Curriculum.plan(tmp_path / "h", ["wander"], CONFIRM, budget=2, levels=[1e9], level_trials=8).run(
+        LocalExecutor())[0]                                             # the same run, never confirmed
+    assert held.reached_at is None
+    assert json.loads((tmp_path / "h" / "01-wander" / "best.json").read_text())["info"]["generation"] == 0
