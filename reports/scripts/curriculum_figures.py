@@ -275,23 +275,26 @@ def curriculum_figure(runs: Path, out: Path, tag: str, tasks: list[str], inc_pre
     plt.close(fig)
 
 
-def _elevated_bests(runs: Path, task_name: str) -> list:
+def _elevated_bests(runs: Path, task_name: str, prefix: str = "elevated", record: str = "elevated.json") -> list:
+    """(seed, record, optics of the best) of each ``PREFIX-TASK-sN`` stage run."""
     from evolution.genotype import load_genotype
     out = []
-    for d in sorted(runs.glob(f"elevated-{task_name}-s*"), key=_seed_of):
-        rec = json.loads((d / "elevated.json").read_text()) if (d / "elevated.json").exists() else {}
+    for d in sorted(runs.glob(f"{prefix}-{task_name}-s*"), key=_seed_of):
+        rec = json.loads((d / record).read_text()) if (d / record).exists() else {}
         if (d / "run" / "best.json").exists():
             out.append((_seed_of(d), rec, load_genotype(d / "run" / "best.json").decode_optics()))
     return out
 
 
 def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square", elevated: bool = False,
-                    prefix: str = "incremental-*", name: str = "", note: str = "") -> int:
+                    prefix: str = "incremental-*", name: str = "", note: str = "",
+                    variant: tuple[str, str] | None = None) -> int:
     """The evolved receptors' directions and fields of each seed's best at the shape task,
     drawn on the panorama a robot at the centre facing the triangle sees (sim ray caster);
     with ``elevated``, the bests of the stages whose receptors' elevations were genetic
     (``curriculum_report.py elevate``), each field drawn at its evolved elevation. ``prefix``
-    picks the successions (``PREFIX-sN``), ``name`` the file, ``note`` goes in the title."""
+    picks the successions (``PREFIX-sN``), ``name`` the file, ``note`` goes in the title;
+    ``variant`` (directory prefix, record file) draws the bests of those stage runs instead."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.patches as mp
@@ -307,8 +310,9 @@ def receptor_figure(runs: Path, out: Path, task_name: str = "triangle-not-square
     A, E = np.meshgrid(az, el)
     pano = cast_rays(scene, 0.0, 0.0, 0.15, A, E)
     bests = []
-    if elevated:
-        bests = [(seed, rec.get("reached_at"), o) for seed, rec, o in _elevated_bests(runs, task_name)]
+    if elevated or variant:
+        bests = [(seed, rec.get("reached_at"), o)
+                 for seed, rec, o in _elevated_bests(runs, task_name, *(variant or ("elevated", "elevated.json")))]
     else:
         for d in sorted(runs.glob(f"{prefix}-s*"), key=_seed_of):
             cur = _load(d)
@@ -611,25 +615,27 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
                     alpha[s] = _alpha_brought(c.run_dir(i).root)
                     if gains:
                         gain[s] = sight_gain(c.run_dir(i).best)["gain"]
-        again = {}
+        again, choice = {}, {}
         if gains and "triangle-not-square" in tasks:
             i = tasks.index("triangle-not-square")
             for s, c in curs.items():
                 if c.stages[i].done and c.run_dir(i).best.exists():
                     again[s] = fresh_level(c.run_dir(i).best)
+                    choice[s] = shape_choice(c.run_dir(i).best)
         out += _hypothesis_lines(curs, alpha, gain)
         out += _again_line(curs, again)
         out += _confirmation_line(curs, tasks)
         out += ["", "| seed | " + " | ".join(f"{t}: reached at | generations | best on fresh trials" for t in tasks)
                 + " | α brought (°) | follow-target champion's gain from sight [95 %] "
-                "| shape champion on 64 new trials [95 %] |",
-                "|---|" + "---|---|---|" * len(tasks) + "---|---|---|"]
+                "| shape champion on 64 new trials [95 %] | to the triangle first [Wilson 95 %] |",
+                "|---|" + "---|---|---|" * len(tasks) + "---|---|---|---|"]
         for s in sorted(curs):
             cells = [str(s)] + [c for st in curs[s].stages for c in _stage_cell(st)]
             g, a = gain.get(s), again.get(s)
             cells.append("" if s not in alpha else f"{alpha[s]:.0f}")
             cells.append("" if g is None else f"{g.mean:+.0f} [{g.lo:+.0f}, {g.hi:+.0f}]")
             cells.append("" if a is None else f"{a.mean:.0f} [{a.lo:.0f}, {a.hi:.0f}]")
+            cells.append("" if s not in choice else _choice_cell(choice[s]))
             out.append("| " + " | ".join(cells) + " |")
         out.append("")
     out += ["The gain from sight: the follow-target champion's mean score on follow-target over 32 trials "
@@ -638,7 +644,9 @@ def tolevel_section(runs: Path, gains: bool = True, out_dir: Path | None = None)
             "best (`best.json`: the champion of the generation that reached the level, or the best re-evaluated "
             "one) on 64 trials of `rig run`'s own seeds (`--seed 11`), the worst of each group of 4 averaged over "
             "the 16 groups, the level's own scale, with its Student-t 95 % interval "
-            "(`reports/scripts/fresh_level.py`). Without confirmation the curriculum judges each generation's "
+            "(`reports/scripts/fresh_level.py`). To the triangle first: of the same 64 trials, those in which the "
+            "robot came within 0.3 m of the triangle's front point before the square's "
+            "(`reports/scripts/shape_choice.py`); a robot blind to the difference scores about half. Without confirmation the curriculum judges each generation's "
             "re-evaluated champion on 8 fresh trials (2 groups of 4), the best of 3 on those same trials, so over "
             "hundreds of generations the first estimate at or above the level is the luckiest of many: a stage "
             "that reached its level that way has shown that estimate, not a champion of that fitness.", ""]
@@ -775,6 +783,132 @@ def extended_section(runs: Path) -> list[str]:
     return out
 
 
+GROUPED_ARMS = (("grouped4", "four groups of 4 trials a generation"),
+                ("grouped4-elevated", "four groups of 4 trials a generation, the receptors' elevations genetic"))
+"""The shape stage run again from each to-level seed's follow-target population
+(``curriculum_report.py regroup triangle-not-square 500 --groups 4 [--elevation]``): prefix, what changes."""
+GROUPED_BASE = "tolevel-wander-gantry"
+"""The runs whose shape stage each grouped run is paired with: the same seed's, from the same population."""
+
+
+def shape_choice(path):
+    from shape_choice import shape_choices, tally
+    return tally(shape_choices(path))
+
+
+def _choice_cell(t) -> str:
+    k, n, (lo, hi) = t["triangle"]
+    return f"{k}/{n} [{100 * lo:.0f}%, {100 * hi:.0f}%]"
+
+
+def _base_shape_champions(runs: Path, task: str = "triangle-not-square") -> dict:
+    """seed → best.json of the paired to-level run's shape stage."""
+    out = {}
+    for s, c in _arm_curricula(runs, GROUPED_BASE).items():
+        i = next((i for i, st in enumerate(c.stages) if st.task == task), None)
+        if i is not None and c.run_dir(i).best.exists():
+            out[s] = c.run_dir(i).best
+    return out
+
+
+def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path | None = None) -> list[str]:
+    """The shape stage with four groups of trials a generation and confirmed levels (``GROUPED_ARMS``),
+    each seed beside its to-level run's shape stage from the same population: reached (confirmed),
+    the champion on 64 new trials, and the share of those trials it went to the triangle first."""
+    from evolution.genotype import load_genotype
+    from evolution.stats import paired_permutation_test, wilson_interval
+    from evolution.tasks import get_task
+
+    arms = {prefix: {seed: rec for seed, rec, _ in _elevated_bests(runs, task, prefix, "grouped.json")}
+            for prefix, _ in GROUPED_ARMS}
+    if not any(arms.values()):
+        return []
+    level = get_task(task).level
+    base = _base_shape_champions(runs, task)
+    base_level = {s: fresh_level(b) for s, b in base.items()}
+    base_choice = {s: shape_choice(b) for s, b in base.items()}
+    out = ["## `triangle-not-square` with four groups of trials a generation and confirmed levels", "",
+           "Why (`reports/scripts/shape_choice.py`, the table's last columns): the shape champions of the runs above "
+           "went to the triangle first in 34 % to 94 % of 64 new trials, most of them near half, either way round; "
+           "a robot that picks the triangle three times in four has a worst of four that is its wrong choice about "
+           "two generations in three, so one worst of four a generation ranks the population mostly by luck. "
+           "`Experiment.trial_groups` scores each individual on G groups of 4 trials and takes the mean of the "
+           "groups' worsts: the level's own scale, with less noise. And a receptor's reading "
+           "(`reports/scripts/shape_signal.py`, below) tells the shapes apart the same way at every distance only "
+           "when the receptor is tilted off the horizontal, which the runs above could not do.", "",
+           "Each seed's stage is run again from its to-level run's follow-target population (after `wander`, "
+           "population 30), with 4 groups of 4 trials a generation (16 trials, 4× the evaluations), each level "
+           "confirmed on 32 fresh trials of its own, to the level or 500 generations "
+           "(`python reports/scripts/curriculum_report.py regroup triangle-not-square 500 --groups 4`), and once "
+           "more with each receptor's elevation genetic, every receptor starting horizontal (`--elevation`). "
+           "Paired with the same seed's to-level shape stage (one worst of 4 a generation, 1000 generations, "
+           "unconfirmed), whose champions are scored the same way.", ""]
+    for prefix, what in GROUPED_ARMS:
+        recs = arms[prefix]
+        if not recs:
+            continue
+        champs = {s: runs / f"{prefix}-{task}-s{s}" / "run" / "best.json" for s in recs}
+        champs = {s: b for s, b in champs.items() if b.exists()}
+        again = {s: fresh_level(b) for s, b in champs.items()}
+        choice = {s: shape_choice(b) for s, b in champs.items()}
+        reached = [s for s in sorted(recs) if recs[s].get("reached_at") is not None]
+        k, n = len(reached), len(recs)
+        lo, hi = wilson_interval(k, n)
+        running = [s for s in sorted(recs) if recs[s].get("reached_at") is None and recs[s].get("generations", 0) < 500]
+        out.append(f"**{what[0].upper() + what[1:]}** (`{prefix}-{task}-sN/`):")
+        out.append(f"- Reached the level, confirmed, in **{k} of {n}** seeds within 500 generations "
+                   f"[Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%]" + (f" ({len(running)} still running)" if running else "")
+                   + f"; the confirmation refused {sum(r.get('unconfirmed', 0) for r in recs.values())} tries.")
+        common = sorted(set(again) & set(base_level))
+        if common:
+            d = [again[s].mean - base_level[s].mean for s in common]
+            p = paired_permutation_test([again[s].mean for s in common], [base_level[s].mean for s in common])
+            above = sum(again[s].mean >= level for s in again)
+            out.append(f"- On 64 new trials, {above} of {len(again)} champions score at or above the level of "
+                       f"{level:.0f}; against the same seeds' to-level champions the mean difference is "
+                       f"{np.mean(d):+.0f} (exact sign-flip test over the {len(common)} seeds, two-sided p = {p:.2g}).")
+            kt = {s: choice[s]["triangle"][0] for s in common}
+            kb = {s: base_choice[s]["triangle"][0] for s in common}
+            p2 = paired_permutation_test([kt[s] for s in common], [kb[s] for s in common])
+            out.append(f"- To the triangle first: {sum(kt.values())} of {64 * len(common)} new trials, against "
+                       f"{sum(kb.values())} for the to-level champions (per seed, sign-flip p = {p2:.2g}).")
+        out += ["", "| seed | reached at (confirmed) | on the level's own trials | refused | generations "
+                "| best on fresh trials | α (°) | elevations (°) | champion on 64 new trials [95 %] "
+                "| to the triangle first [Wilson 95 %] | to-level champion on 64 new trials | its triangle first |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for s in sorted(recs):
+            r = recs[s]
+            o = load_genotype(champs[s]).decode_optics() if s in champs else None
+            cells = [str(s), "—" if r.get("reached_at") is None else str(r["reached_at"]),
+                     "" if r.get("confirmed") is None else f"{r['confirmed']:.0f}", str(r.get("unconfirmed", 0)),
+                     str(r.get("generations", "")), "" if r.get("best_fresh") is None else f"{r['best_fresh']:.0f}",
+                     "" if o is None else f"{math.degrees(o.acceptance):.0f}",
+                     "" if o is None else ", ".join(f"{math.degrees(e):+.0f}" for e in o.elevation_array()),
+                     "" if s not in again else f"{again[s].mean:.0f} [{again[s].lo:.0f}, {again[s].hi:.0f}]",
+                     "" if s not in choice else _choice_cell(choice[s]),
+                     "" if s not in base_level else f"{base_level[s].mean:.0f} [{base_level[s].lo:.0f}, {base_level[s].hi:.0f}]",
+                     "" if s not in base_choice else _choice_cell(base_choice[s])]
+            out.append("| " + " | ".join(cells) + " |")
+        out.append("")
+        if out_dir is not None and prefix.endswith("elevated"):
+            try:
+                if receptor_figure(runs, out_dir, task, variant=(prefix, "grouped.json"),
+                                   name=f"receptors-panorama-{prefix}.png", note=f" ({what})"):
+                    out += [f"![receptors, {what}](receptors-panorama-{prefix}.png)", ""]
+            except Exception as e:                               # a figure must not lose the tables
+                out += [f"(figure failed: {e})", ""]
+    from shape_signal import DISTANCES, readings
+    out += ["**What one receptor reads** facing each shape from the room's long axis, 4 × 4 rays, noise off "
+            "(`python reports/scripts/shape_signal.py`): triangle, square.", "",
+            "| α | elevation | " + " | ".join(f"{d} m" for d in DISTANCES) + " |", "|---|---|" + "---|" * len(DISTANCES)]
+    for alpha in (11.25, 22.5, 45.0):
+        for el in (-8.0, 0.0, 8.0):
+            out.append(f"| {alpha:g}° | {el:+g}° | " + " | ".join(f"{t:.2f}, {q:.2f}" for t, q in readings(alpha, el)) + " |")
+    out += ["", "Level (0°), the sign of triangle minus square changes with distance at every width; tilted 8° down, "
+            "the triangle's wide base reads brighter wherever they differ, tilted up its apex reads darker.", ""]
+    return out
+
+
 def report(out: Path, runs: Path, successions: dict) -> None:
     from evolution.tasks import TASKS
 
@@ -814,6 +948,7 @@ def report(out: Path, runs: Path, successions: dict) -> None:
     lines += extended_section(runs)
     lines += elevated_section(runs)
     lines += tolevel_section(runs, out_dir=out)
+    lines += grouped_section(runs, out_dir=out)
     n = receptor_figure(runs, out)
     if n:
         lines += ["## Evolved receptors on the panorama", "", "![receptors](receptors-panorama.png)", ""]
