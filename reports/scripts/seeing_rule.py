@@ -1,0 +1,123 @@
+"""Can sight alone solve triangle-not-square with the robot's own receptors? A hand-written,
+vision-only rule (it reads the receptors and nothing else: no pose), run on the sim with the
+task's own starts, swaps and noise, with receptors tilted off the horizontal.
+
+The rule's eyes are ones the genotype can grow (format 3, ``--receptor-elevation``): four
+receptors of one acceptance angle, 11.25° (the narrowest), at ±11.25° azimuth (the
+directions nearest the heading), one of each side tilted 5.625° down (D, their mean) and one
+5.625° up (U, their mean): α field 0, direction fields 7 and 8, elevation fields 6 and 10.
+Spin on the spot until D sees a shape; a shape whose D − U exceeds 0.10 is the triangle
+(its wide base below, its apex above: ``shape_signal.py``), and the robot drives at it,
+steering by the two lower receptors' difference with the five wheel rates; any other shape is
+the square, and the robot spins past it for a second. It keeps driving while either lower
+receptor still sees the shape. Its numbers were chosen on the trials of seeds 9000–9063 (a
+grid of 108 with receptors at ±5° and 0°, then 54 eye layouts the genotype can grow); the
+figures it reports are on other seeds. Beside it, the same rule and eyes with the triangle
+test left out (every shape taken for the triangle): the approach without discrimination, the
+score's intermediate step. With level receptors the test could not work at all (D and U
+would be the same two receptors): ``shape_signal.py`` shows why a level receptor's reading
+cannot settle which shape it sees.
+
+Usage (from the repository root)::
+
+    python reports/scripts/seeing_rule.py [--trials 64] [--seed 9100]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+AZIMUTH, TILT, ALPHA = 11.25, 5.625, 11.25   # degrees: the genotype's fields 8 (and 7), 6 and 10, 0
+TAU, SEEN, TURN_GAP, SPIN, SKIP = 0.10, 0.22, 0.12, 1.0, 10
+
+
+def optics():
+    from rig.interface import Optics
+    r = math.radians
+    el = (r(-TILT), r(-TILT), r(TILT), r(TILT))
+    return Optics(r(ALPHA), (r(AZIMUTH), r(-AZIMUTH), r(AZIMUTH), r(-AZIMUTH)), 4, el)
+
+
+def rule(eyes, state: dict, discriminate: bool = True):
+    """Motor signals (n, 2) from the four receptors' readings (n, 4: left and right below, left
+    and right above) and a per-run ``state``."""
+    import numpy as np
+    L, R, U = eyes[:, 0], eyes[:, 1], (eyes[:, 2] + eyes[:, 3]) / 2
+    D = (L + R) / 2
+    n = len(D)
+    on = state.setdefault("on_triangle", np.zeros(n, bool))
+    away = state.setdefault("spinning_past", np.zeros(n, int))
+    lost = state.setdefault("lost_for", np.zeros(n, int))
+    seen = D > SEEN
+    triangle = seen & (D - U > TAU) if discriminate else seen
+    square = seen & ~triangle & ~on
+    on |= triangle & (away == 0)
+    away[:] = np.where(square & (away == 0), SKIP, np.maximum(away - 1, 0))
+    lost[:] = np.where(np.maximum(L, R) > TURN_GAP, 0, lost + 1)
+    on &= lost < 10
+    out = np.tile([-SPIN, SPIN], (n, 1))
+    out[away > 0] = (-1.0, 1.0)
+    drive = np.tile([1.0, 1.0], (n, 1))
+    drive[L - R > TURN_GAP] = (0.5, 1.0)
+    drive[R - L > TURN_GAP] = (1.0, 0.5)
+    drive[L - R > 3 * TURN_GAP] = (0.0, 1.0)
+    drive[R - L > 3 * TURN_GAP] = (1.0, 0.0)
+    out[on] = drive[on]
+    return out
+
+
+def run(discriminate: bool, seeds, steps: int = 300):
+    """(trial scores, first shape reached per trial) of the rule on triangle-not-square, one
+    trial per seed, trial k of each four swapped as the task swaps it (k odd)."""
+    import numpy as np
+
+    import evolution.tasks  # noqa: F401  (the visual tasks register with it)
+    from evolution.panel import ROBOT
+    from evolution.tasks import get_task
+    from evolution.visual_tasks import first_shape
+    from sim import SimRig
+
+    task = get_task("triangle-not-square")
+    scene, seeds = task.scene, list(seeds)
+    rig = SimRig(len(seeds))
+    start = np.stack([task.trial_start(task.start_pose(s, scene, ROBOT), k % 4) for k, s in enumerate(seeds)])
+    obs = rig.reset(scene, optics(), start, seed=seeds)
+    state: dict = {}
+    traj = [rig.poses()]
+    for _ in range(steps):
+        obs = rig.step(rule(obs.eyes, state, discriminate))
+        traj.append(rig.poses())
+    rig.close()
+    poses = np.stack(traj, axis=1)
+    scores = np.asarray(task.score(poses, np.zeros((len(seeds), steps + 1, 0)), scene), float)
+    return scores, [first_shape(p, scene) for p in poses]
+
+
+def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100) -> dict:
+    """The rule's fitness on the level's scale (worst of each 4, their mean, Student-t 95 %)
+    and the share of trials it went to the triangle first (Wilson 95 %)."""
+    from evolution.stats import mean_interval, wilson_interval
+    if trials % 4 or trials < 8:
+        raise ValueError("trials must be a multiple of 4, at least 8")
+    scores, first = run(discriminate, range(seed, seed + trials))
+    k = first.count("triangle")
+    return {"level": mean_interval(scores.reshape(-1, 4).min(axis=1)), "mean": float(scores.mean()),
+            "triangle": (k, trials, wilson_interval(k, trials)), "square": first.count("square")}
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--trials", type=int, default=64)
+    ap.add_argument("--seed", type=int, default=9100)
+    a = ap.parse_args(argv)
+    for discriminate in (True, False):
+        m = measure(discriminate, a.trials, a.seed)
+        lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
+        print(f"{'the rule' if discriminate else 'without the triangle test'}: fitness {lv.mean:.0f} [{lv.lo:.0f}, {lv.hi:.0f}] "
+              f"(worst of 4, mean over {lv.n}), mean trial score {m['mean']:.0f}; to the triangle first in "
+              f"{k} of {n} [{100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}")
+
+
+if __name__ == "__main__":
+    main()

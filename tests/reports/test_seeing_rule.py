@@ -1,0 +1,30 @@
+"""``reports/scripts/seeing_rule.py``: a vision-only rule on triangle-not-square."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "reports" / "scripts"))
+
+import seeing_rule  # noqa: E402
+
+
+def test_the_rules_eyes_are_ones_the_genotype_can_grow():
+    from evolution.genotype import decode_optics
+    # α field 0; four receptors (count field 3); directions 8, 7, 8, 7; elevations 6, 6, 10, 10
+    bits = "0000" + "011" + "1000" "0111" "1000" "0111" "0000" "0000" + "0110" "0110" "1010" "1010" "1000" "1000"
+    grown, rule = decode_optics(bits), seeing_rule.optics()
+    for a, b in ((grown.directions, rule.directions), (grown.elevations, rule.elevations)):
+        assert all(math.isclose(x, y, abs_tol=1e-12) for x, y in zip(a, b)) and len(a) == len(b) == 4
+    assert math.isclose(grown.acceptance, rule.acceptance)
+
+
+def test_the_rule_goes_to_the_triangle_either_way_round_and_the_test_is_what_makes_it():
+    seeing = seeing_rule.measure(True, trials=16, seed=9300)
+    blind_to_shape = seeing_rule.measure(False, trials=16, seed=9300)
+    assert seeing["triangle"][0] >= 14 and seeing["square"] <= 1
+    assert blind_to_shape["square"] >= 3                      # approaching whatever it sees, it meets the square
+    assert seeing["level"].mean > blind_to_shape["level"].mean + 40
