@@ -14,7 +14,8 @@ receptors' elevations under genetic control (``elevated-TASK-sN/``), to the leve
 ``regroup TASK G --groups K`` runs the TASK stage again from each to-level run's previous stage's
 population with K groups of 4 trials per individual and levels confirmed on 32 fresh trials
 (``groupedK-TASK-sN/``), to the level or G; with ``--elevation``, the receptors' elevations
-genetic as well (``groupedK-elevated-TASK-sN/``).
+genetic as well (``groupedK-elevated-TASK-sN/``); with ``--eyes``, a test, every robot's eyes
+set first to those of ``seeing_rule.py``, still genetic (``groupedK-eyes-TASK-sN/``).
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -186,7 +187,7 @@ def _regroup(job) -> str:
     champion fitness on fresh trials, the refused tries and the generations run. With
     ``elevation`` every receptor's elevation is genetic too (``groupedK-elevated-TASK-sN/``),
     each starting horizontal (``evolution.genotype.with_elevations``), as ``elevate`` does."""
-    src, task_name, budget, groups, level_trials, elevation = job
+    src, task_name, budget, groups, level_trials, elevation, eyes = job
     import json
 
     from evolution.curriculum import Curriculum
@@ -197,7 +198,8 @@ def _regroup(job) -> str:
     cur = Curriculum.load(src)
     i = [s.task for s in cur.stages].index(task_name)
     task = get_task(task_name)
-    dst = RUNS / f"grouped{groups}{'-elevated' if elevation else ''}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
+    tag = "-eyes" if eyes else "-elevated" if elevation else ""
+    dst = RUNS / f"grouped{groups}{tag}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
     rec_path = dst / "grouped.json"
     run = RunDir(dst / "run")
     if run.checkpoint.exists():
@@ -208,9 +210,14 @@ def _regroup(job) -> str:
         seed_stage.close()
         stored = Evolution.resume(cur.run_dir(i), task.scene)
         stored.close()
-        exp = stored.exp.replace(trial_groups=groups, generations=budget, receptor_elevation=elevation)
+        exp = stored.exp.replace(trial_groups=groups, generations=budget, receptor_elevation=elevation or eyes)
         ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
-        ev.start(population=seed_stage.population)
+        population = seed_stage.population
+        if eyes:  # a test: every robot given seeing_rule.py's eyes, still under genetic control
+            from evolution.genotype import Genotype
+            from seeing_rule import GENOTYPE_OPTICS
+            population = [Genotype(g.network, GENOTYPE_OPTICS, g.blind, g.framing) for g in population]
+        ev.start(population=population)
         rec = {"reached_at": None, "best_fresh": None, "generations": 0, "unconfirmed": 0, "confirmed": None,
                "level_trials": level_trials, "seeded_from": cur.run_dir(i - 1).root.name}
     ev.level, ev.level_trials = task.level, level_trials
@@ -219,7 +226,7 @@ def _regroup(job) -> str:
 
 
 def regroup(args) -> None:
-    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation)
+    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, args.eyes)
             for d in sorted(RUNS.glob(f"{args.source}-s*"))
             if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
     if not jobs:
@@ -332,6 +339,8 @@ def main(argv=None) -> None:
     g.add_argument("--level-trials", type=int, default=32)
     g.add_argument("--elevation", action="store_true",
                    help="each receptor's elevation under genetic control too (each starts horizontal)")
+    g.add_argument("--eyes", action="store_true",
+                   help="a test: every robot given the eyes of seeing_rule.py (elevations genetic) before the stage")
     g.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
     g.add_argument("--seeds", default="1-8")
     g.add_argument("--workers", type=int, default=2)

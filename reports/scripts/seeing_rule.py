@@ -30,6 +30,10 @@ import math
 
 AZIMUTH, TILT, ALPHA = 11.25, 5.625, 11.25   # degrees: the genotype's fields 8 (and 7), 6 and 10, 0
 TAU, SEEN, TURN_GAP, SPIN, SKIP = 0.10, 0.22, 0.12, 1.0, 10
+GENOTYPE_OPTICS = ("0000" + "011" + "1000" "0111" "1000" "0111" "0000" "0000"
+                   + "0110" "0110" "1010" "1010" "1000" "1000")
+"""The same eyes as a format-3 optics chromosome: α field 0, count field 3 (four receptors),
+directions 8, 7, 8, 7 (+11.25°, −11.25°), elevations 6, 6, 10, 10 (−5.625°, +5.625°)."""
 
 
 def optics():

@@ -31,7 +31,7 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
     seed_stage = Evolution.resume(RunDir(src / "01-approach-target"), get_task("approach-target").scene)
     seed_stage.close()
 
-    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True))
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True, False))
     dst = tmp_path / "grouped3-elevated-triangle-not-square-s3"
     assert line.startswith(dst.name) and "2 generations" in line
     rec = json.loads((dst / "grouped.json").read_text())

@@ -15,8 +15,7 @@ import seeing_rule  # noqa: E402
 def test_the_rules_eyes_are_ones_the_genotype_can_grow():
     from evolution.genotype import decode_optics
     # α field 0; four receptors (count field 3); directions 8, 7, 8, 7; elevations 6, 6, 10, 10
-    bits = "0000" + "011" + "1000" "0111" "1000" "0111" "0000" "0000" + "0110" "0110" "1010" "1010" "1000" "1000"
-    grown, rule = decode_optics(bits), seeing_rule.optics()
+    grown, rule = decode_optics(seeing_rule.GENOTYPE_OPTICS), seeing_rule.optics()
     for a, b in ((grown.directions, rule.directions), (grown.elevations, rule.elevations)):
         assert all(math.isclose(x, y, abs_tol=1e-12) for x, y in zip(a, b)) and len(a) == len(b) == 4
     assert math.isclose(grown.acceptance, rule.acceptance)
