@@ -783,10 +783,14 @@ def extended_section(runs: Path) -> list[str]:
     return out
 
 
-GROUPED_ARMS = (("grouped4", "four groups of 4 trials a generation"),
-                ("grouped4-elevated", "four groups of 4 trials a generation, the receptors' elevations genetic"))
-"""The shape stage run again from each to-level seed's follow-target population
-(``curriculum_report.py regroup triangle-not-square 500 --groups 4 [--elevation]``): prefix, what changes."""
+GROUPED_ARMS = (
+    ("grouped4", "four groups of 4 trials a generation", 500, "regroup triangle-not-square 500 --groups 4"),
+    ("grouped4-elevated", "four groups of 4 trials a generation, the receptors' elevations genetic", 500,
+     "regroup triangle-not-square 500 --groups 4 --elevation"),
+    ("grouped1-eyes", "a test: every robot given the seeing rule's eyes first (still genetic), one worst of 4 "
+     "a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes"))
+"""The shape stage run again from each to-level seed's follow-target population, levels confirmed
+on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command."""
 GROUPED_BASE = "tolevel-wander-gantry"
 """The runs whose shape stage each grouped run is paired with: the same seed's, from the same population."""
 
@@ -820,30 +824,37 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
     from evolution.tasks import get_task
 
     arms = {prefix: {seed: rec for seed, rec, _ in _elevated_bests(runs, task, prefix, "grouped.json")}
-            for prefix, _ in GROUPED_ARMS}
+            for prefix, *_ in GROUPED_ARMS}
     if not any(arms.values()):
         return []
     level = get_task(task).level
     base = _base_shape_champions(runs, task)
     base_level = {s: fresh_level(b) for s, b in base.items()}
     base_choice = {s: shape_choice(b) for s, b in base.items()}
-    out = ["## `triangle-not-square` with four groups of trials a generation and confirmed levels", "",
-           "Why (`reports/scripts/shape_choice.py`, the table's last columns): the shape champions of the runs above "
-           "went to the triangle first in 34 % to 94 % of 64 new trials, most of them near half, either way round; "
-           "a robot that picks the triangle three times in four has a worst of four that is its wrong choice about "
-           "two generations in three, so one worst of four a generation ranks the population mostly by luck. "
-           "`Experiment.trial_groups` scores each individual on G groups of 4 trials and takes the mean of the "
-           "groups' worsts: the level's own scale, with less noise. And a receptor's reading "
-           "(`reports/scripts/shape_signal.py`, below) tells the shapes apart the same way at every distance only "
-           "when the receptor is tilted off the horizontal, which the runs above could not do.", "",
-           "Each seed's stage is run again from its to-level run's follow-target population (after `wander`, "
-           "population 30), with 4 groups of 4 trials a generation (16 trials, 4× the evaluations), each level "
-           "confirmed on 32 fresh trials of its own, to the level or 500 generations "
-           "(`python reports/scripts/curriculum_report.py regroup triangle-not-square 500 --groups 4`), and once "
-           "more with each receptor's elevation genetic, every receptor starting horizontal (`--elevation`). "
-           "Paired with the same seed's to-level shape stage (one worst of 4 a generation, 1000 generations, "
-           "unconfirmed), whose champions are scored the same way.", ""]
-    for prefix, what in GROUPED_ARMS:
+    out = ["## `triangle-not-square` again: less noise, tilted eyes, and what sight alone can do", "",
+           "Three measures beside the score, all on trials no run chose: where each shape champion goes first "
+           "(`reports/scripts/shape_choice.py`: of 64 new trials, those in which it came within 0.3 m of the "
+           "triangle's front point before the square's), what one receptor reads facing each shape "
+           "(`reports/scripts/shape_signal.py`, the table at the end of this section), and what a hand-written, "
+           "vision-only rule scores with eyes the genotype can grow (`reports/scripts/seeing_rule.py`, below).", "",
+           "Each arm runs the shape stage again from each to-level seed's follow-target population (after "
+           "`wander`, population 30; `python reports/scripts/curriculum_report.py COMMAND`), each level confirmed "
+           "on 32 fresh trials of its own, to the level or its budget, and is paired seed by seed with that "
+           "seed's to-level shape stage (one worst of 4 a generation, 1000 generations, judged unconfirmed), "
+           "whose champions are scored the same way. `Experiment.trial_groups` G scores each individual on G "
+           "groups of 4 trials and takes the mean of the groups' worsts: the level's own scale, with less noise, "
+           "at G times the cost.", ""]
+    from seeing_rule import measure
+    for seed in (9100, 9200):
+        for disc in (True, False):
+            m = measure(disc, 64, seed)
+            lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
+            out.append(f"- The seeing rule{'' if disc else ' without its triangle test'}, 64 trials from seed "
+                       f"{seed}: fitness {lv.mean:.0f} [{lv.lo:.0f}, {lv.hi:.0f}] against the level of {level:.0f}; "
+                       f"to the triangle first in {k} of {n} [Wilson {100 * lo:.0f}%, {100 * hi:.0f}%], the "
+                       f"square in {m['square']}.")
+    out.append("")
+    for prefix, what, budget, command in GROUPED_ARMS:
         recs = arms[prefix]
         if not recs:
             continue
@@ -854,9 +865,10 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
         reached = [s for s in sorted(recs) if recs[s].get("reached_at") is not None]
         k, n = len(reached), len(recs)
         lo, hi = wilson_interval(k, n)
-        running = [s for s in sorted(recs) if recs[s].get("reached_at") is None and recs[s].get("generations", 0) < 500]
-        out.append(f"**{what[0].upper() + what[1:]}** (`{prefix}-{task}-sN/`):")
-        out.append(f"- Reached the level, confirmed, in **{k} of {n}** seeds within 500 generations "
+        running = [s for s in sorted(recs) if recs[s].get("reached_at") is None
+                   and recs[s].get("generations", 0) < budget]
+        out.append(f"**{what[0].upper() + what[1:]}** (`{command}`; `{prefix}-{task}-sN/`):")
+        out.append(f"- Reached the level, confirmed, in **{k} of {n}** seeds within {budget} generations "
                    f"[Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%]" + (f" ({len(running)} still running)" if running else "")
                    + f"; the confirmation refused {sum(r.get('unconfirmed', 0) for r in recs.values())} tries.")
         common = sorted(set(again) & set(base_level))
@@ -890,7 +902,7 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
                      "" if s not in base_choice else _choice_cell(base_choice[s])]
             out.append("| " + " | ".join(cells) + " |")
         out.append("")
-        if out_dir is not None and prefix.endswith("elevated"):
+        if out_dir is not None and prefix != "grouped4":
             try:
                 if receptor_figure(runs, out_dir, task, variant=(prefix, "grouped.json"),
                                    name=f"receptors-panorama-{prefix}.png", note=f" ({what})"):
