@@ -905,7 +905,7 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
         if out_dir is not None and prefix != "grouped4":
             try:
                 if receptor_figure(runs, out_dir, task, variant=(prefix, "grouped.json"),
-                                   name=f"receptors-panorama-{prefix}.png", note=f" ({what})"):
+                                   name=f"receptors-panorama-{prefix}.png", note=f" ({prefix})"):
                     out += [f"![receptors, {what}](receptors-panorama-{prefix}.png)", ""]
             except Exception as e:                               # a figure must not lose the tables
                 out += [f"(figure failed: {e})", ""]
