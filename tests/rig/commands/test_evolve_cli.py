@@ -34,8 +34,19 @@ def test_evolve_runs_reports_each_generation_and_says_where_the_results_are(tmp_
     assert (tmp_path / "run" / "episodes" / "gen-0001.mcap").exists()
 
 
+def test_evolve_with_trial_groups_scores_each_individual_on_that_many_groups(tmp_path):
+    r = rig("evolve", *QUICK, "--trial-groups", "3", "--generations", "1", "--record", "all",
+            "--out", tmp_path / "run", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "3 groups of 2 trials" in r.stdout and "trial_groups = 3" in (tmp_path / "run" / "config.toml").read_text()
+    from rig.record import read_episodes
+    trials = {e.meta.trial for e in read_episodes(tmp_path / "run" / "episodes" / "gen-0000.mcap")}
+    assert trials == set(range(6))
+
+
 @pytest.mark.parametrize("args, message", [
     (["--population", "1"], "population"),
+    (["--trial-groups", "0"], "--trial-groups"),
     (["--fitness", "e7"], "fitness"),
     (["--blind", "--fitness", "e2"], "cannot evolve blind"),
     (["--scene", "no-such-room"], "no such scene"),
