@@ -869,7 +869,10 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
                    and recs[s].get("generations", 0) < budget]
         out.append(f"**{what[0].upper() + what[1:]}** (`{command}`; `{prefix}-{task}-sN/`):")
         out.append(f"- Reached the level, confirmed, in **{k} of {n}** seeds within {budget} generations "
-                   f"[Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%]" + (f" ({len(running)} still running)" if running else "")
+                   f"[Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%]"
+                   + (f" ({len(running)} stopped short of the budget, for machine time: seed{'' if len(running) == 1 else 's'} "
+                      + ", ".join(map(str, running)) + ", at " + ", ".join(str(recs[s].get("generations")) for s in running)
+                      + " generations)" if running else "")
                    + f"; the confirmation refused {sum(r.get('unconfirmed', 0) for r in recs.values())} tries.")
         common = sorted(set(again) & set(base_level))
         if common:
