@@ -131,6 +131,38 @@ def _extend(job) -> str:
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
 
 
+def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dict, adapt=None, rec0=None):
+    """The TASK stage of curriculum ``src`` run again in ``dst/run``: resumed if it has begun,
+    else started with the stored stage's experiment but for ``changes``, generation 0 the
+    previous stage's last population (through ``adapt``, if given). Returns the run, the task,
+    its record (``dst/record``: ``rec0`` and where it was seeded from, for a new run) and the
+    record's path."""
+    import json
+
+    from evolution.curriculum import Curriculum
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    task = get_task(task_name)
+    rec_path = dst / record
+    run = RunDir(dst / "run")
+    if run.checkpoint.exists():
+        return Evolution.resume(run, task.scene), task, json.loads(rec_path.read_text()), rec_path
+    cur = Curriculum.load(src)
+    i = [s.task for s in cur.stages].index(task_name)
+    seed_stage = Evolution.resume(cur.run_dir(i - 1), get_task(cur.stages[i - 1].task).scene)
+    seed_stage.close()
+    stored = Evolution.resume(cur.run_dir(i), task.scene)
+    stored.close()
+    ev = Evolution(stored.exp.replace(**changes), run, task.scene, backend_options=task.backend_options)
+    population = seed_stage.population
+    ev.start(population=adapt(population) if adapt else population)
+    rec = {"reached_at": None, "best_fresh": None, "generations": 0, **(rec0 or {}),
+           "seeded_from": cur.run_dir(i - 1).root.name}
+    return ev, task, rec, rec_path
+
+
 def _elevate(job) -> str:
     """A new triangle stage for one seed: generation 0 is the seed's follow-target stage's
     last population with every receptor's elevation put under genetic control (each starts
@@ -141,38 +173,18 @@ def _elevate(job) -> str:
     ``elevated.json`` records the generation that reached it (or None), the best champion
     fitness on fresh trials and the generations run."""
     src, task_name, budget, fields, cap, narrow = job
-    import json
-
-    from evolution.loop import Evolution
-    from evolution.rundir import RunDir
-    from evolution.tasks import get_task
-
-    from evolution.curriculum import Curriculum
-
-    cur = Curriculum.load(src)
-    i = [s.task for s in cur.stages].index(task_name)
-    seed_stage = Evolution.resume(cur.run_dir(i - 1), get_task(cur.stages[i - 1].task).scene)
-    seed_stage.close()
-    task = get_task(task_name)
     prefix = "fields" if fields else f"narrowed{narrow}" if narrow else "elevated"
     dst = RUNS / f"{prefix}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
-    rec_path = dst / "elevated.json"
-    run = RunDir(dst / "run")
-    if run.checkpoint.exists():
-        ev = Evolution.resume(run, task.scene)
-        rec = json.loads(rec_path.read_text())
-    else:
-        stored = Evolution.resume(cur.run_dir(i), task.scene)
-        stored.close()
-        exp = stored.exp.replace(receptor_elevation=True, receptor_acceptance=fields, generations=budget)
-        ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
-        population = seed_stage.population
-        if narrow:  # the test of the acceptance-angle hypothesis: every robot's shared α field set to ``narrow``
-            from evolution.genotype import FIELD_BITS, Genotype
-            field = format(narrow - 1, f"0{FIELD_BITS}b")
-            population = [Genotype(g.network, field + g.optics[FIELD_BITS:], g.blind, g.framing) for g in population]
-        ev.start(population=population)
-        rec = {"reached_at": None, "best_fresh": None, "generations": 0, "seeded_from": cur.run_dir(i - 1).root.name}
+
+    def narrowed(population):  # the test of the acceptance-angle hypothesis: every robot's shared α field set
+        from evolution.genotype import FIELD_BITS, Genotype
+        field = format(narrow - 1, f"0{FIELD_BITS}b")
+        return [Genotype(g.network, field + g.optics[FIELD_BITS:], g.blind, g.framing) for g in population]
+
+    ev, task, rec, rec_path = _stage_again(
+        src, task_name, dst, "elevated.json",
+        {"receptor_elevation": True, "receptor_acceptance": fields, "generations": budget},
+        narrowed if narrow else None)
     _climb(ev, task.level, rec, rec_path, cap)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
 
@@ -188,38 +200,18 @@ def _regroup(job) -> str:
     ``elevation`` every receptor's elevation is genetic too (``groupedK-elevated-TASK-sN/``),
     each starting horizontal (``evolution.genotype.with_elevations``), as ``elevate`` does."""
     src, task_name, budget, groups, level_trials, elevation, eyes = job
-    import json
-
-    from evolution.curriculum import Curriculum
-    from evolution.loop import Evolution
-    from evolution.rundir import RunDir
-    from evolution.tasks import get_task
-
-    cur = Curriculum.load(src)
-    i = [s.task for s in cur.stages].index(task_name)
-    task = get_task(task_name)
     tag = "-eyes" if eyes else "-elevated" if elevation else ""
     dst = RUNS / f"grouped{groups}{tag}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
-    rec_path = dst / "grouped.json"
-    run = RunDir(dst / "run")
-    if run.checkpoint.exists():
-        ev = Evolution.resume(run, task.scene)
-        rec = json.loads(rec_path.read_text())
-    else:
-        seed_stage = Evolution.resume(cur.run_dir(i - 1), get_task(cur.stages[i - 1].task).scene)
-        seed_stage.close()
-        stored = Evolution.resume(cur.run_dir(i), task.scene)
-        stored.close()
-        exp = stored.exp.replace(trial_groups=groups, generations=budget, receptor_elevation=elevation or eyes)
-        ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
-        population = seed_stage.population
-        if eyes:  # a test: every robot given seeing_rule.py's eyes, still under genetic control
-            from evolution.genotype import Genotype
-            from seeing_rule import GENOTYPE_OPTICS
-            population = [Genotype(g.network, GENOTYPE_OPTICS, g.blind, g.framing) for g in population]
-        ev.start(population=population)
-        rec = {"reached_at": None, "best_fresh": None, "generations": 0, "unconfirmed": 0, "confirmed": None,
-               "level_trials": level_trials, "seeded_from": cur.run_dir(i - 1).root.name}
+
+    def given_eyes(population):  # a test: every robot given seeing_rule.py's eyes, still under genetic control
+        from evolution.genotype import Genotype
+        from seeing_rule import GENOTYPE_OPTICS
+        return [Genotype(g.network, GENOTYPE_OPTICS, g.blind, g.framing) for g in population]
+
+    ev, task, rec, rec_path = _stage_again(
+        src, task_name, dst, "grouped.json",
+        {"trial_groups": groups, "generations": budget, "receptor_elevation": elevation or eyes},
+        given_eyes if eyes else None, {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials})
     ev.level, ev.level_trials = task.level, level_trials
     _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
