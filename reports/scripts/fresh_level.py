@@ -17,10 +17,9 @@ Usage (from the repository root)::
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-from sight_gain import trial_scores
+from sight_gain import genotype_args, trial_scores
 
 GROUP = 4
 
@@ -37,11 +36,7 @@ def fresh_level(genotype: Path, trials: int = 64, seed: int = 11):
 
 
 def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("genotypes", nargs="+", type=Path)
-    ap.add_argument("--trials", type=int, default=64)
-    ap.add_argument("--seed", type=int, default=11)
-    args = ap.parse_args(argv)
+    args = genotype_args(__doc__.split("\n\n")[0], argv, 64, 11)
     for g in args.genotypes:
         iv = fresh_level(g, args.trials, args.seed)
         print(f"{g}: worst of {GROUP}, mean over {iv.n} groups {iv.mean:.1f} [{iv.lo:.1f}, {iv.hi:.1f}] "

@@ -13,7 +13,6 @@ Usage (from the repository root)::
 
 from __future__ import annotations
 
-import argparse
 import json
 import subprocess
 import sys
@@ -58,11 +57,8 @@ def tally(choices: list[str]) -> dict:
 
 
 def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("genotypes", nargs="+", type=Path)
-    ap.add_argument("--trials", type=int, default=64)
-    ap.add_argument("--seed", type=int, default=11)
-    args = ap.parse_args(argv)
+    from sight_gain import genotype_args
+    args = genotype_args(__doc__.split("\n\n")[0], argv, 64, 11)
     for g in args.genotypes:
         t = tally(shape_choices(g, args.trials, args.seed))
         k, n, (lo, hi) = t["triangle"]

@@ -49,12 +49,17 @@ def sight_gain(genotype: Path, trials: int = 32, seed: int = 5) -> dict:
     return {"sighted": mean_interval(sighted), "blind": mean_interval(blind), "gain": gain}
 
 
-def main(argv=None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def genotype_args(description: str, argv, trials: int, seed: int) -> argparse.Namespace:
+    """The command line the champion scripts share: GENOTYPE files, ``--trials``, ``--seed``."""
+    p = argparse.ArgumentParser(description=description)
     p.add_argument("genotypes", nargs="+", type=Path)
-    p.add_argument("--trials", type=int, default=32)
-    p.add_argument("--seed", type=int, default=5)
-    a = p.parse_args(argv)
+    p.add_argument("--trials", type=int, default=trials)
+    p.add_argument("--seed", type=int, default=seed)
+    return p.parse_args(argv)
+
+
+def main(argv=None) -> None:
+    a = genotype_args(__doc__.splitlines()[0], argv, 32, 5)
     for g in a.genotypes:
         r = sight_gain(g, a.trials, a.seed)
         gi = r["gain"]
