@@ -8,6 +8,7 @@ writes ``report.md``, ``panel.json``, ``results.json`` and the figures.
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 from pathlib import Path
@@ -685,6 +686,7 @@ def _confirmation_line(curs: dict, tasks: list[str]) -> list[str]:
             + "; ".join(parts) + "."]
 
 
+@functools.lru_cache(maxsize=None)   # the to-level champions are scored in two sections: once is enough
 def fresh_level(path):
     from fresh_level import fresh_level as level
     return level(path)
@@ -795,6 +797,7 @@ GROUPED_BASE = "tolevel-wander-gantry"
 """The runs whose shape stage each grouped run is paired with: the same seed's, from the same population."""
 
 
+@functools.lru_cache(maxsize=None)
 def shape_choice(path):
     from shape_choice import shape_choices, tally
     return tally(shape_choices(path))
