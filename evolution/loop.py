@@ -429,26 +429,25 @@ class Evolution:
         confirm_seeds = self.rng.integers(0, 2**63 - 1, size=2 * n, dtype=np.int64)
         picked = reevaluate(self, executor, fitness, seeds)
         held = None if self.best is None else self.best.get("selected_on")
-        if held is None or not held >= picked["selected_on"]:  # a NaN held score cannot freeze it
-            stated = confirm(self, executor, picked["individual"], confirm_seeds)
-            i = picked["individual"]
+        i = picked["individual"]
+
+        def make_best() -> None:  # this generation's champion becomes the run's best, stated on trials of its own
             self.best = {"fitness": float(fitness[i]), "generation": g, "individual": i,
                          "genotype": genotype_to_json(self.population[i]), "selected_on": picked["selected_on"],
-                         "selection_trials": n, "reevaluated": stated}
+                         "selection_trials": n, "reevaluated": confirm(self, executor, i, confirm_seeds)}
+
+        if held is None or not held >= picked["selected_on"]:  # a NaN held score cannot freeze it
+            make_best()
             self._write_best()
         confirmed = None
         if self.level is not None and self.level_trials and picked["fitness"] >= self.level:
-            i = picked["individual"]
             confirmed = confirm_level(self, executor, i, g, self.level_trials)
             if confirmed >= self.level:
                 # the champion a stage moves on with is the one its level's own trials confirmed:
                 # it becomes the run's best even where an earlier champion, refused, scored higher
                 # on its re-evaluation
                 if self.best.get("generation") != g or self.best.get("individual") != i:
-                    self.best = {"fitness": float(fitness[i]), "generation": g, "individual": i,
-                                 "genotype": genotype_to_json(self.population[i]),
-                                 "selected_on": picked["selected_on"], "selection_trials": n,
-                                 "reevaluated": confirm(self, executor, i, confirm_seeds)}
+                    make_best()
                 self.best["level_confirmed"] = {"fitness": confirmed, "trials": self.level_trials,
                                                 "level": self.level}
                 self._write_best()
