@@ -36,7 +36,7 @@ from evolution.stats import mean_interval
 
 def _job(ev, specs):
     base = ev.make_job(np.zeros((ev.exp.population, ev.exp.trials_per_individual), dtype=np.int64))
-    return dataclasses.replace(base, specs=tuple(specs), record=False)
+    return dataclasses.replace(base, specs=ev.paired(specs), record=False)
 
 
 def reevaluate(ev, executor, fitness: np.ndarray, seeds: np.ndarray) -> dict:

@@ -28,6 +28,15 @@ set on (``evolution.champions.fresh_fitness``), estimated with less noise. Where
 worst of four is decided by luck (a controller that picks the right shape three times in
 four has a worst of four that is its wrong choice two generations in three), selection on
 one draw climbs on luck; on several it sees the controller. Runs made before it ran with 1.
+
+``paired_swaps`` (a task with ``swap``, such as ``triangle-not-square``): each odd trial is its
+even partner's start turned half round the room, under the same noise
+(``evolution.tasks.Task.pair_trials``): one start with the shapes' places swapped, as the
+gantry papers swapped them, so that only vision can decide. Without it (runs made before it,
+no such key) each trial's start was drawn on its own and the odd ones turned, which leaves
+the starts' distribution as it was: a controller that cannot tell the shapes apart then
+went to the triangle in all four trials one time in sixteen, and selection climbed on that
+luck. Paired, it meets the square in every pair.
 """
 
 from __future__ import annotations
@@ -62,7 +71,7 @@ OPEN_CHOICES: dict[str, tuple] = {
 }
 """The paper's open choices: each setting's values, the default first (``rig reproduce --ablate``)."""
 LEGACY_SETTINGS: dict[str, Any] = {"crossover_framing": "bit", "wall_response": "mirror", "distance_point": "centre",
-                                   "reevaluate": 0, "pose_grid": False}
+                                   "reevaluate": 0, "pose_grid": False, "paired_swaps": False}
 """What a stored experiment without these keys ran with (runs made before they existed)."""
 
 
@@ -101,6 +110,7 @@ class Experiment:
     pose_grid: bool = True          # the sim's poses on a 15 µm / 0.022° lattice (sim.lattice): exact, small records
     receptor_elevation: bool = False  # each receptor's elevation under genetic control too (genotype format 3)
     receptor_acceptance: bool = False  # and each receptor's own acceptance angle (genotype format 4)
+    paired_swaps: bool = True       # a swap task's odd trial: its even partner's start, half turned (Task.pair_trials)
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:

@@ -329,9 +329,17 @@ class Evolution:
     def done(self) -> bool:
         return self.generation >= self.exp.generations
 
+    def paired(self, specs) -> tuple:
+        """``specs`` as the run's task pairs them (``Experiment.paired_swaps``, ``Task.pair_trials``)."""
+        specs = tuple(specs)
+        if not (self.exp.paired_swaps and self.exp.task):
+            return specs
+        from evolution.tasks import get_task
+        return tuple(get_task(self.exp.task).pair_trials(specs))
+
     def make_job(self, seeds: np.ndarray) -> Job:
-        specs = tuple((i, t, int(seeds[i, t])) for i in range(self.exp.population)
-                      for t in range(self.exp.trials_per_individual))
+        specs = self.paired((i, t, int(seeds[i, t])) for i in range(self.exp.population)
+                            for t in range(self.exp.trials_per_individual))
         return Job(
             genotypes=tuple(genotype_to_json(g) for g in self.population), specs=specs, scene=self.scene.to_dict(),
             steps=self.exp.steps, fitness=self.exp.fitness, generation=self.generation,

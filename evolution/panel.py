@@ -124,18 +124,20 @@ def go_to(target_of: Callable[[float, dict], np.ndarray], stop: float = 0.05, fa
     return policy
 
 
-def run_policy(task, policy: Policy, seeds, steps: int = 300, backend: str = "numba") -> np.ndarray:
+def run_policy(task, policy: Policy, seeds, steps: int = 300, backend: str = "numba",
+               paired: bool = True) -> np.ndarray:
     """Trial scores (len(seeds),) of a pose-aware policy on ``task``, one trial per seed
     (trial k of a fitness sample of four: k mod 4), from the task's own start poses and
-    swaps (blind robots: the score reads poses only)."""
+    swaps, paired as a run pairs them (``Task.trial_starts``; blind robots: the score reads
+    poses only)."""
     from sim import SimRig
 
     scene = task.scene
     seeds = list(seeds)
     n = len(seeds)
     rig = SimRig(n, backend=backend)
-    poses0 = np.stack([task.trial_start(task.start_pose(s, scene, ROBOT), k % 4) for k, s in enumerate(seeds)])
-    rig.reset(scene, Optics.blind(), poses0, seed=seeds)
+    poses0, noise = task.trial_starts(seeds, scene, ROBOT, paired)
+    rig.reset(scene, Optics.blind(), poses0, seed=noise)
     state: dict = {"scene": scene, "seeds": seeds}
     traj = [rig.poses()]
     for k in range(steps):

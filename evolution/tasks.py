@@ -62,10 +62,45 @@ class Task:
     def trial_start(self, pose: np.ndarray, trial: int) -> np.ndarray:
         """The start of trial ``trial`` from its random ``pose``: a ``swap`` task turns the
         odd trials' starts half round the room's centre (the shapes' places swapped, to
-        the robot: ``evolution.visual_tasks``), so every individual meets both."""
+        the robot: ``evolution.visual_tasks``), so every individual meets both; with
+        ``pair_trials`` the odd trial is its even partner's start, half turned."""
         if not (self.swap and trial % 2):
             return pose
         return np.array([-pose[0], -pose[1], (pose[2] + 2 * math.pi) % (2 * math.pi) - math.pi])
+
+    def pair_trials(self, specs):
+        """``specs`` ((individual, trial, seed) tuples or ``EpisodeSpec``) with, in a ``swap``
+        task, each odd trial given the seed of its even partner (same individual, trial − 1)
+        where the partner is among them: the pair then starts from one pose and its half
+        turn, under the same noise, so the pair is one start with the shapes' places swapped
+        (``Experiment.paired_swaps``). A controller that cannot tell the shapes apart goes to
+        the same side in both and meets the square in one of them. Other tasks' specs come
+        back as they are, and an odd trial whose partner is absent keeps its own seed."""
+        specs = list(specs)
+        if not self.swap:
+            return specs
+
+        def fields_of(s):
+            return (s.individual, s.trial, s.seed) if hasattr(s, "seed") else tuple(s)
+
+        seed_of = {(int(i), int(t)): seed for i, t, seed in map(fields_of, specs)}
+        out = []
+        for s in specs:
+            i, t, seed = fields_of(s)
+            if t % 2 and (i, t - 1) in seed_of:
+                seed = seed_of[(i, t - 1)]
+            out.append(replace(s, seed=seed) if hasattr(s, "seed") else (i, t, seed))
+        return out
+
+    def trial_starts(self, seeds, scene: Scene, robot: RobotParams, paired: bool = True) -> tuple[np.ndarray, list[int]]:
+        """(start poses (n, 3), noise seeds) of one trial per seed, trial k of a fitness
+        sample of four being k mod 4, swapped and (``paired``) paired as a run's trials are:
+        for the scripts and the panel that run controllers outside a run."""
+        specs = [(0, k, int(s)) for k, s in enumerate(seeds)]
+        if paired:
+            specs = self.pair_trials(specs)
+        used = [s for _, _, s in specs]
+        return np.stack([self.trial_start(self.start_pose(s, scene, robot), k % 4) for k, s in enumerate(used)]), used
 
     def polarity(self, seed: int) -> np.ndarray:
         """The trial's motor polarity (±1 per motor); all +1 unless the task reverses."""

@@ -5,9 +5,15 @@ white target on a dark wall, follow a moving target, go to the triangle and not 
 Swapping the shapes' places between trials: the triangle-square room is symmetric under
 a half turn about its centre but for the shapes, so a trial whose shapes are swapped is,
 to the robot, the same trial started from its pose turned half round the centre. A task
-with ``swap`` turns the odd trials' starts so (``Task.trial_start``): every individual
-meets the shapes both ways round, on the gantry as in the sim nobody has to move the
-shapes between trials, and only vision can tell which wall holds the triangle.
+with ``swap`` turns the odd trials' starts so (``Task.trial_start``), and pairs them
+(``Task.pair_trials``, ``Experiment.paired_swaps``): the odd trial starts from its even
+partner's pose, half turned, under the same noise. Every individual meets each start both
+ways round, on the gantry as in the sim nobody has to move the shapes between trials, and
+only vision can tell which wall holds the triangle: a controller that does not look goes
+to the same side in both trials of a pair, and one of them is the square's. Unpaired (runs
+made before pairing), each trial's start was drawn on its own, so the turn left the starts
+as random as before and such a controller reached the triangle in all four trials of a
+worst-of-four one time in sixteen.
 """
 
 from __future__ import annotations

@@ -15,7 +15,9 @@ receptors' elevations under genetic control (``elevated-TASK-sN/``), to the leve
 population with K groups of 4 trials per individual and levels confirmed on 32 fresh trials
 (``groupedK-TASK-sN/``), to the level or G; with ``--elevation``, the receptors' elevations
 genetic as well (``groupedK-elevated-TASK-sN/``); with ``--eyes``, a test, every robot's eyes
-set first to those of ``seeing_rule.py``, still genetic (``groupedK-eyes-TASK-sN/``).
+set first to those of ``seeing_rule.py``, still genetic (``groupedK-eyes-TASK-sN/``); with
+``--paired``, each swapped trial paired with its partner (``Experiment.paired_swaps``;
+``paired-groupedK-...``).
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -198,10 +200,12 @@ def _regroup(job) -> str:
     ``budget``; ``grouped.json`` records the generation that reached it (or None), the best
     champion fitness on fresh trials, the refused tries and the generations run. With
     ``elevation`` every receptor's elevation is genetic too (``groupedK-elevated-TASK-sN/``),
-    each starting horizontal (``evolution.genotype.with_elevations``), as ``elevate`` does."""
-    src, task_name, budget, groups, level_trials, elevation, eyes = job
+    each starting horizontal (``evolution.genotype.with_elevations``), as ``elevate`` does. With
+    ``paired`` the trials are paired (``Experiment.paired_swaps``; ``paired-groupedK-...``): the
+    stored stages ran before pairing, and their experiment keeps it off unless asked."""
+    src, task_name, budget, groups, level_trials, elevation, eyes, paired = job
     tag = "-eyes" if eyes else "-elevated" if elevation else ""
-    dst = RUNS / f"grouped{groups}{tag}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
+    dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
 
     def given_eyes(population):  # a test: every robot given seeing_rule.py's eyes, still under genetic control
         from evolution.genotype import Genotype
@@ -210,7 +214,8 @@ def _regroup(job) -> str:
 
     ev, task, rec, rec_path = _stage_again(
         src, task_name, dst, "grouped.json",
-        {"trial_groups": groups, "generations": budget, "receptor_elevation": elevation or eyes},
+        {"trial_groups": groups, "generations": budget, "receptor_elevation": elevation or eyes,
+         "paired_swaps": paired},
         given_eyes if eyes else None, {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials})
     ev.level, ev.level_trials = task.level, level_trials
     _climb(ev, task.level, rec, rec_path)
@@ -218,7 +223,7 @@ def _regroup(job) -> str:
 
 
 def regroup(args) -> None:
-    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, args.eyes)
+    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, args.eyes, args.paired)
             for d in sorted(RUNS.glob(f"{args.source}-s*"))
             if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
     if not jobs:
@@ -333,6 +338,9 @@ def main(argv=None) -> None:
                    help="each receptor's elevation under genetic control too (each starts horizontal)")
     g.add_argument("--eyes", action="store_true",
                    help="a test: every robot given the eyes of seeing_rule.py (elevations genetic) before the stage")
+    g.add_argument("--paired", action="store_true",
+                   help="a swap task's trials paired (Experiment.paired_swaps: the odd trial its partner's start "
+                        "half turned; paired-groupedK-...); the stored stage ran without")
     g.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
     g.add_argument("--seeds", default="1-8")
     g.add_argument("--workers", type=int, default=2)

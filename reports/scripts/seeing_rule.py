@@ -71,9 +71,10 @@ def rule(eyes, state: dict, discriminate: bool = True):
     return out
 
 
-def run(discriminate: bool, seeds, steps: int = 300):
+def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True):
     """(trial scores, first shape reached per trial) of the rule on triangle-not-square, one
-    trial per seed, trial k of each four swapped as the task swaps it (k odd)."""
+    trial per seed, trial k of each four swapped as the task swaps it (k odd) and, ``paired``,
+    paired as a run pairs it (``Task.trial_starts``)."""
     import numpy as np
 
     import evolution.tasks  # noqa: F401  (the visual tasks register with it)
@@ -85,8 +86,8 @@ def run(discriminate: bool, seeds, steps: int = 300):
     task = get_task("triangle-not-square")
     scene, seeds = task.scene, list(seeds)
     rig = SimRig(len(seeds))
-    start = np.stack([task.trial_start(task.start_pose(s, scene, ROBOT), k % 4) for k, s in enumerate(seeds)])
-    obs = rig.reset(scene, optics(), start, seed=seeds)
+    start, noise = task.trial_starts(seeds, scene, ROBOT, paired)
+    obs = rig.reset(scene, optics(), start, seed=noise)
     state: dict = {}
     traj = [rig.poses()]
     for _ in range(steps):
@@ -98,13 +99,13 @@ def run(discriminate: bool, seeds, steps: int = 300):
     return scores, [first_shape(p, scene) for p in poses]
 
 
-def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100) -> dict:
+def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paired: bool = True) -> dict:
     """The rule's fitness on the level's scale (worst of each 4, their mean, Student-t 95 %)
     and the share of trials it went to the triangle first (Wilson 95 %)."""
     from evolution.stats import mean_interval, wilson_interval
     if trials % 4 or trials < 8:
         raise ValueError("trials must be a multiple of 4, at least 8")
-    scores, first = run(discriminate, range(seed, seed + trials))
+    scores, first = run(discriminate, range(seed, seed + trials), paired=paired)
     k = first.count("triangle")
     return {"level": mean_interval(scores.reshape(-1, 4).min(axis=1)), "mean": float(scores.mean()),
             "triangle": (k, trials, wilson_interval(k, trials)), "square": first.count("square")}

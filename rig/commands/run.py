@@ -82,7 +82,8 @@ def _resolve(info_config: dict | None, run_config: dict | None, flags: dict):
         scene = scene_from_dict(scene_d, "the genotype's stored scene")
     else:
         scene = load_scene(exp.scene)
-    if flags.get("fitness") or flags.get("task") or flags.get("steps") or flags.get("scene"):
+    if (flags.get("fitness") or flags.get("task") or flags.get("steps") or flags.get("scene")
+            or flags.get("paired_swaps") is not None):
         sources.append("flags")
     return exp, robot, network, scene, task, options, ", ".join(sources) or "the defaults (the file names no setting)"
 
@@ -105,8 +106,11 @@ def _resolve(info_config: dict | None, run_config: dict | None, flags: dict):
 @click.option("--camera", default=None, help="Gantry: camera source or sim://NAME.")
 @click.option("--calibration", type=click.Path(dir_okay=False, path_type=Path), default=None)
 @click.option("--touch-port", default=None)
+@click.option("--paired-swaps/--independent-swaps", "paired_swaps", default=None,
+              help="A swap task's odd trials: their even partner's start half turned (paired), or drawn on "
+                   "their own [the genotype's setting; paired for a genotype without one].")
 def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scene, record_path, port, camera,
-            calibration, touch_port):
+            calibration, touch_port, paired_swaps):
     """Run one GENOTYPE (JSON) for --trials trials from random starts and print the scores."""
     import numpy as np
 
@@ -131,7 +135,7 @@ def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scen
     cfg = info.get("config") if isinstance(info.get("config"), dict) else None
     exp, robot, network, sc, tk, options, source = _resolve(
         cfg, _run_setting(run_dir) if run_dir else None,
-        {"fitness": fitness, "task": task, "steps": steps, "scene": scene})
+        {"fitness": fitness, "task": task, "steps": steps, "scene": scene, "paired_swaps": paired_swaps})
     exp.replace(blind=g.blind)  # refuses E2 for a blind genotype, in one line
     from evolution.resources import check_run_fits
     check_run_fits(1, trials, exp.steps, len(g.network) // 12 + 1)
@@ -140,6 +144,8 @@ def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scen
         check_start_room(sc, robot.radius)
     seeds = np.random.default_rng([seed, RUN_STREAM]).integers(0, 2**63 - 1, size=trials)
     specs = [EpisodeSpec(0, t, int(s)) for t, s in enumerate(seeds)]
+    if tk is not None and exp.paired_swaps:
+        specs = tk.pair_trials(specs)
     if backend == "gantry":
         rig = _open_gantry(port, camera, calibration, touch_port, sc, seed)
     else:
@@ -155,8 +161,9 @@ def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scen
     what = f"task {exp.task}" if exp.task else exp.fitness.upper()
     click.echo(f"{genotype}: {'blind' if g.blind else f'alpha {optics.acceptance:.3f} beta {optics.eccentricity:.3f}'}, "
                f"{net.n_hidden} hidden units, {net.n_links} links; {what} over {trials} trials of {exp.steps} steps")
+    swaps = f", swaps {'paired' if exp.paired_swaps else 'independent'}" if tk is not None and tk.swap else ""
     click.echo(f"  setting from {source}: scene {sc.name}, wall response {exp.wall_response}, "
-               f"D(t) at the {exp.distance_point}")
+               f"D(t) at the {exp.distance_point}{swaps}")
     for t, s in enumerate(res.scores):
         click.echo(f"  trial {t}: {s:.6g}")
     worst = float(worst_of_trials(res.scores[None, :])[0])
@@ -170,7 +177,8 @@ def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scen
         same = (made.get("task", "") == exp.task and made.get("fitness") == exp.fitness
                 and made.get("steps") == exp.steps and made.get("wall_response") == exp.wall_response
                 and made.get("pose_grid", LEGACY_SETTINGS["pose_grid"]) == exp.pose_grid
-                and made.get("distance_point") == exp.distance_point)
+                and made.get("distance_point") == exp.distance_point
+                and made.get("paired_swaps", LEGACY_SETTINGS["paired_swaps"]) == exp.paired_swaps)
         if stated and same and "ci95" in stated:
             lo, hi = stated["ci95"]
             inside = lo <= iv.mean <= hi

@@ -85,3 +85,64 @@ def test_first_shape_names_the_shape_whose_front_a_path_reaches_first():
     assert first_shape(path(centre, sq, tri), scene) == "square"   # the first one reached counts
     assert first_shape(path(centre, tri, sq), scene) == "triangle"
     assert first_shape(path(centre, np.array([0.0, 0.5])), scene) == "neither"
+
+
+def test_paired_trials_give_each_odd_trial_its_partners_seed_and_leave_other_tasks_alone():
+    from evolution.episode import EpisodeSpec
+    task = get_task("triangle-not-square")
+    specs = [(0, 0, 10), (0, 1, 11), (0, 2, 12), (0, 3, 13), (1, 0, 20), (1, 1, 21), (2, 3, 33)]
+    assert task.pair_trials(specs) == [(0, 0, 10), (0, 1, 10), (0, 2, 12), (0, 3, 12), (1, 0, 20), (1, 1, 20),
+                                       (2, 3, 33)]   # an odd trial without its partner keeps its own seed
+    objs = task.pair_trials([EpisodeSpec(*s) for s in specs[:2]])
+    assert objs == [EpisodeSpec(0, 0, 10), EpisodeSpec(0, 1, 10)]
+    assert get_task("approach-target").pair_trials(specs) == specs
+    # the pair: one start and its half turn, under the same noise
+    poses, noise = task.trial_starts([5, 6, 7, 8], task.scene, RobotParams())
+    assert noise == [5, 5, 7, 7]
+    assert np.allclose(poses[1, :2], -poses[0, :2]) and np.allclose(poses[3, :2], -poses[2, :2])
+    poses, noise = task.trial_starts([5, 6, 7, 8], task.scene, RobotParams(), paired=False)
+    assert noise == [5, 6, 7, 8] and not np.allclose(poses[1, :2], -poses[0, :2])
+
+
+def test_a_controller_that_does_not_look_meets_the_square_in_every_pair():
+    """Driving in an arc whatever it sees: paired, it never reaches the same shape first in
+    both trials of a pair; drawn on their own, the trials let it (the luck selection climbed on)."""
+    from evolution.panel import ROBOT
+    from evolution.visual_tasks import first_shape
+    task = get_task("triangle-not-square")
+    scene, seeds = task.scene, list(range(500, 564))
+    same = {}
+    for paired in (True, False):
+        p0, noise = task.trial_starts(seeds, scene, ROBOT, paired)
+        rig = SimRig(len(seeds))
+        rig.reset(scene, Optics.blind(), p0, seed=noise)
+        traj = [rig.poses()]
+        for _ in range(300):
+            rig.step(np.tile([1.0, 0.97], (len(seeds), 1)))
+            traj.append(rig.poses())
+        first = [first_shape(p, scene) for p in np.stack(traj, axis=1)]
+        pairs = list(zip(first[0::2], first[1::2]))
+        same[paired] = sum(a == b != "neither" for a, b in pairs)
+        if paired:
+            assert sum(a != "neither" and b != "neither" for a, b in pairs) >= 5   # it does reach shapes
+    assert same[True] == 0 and same[False] >= 1
+
+
+def test_a_run_pairs_a_swap_tasks_trials_and_a_run_made_before_pairing_does_not(tmp_path):
+    from evolution.config import Experiment, stored_experiment
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    task = get_task("triangle-not-square")
+    exp = Experiment(task=task.name, population=3, trials=4, trial_groups=2, record="none", genetic_receptors=True)
+    seeds = np.arange(24, dtype=np.int64).reshape(3, 8)
+    for paired in (True, False):
+        ev = Evolution(exp.replace(paired_swaps=paired), RunDir(tmp_path / str(paired)), task.scene)
+        ev.start()
+        got = {(i, t): s for i, t, s in ev.make_job(seeds).specs}
+        from evolution.champions import _job   # the re-evaluations' and confirmations' jobs too
+        again = _job(ev, [(2, t, 100 + t) for t in range(4)]).specs
+        ev.close()
+        assert all(got[(i, t)] == seeds[i, t - 1 if paired and t % 2 else t] for i in range(3) for t in range(8))
+        assert [s for _, _, s in again] == ([100, 100, 102, 102] if paired else [100, 101, 102, 103])
+    old = {k: v for k, v in exp.to_dict().items() if k != "paired_swaps"}
+    assert exp.paired_swaps and not stored_experiment(old, "old run").paired_swaps

@@ -8,13 +8,17 @@ import json
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "reports" / "scripts"))
 
 import curriculum_report  # noqa: E402
 
 
-def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_its_own_setting(tmp_path, monkeypatch):
+@pytest.mark.parametrize("paired", [False, True])
+def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_its_own_setting(tmp_path, monkeypatch,
+                                                                                                  paired):
     from evolution.config import Experiment
     from evolution.curriculum import Curriculum
     from evolution.executors import LocalExecutor
@@ -31,14 +35,15 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
     seed_stage = Evolution.resume(RunDir(src / "01-approach-target"), get_task("approach-target").scene)
     seed_stage.close()
 
-    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True, False))
-    dst = tmp_path / "grouped3-elevated-triangle-not-square-s3"
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True, False, paired))
+    dst = tmp_path / f"{'paired-' if paired else ''}grouped3-elevated-triangle-not-square-s3"
     assert line.startswith(dst.name) and "2 generations" in line
     rec = json.loads((dst / "grouped.json").read_text())
     assert (rec["generations"], rec["reached_at"], rec["level_trials"]) == (2, None, 8)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
     ev.close()
     assert (ev.exp.trial_groups, ev.exp.receptor_elevation, ev.exp.seed, ev.exp.trials) == (3, True, 3, 2)
+    assert ev.exp.paired_swaps is paired
     assert ev.generation == 2
     # generation 0 is the seed stage's last population: the same robots, row for row
     with open(dst / "run" / "population.csv") as f:

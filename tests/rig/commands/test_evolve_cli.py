@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from evolution.genotype import Genotype, save_genotype
@@ -108,6 +109,26 @@ def test_rig_run_prints_each_trials_score_and_the_worst_for_sighted_and_blind(tm
         assert len(trial) == 3 and len(worst) == 1
         values = [float(ln.split(":")[1]) for ln in trial]
         assert float(worst[0].split(":")[1]) == pytest.approx(min(values), rel=1e-5)
+
+
+def test_rig_run_pairs_a_swap_tasks_trials_unless_told_to_draw_them_on_their_own(tmp_path):
+    from rig.record import read_episodes
+    g = tmp_path / "g.json"
+    save_genotype(g, Genotype(network="01" + "0100000110" * 6 + "1000100010", optics="01110100"))
+    out, starts = {}, {}
+    for flag in ("--paired-swaps", "--independent-swaps", None):
+        rec = tmp_path / f"{flag}.mcap"
+        r = rig("run", g, "--task", "triangle-not-square", "--trials", "4", "--steps", "5", "--record", rec,
+                *([flag] if flag else []))
+        assert r.returncode == 0, r.stderr
+        out[flag] = r.stdout
+        starts[flag] = np.stack([e.poses[0] for e in sorted(read_episodes(rec), key=lambda e: e.meta.trial)])
+    assert "swaps paired" in out["--paired-swaps"] and "swaps independent" in out["--independent-swaps"]
+    assert "swaps paired" in out[None]   # a genotype without a setting: this version's default
+    p, q = starts["--paired-swaps"], starts["--independent-swaps"]
+    assert np.allclose(p[0::2], q[0::2])                                      # the even trials are the same
+    assert np.allclose(p[1::2, :2], -p[0::2, :2], atol=1e-4)                  # paired: the partner half turned
+    assert not np.allclose(q[1::2, :2], -q[0::2, :2], atol=1e-4)
 
 
 @pytest.mark.parametrize("text, message", [
