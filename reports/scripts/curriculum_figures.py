@@ -687,9 +687,9 @@ def _confirmation_line(curs: dict, tasks: list[str]) -> list[str]:
 
 
 @functools.lru_cache(maxsize=None)   # the to-level champions are scored in two sections: once is enough
-def fresh_level(path):
+def fresh_level(path, swaps=None):
     from fresh_level import fresh_level as level
-    return level(path)
+    return level(path, swaps=swaps)
 
 
 def _alpha_brought(run_root: Path) -> float:
@@ -786,21 +786,29 @@ def extended_section(runs: Path) -> list[str]:
 
 
 GROUPED_ARMS = (
-    ("grouped4", "four groups of 4 trials a generation", 500, "regroup triangle-not-square 500 --groups 4"),
+    ("grouped4", "four groups of 4 trials a generation", 500, "regroup triangle-not-square 500 --groups 4", None),
     ("grouped4-elevated", "four groups of 4 trials a generation, the receptors' elevations genetic", 500,
-     "regroup triangle-not-square 500 --groups 4 --elevation"),
+     "regroup triangle-not-square 500 --groups 4 --elevation", None),
     ("grouped1-eyes", "a test: every robot given the seeing rule's eyes first (still genetic), one worst of 4 "
-     "a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes"))
+     "a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes", None),
+    ("paired-grouped1-elevated", "the trials paired (each swapped trial its partner's start, half turned), the "
+     "receptors' elevations genetic, one worst of 4 a generation", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --elevation --paired", "paired"),
+    ("paired-grouped1-eyes", "a test: the trials paired, every robot given the seeing rule's eyes first (still "
+     "genetic), one worst of 4 a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes --paired",
+     "paired"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command."""
+on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command, and
+the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting). A paired arm's
+champions, and the to-level champions beside them, are scored on paired trials."""
 GROUPED_BASE = "tolevel-wander-gantry"
 """The runs whose shape stage each grouped run is paired with: the same seed's, from the same population."""
 
 
 @functools.lru_cache(maxsize=None)
-def shape_choice(path):
+def shape_choice(path, swaps=None):
     from shape_choice import shape_choices, tally
-    return tally(shape_choices(path))
+    return tally(shape_choices(path, swaps=swaps))
 
 
 def _choice_cell(t) -> str:
@@ -832,8 +840,6 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
         return []
     level = get_task(task).level
     base = _base_shape_champions(runs, task)
-    base_level = {s: fresh_level(b) for s, b in base.items()}
-    base_choice = {s: shape_choice(b) for s, b in base.items()}
     out = ["## `triangle-not-square` again: less noise, tilted eyes, and what sight alone can do", "",
            "Three measures beside the score, all on trials no run chose: where each shape champion goes first "
            "(`reports/scripts/shape_choice.py`: of 64 new trials, those in which it came within 0.3 m of the "
@@ -846,25 +852,34 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
            "seed's to-level shape stage (one worst of 4 a generation, 1000 generations, judged unconfirmed), "
            "whose champions are scored the same way. `Experiment.trial_groups` G scores each individual on G "
            "groups of 4 trials and takes the mean of the groups' worsts: the level's own scale, with less noise, "
-           "at G times the cost.", ""]
+           "at G times the cost. The first three arms ran on independent trials, as every earlier run did: each "
+           "trial's start drawn on its own and the odd ones half turned, so a robot blind to the shapes reached "
+           "the triangle in all four trials of a worst-of-four one time in sixteen. The paired arms "
+           "(`Experiment.paired_swaps`) start each odd trial from its even partner's pose, half turned, under the "
+           "same noise: one start with the shapes swapped, which such a robot meets once at the square. A paired "
+           "arm's champions, and the to-level champions beside them, are scored on paired new trials; the other "
+           "arms' on independent ones.", ""]
     from seeing_rule import measure
-    for seed in (9100, 9200):
-        for disc in (True, False):
-            m = measure(disc, 64, seed)
-            lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
-            out.append(f"- The seeing rule{'' if disc else ' without its triangle test'}, 64 trials from seed "
-                       f"{seed}: fitness {lv.mean:.0f} [{lv.lo:.0f}, {lv.hi:.0f}] against the level of {level:.0f}; "
-                       f"to the triangle first in {k} of {n} [Wilson {100 * lo:.0f}%, {100 * hi:.0f}%], the "
-                       f"square in {m['square']}.")
+    for paired in (False, True):
+        for seed in (9100, 9200):
+            for disc in (True, False):
+                m = measure(disc, 64, seed, paired)
+                lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
+                out.append(f"- The seeing rule{'' if disc else ' without its triangle test'}, 64 "
+                           f"{'paired' if paired else 'independent'} trials from seed {seed}: fitness {lv.mean:.0f} "
+                           f"[{lv.lo:.0f}, {lv.hi:.0f}] against the level of {level:.0f}; to the triangle first in "
+                           f"{k} of {n} [Wilson {100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}.")
     out.append("")
-    for prefix, what, budget, command in GROUPED_ARMS:
+    for prefix, what, budget, command, swaps in GROUPED_ARMS:
         recs = arms[prefix]
         if not recs:
             continue
+        base_level = {s: fresh_level(b, swaps) for s, b in base.items()}
+        base_choice = {s: shape_choice(b, swaps) for s, b in base.items()}
         champs = {s: runs / f"{prefix}-{task}-s{s}" / "run" / "best.json" for s in recs}
         champs = {s: b for s, b in champs.items() if b.exists()}
-        again = {s: fresh_level(b) for s, b in champs.items()}
-        choice = {s: shape_choice(b) for s, b in champs.items()}
+        again = {s: fresh_level(b, swaps) for s, b in champs.items()}
+        choice = {s: shape_choice(b, swaps) for s, b in champs.items()}
         reached = [s for s in sorted(recs) if recs[s].get("reached_at") is not None]
         k, n = len(reached), len(recs)
         lo, hi = wilson_interval(k, n)

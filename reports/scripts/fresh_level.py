@@ -12,7 +12,7 @@ it. This re-evaluation is independent of every choice the run made: new trial se
 
 Usage (from the repository root)::
 
-    python reports/scripts/fresh_level.py [--trials 64] [--seed 11] BEST.json [BEST.json ...]
+    python reports/scripts/fresh_level.py [--trials 64] [--seed 11] [--swaps paired|independent] BEST.json [...]
 """
 
 from __future__ import annotations
@@ -24,21 +24,21 @@ from sight_gain import genotype_args, trial_scores
 GROUP = 4
 
 
-def fresh_level(genotype: Path, trials: int = 64, seed: int = 11):
+def fresh_level(genotype: Path, trials: int = 64, seed: int = 11, swaps: str | None = None):
     """The mean over groups of 4 trials of each group's worst (an ``evolution.stats.Interval``)."""
     import numpy as np
 
     from evolution.stats import mean_interval
     if trials % GROUP or trials < 2 * GROUP:
         raise ValueError(f"trials must be a multiple of {GROUP}, at least {2 * GROUP}")
-    x = np.asarray(trial_scores(genotype, trials, seed), float)
+    x = np.asarray(trial_scores(genotype, trials, seed, swaps), float)
     return mean_interval(x.reshape(-1, GROUP).min(axis=1))
 
 
 def main(argv=None) -> None:
     args = genotype_args(__doc__.split("\n\n")[0], argv, 64, 11)
     for g in args.genotypes:
-        iv = fresh_level(g, args.trials, args.seed)
+        iv = fresh_level(g, args.trials, args.seed, args.swaps)
         print(f"{g}: worst of {GROUP}, mean over {iv.n} groups {iv.mean:.1f} [{iv.lo:.1f}, {iv.hi:.1f}] "
               f"({args.trials} trials, seed {args.seed})")
 

@@ -8,7 +8,7 @@ goes to the triangle in about half its trials either way round.
 
 Usage (from the repository root)::
 
-    python reports/scripts/shape_choice.py [--trials 64] [--seed 11] BEST.json [BEST.json ...]
+    python reports/scripts/shape_choice.py [--trials 64] [--seed 11] [--swaps paired|independent] BEST.json [...]
 """
 
 from __future__ import annotations
@@ -21,8 +21,10 @@ from collections import Counter
 from pathlib import Path
 
 
-def shape_choices(genotype: Path, trials: int = 64, seed: int = 11) -> list[str]:
-    """The first shape reached in each trial (``first_shape``), in trial order."""
+def shape_choices(genotype: Path, trials: int = 64, seed: int = 11, swaps: str | None = None) -> list[str]:
+    """The first shape reached in each trial (``first_shape``), in trial order (the trials
+    ``swaps``: ``sight_gain.swaps_flags``)."""
+    from sight_gain import swaps_flags
     from evolution.tasks import get_task
     from rig.record import read_episodes
     from rig.scene import scene_from_dict
@@ -37,7 +39,8 @@ def shape_choices(genotype: Path, trials: int = 64, seed: int = 11) -> list[str]
     with tempfile.TemporaryDirectory() as tmp:
         rec = Path(tmp) / "trials.mcap"
         r = subprocess.run([sys.executable, "-c", "from rig.cli import main; main()", "run", str(genotype),
-                            "--trials", str(trials), "--seed", str(seed), "--record", str(rec)],
+                            "--trials", str(trials), "--seed", str(seed), "--record", str(rec),
+                            *swaps_flags(swaps)],
                            capture_output=True, text=True)
         if r.returncode != 0:
             sys.exit(f"rig run {genotype}: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else r.returncode}")
@@ -60,7 +63,7 @@ def main(argv=None) -> None:
     from sight_gain import genotype_args
     args = genotype_args(__doc__.split("\n\n")[0], argv, 64, 11)
     for g in args.genotypes:
-        t = tally(shape_choices(g, args.trials, args.seed))
+        t = tally(shape_choices(g, args.trials, args.seed, args.swaps))
         k, n, (lo, hi) = t["triangle"]
         side = "; ".join(f"{w}: triangle {t[w]['triangle']}, square {t[w]['square']}, neither {t[w]['neither']}"
                          for w in ("placed", "swapped"))

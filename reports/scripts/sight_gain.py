@@ -22,10 +22,18 @@ from pathlib import Path
 TRIAL = re.compile(r"^\s*trial\s+(\d+):\s+(\S+)\s*$")
 
 
-def trial_scores(genotype: Path, trials: int, seed: int) -> list[float]:
-    """Each trial's score as ``rig run`` prints it."""
+def swaps_flags(swaps: str | None) -> list[str]:
+    """``rig run``'s flag for ``swaps``: "paired", "independent", or None (the genotype's setting)."""
+    if swaps not in (None, "paired", "independent"):
+        raise ValueError(f"swaps must be paired, independent or None, got {swaps!r}")
+    return [] if swaps is None else [f"--{swaps}-swaps"]
+
+
+def trial_scores(genotype: Path, trials: int, seed: int, swaps: str | None = None) -> list[float]:
+    """Each trial's score as ``rig run`` prints it (a swap task's trials ``swaps``: ``swaps_flags``)."""
     r = subprocess.run([sys.executable, "-c", "from rig.cli import main; main()", "run", str(genotype),
-                        "--trials", str(trials), "--seed", str(seed)], capture_output=True, text=True)
+                        "--trials", str(trials), "--seed", str(seed), *swaps_flags(swaps)],
+                       capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"rig run {genotype}: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else r.returncode}")
     scores = [float(m.group(2)) for m in map(TRIAL.match, r.stdout.splitlines()) if m]
@@ -50,11 +58,14 @@ def sight_gain(genotype: Path, trials: int = 32, seed: int = 5) -> dict:
 
 
 def genotype_args(description: str, argv, trials: int, seed: int) -> argparse.Namespace:
-    """The command line the champion scripts share: GENOTYPE files, ``--trials``, ``--seed``."""
+    """The command line the champion scripts share: GENOTYPE files, ``--trials``, ``--seed``,
+    ``--swaps`` (a swap task's trials paired or independent; the genotype's setting unless given)."""
     p = argparse.ArgumentParser(description=description)
     p.add_argument("genotypes", nargs="+", type=Path)
     p.add_argument("--trials", type=int, default=trials)
     p.add_argument("--seed", type=int, default=seed)
+    p.add_argument("--swaps", choices=("paired", "independent"), default=None,
+                   help="a swap task's trials (Experiment.paired_swaps) [the genotype's setting]")
     return p.parse_args(argv)
 
 

@@ -29,3 +29,13 @@ def test_the_trials_must_make_whole_groups():
         fresh_level.fresh_level(BEST, trials=10)
     with pytest.raises(ValueError, match="at least 8"):
         fresh_level.fresh_level(BEST, trials=4)
+
+
+def test_a_shape_champion_is_scored_on_the_swaps_asked_for_and_else_on_its_own_runs():
+    shape = ROOT / "reports" / "curriculum" / "runs" / "tolevel-wander-gantry-s1" / "04-triangle-not-square" / "best.json"
+    own = sight_gain.trial_scores(shape, 8, 11)                      # a run made before pairing: independent
+    assert own == sight_gain.trial_scores(shape, 8, 11, "independent")
+    paired = sight_gain.trial_scores(shape, 8, 11, "paired")
+    assert paired[0::2] == own[0::2] and paired[1::2] != own[1::2]   # only the odd trials change
+    with pytest.raises(ValueError, match="paired, independent or None"):
+        sight_gain.swaps_flags("both")
