@@ -17,7 +17,9 @@ population with K groups of 4 trials per individual and levels confirmed on 32 f
 genetic as well (``groupedK-elevated-TASK-sN/``); with ``--eyes``, a test, every robot's eyes
 set first to those of ``seeing_rule.py``, still genetic (``groupedK-eyes-TASK-sN/``); with
 ``--paired``, each swapped trial paired with its partner (``Experiment.paired_swaps``;
-``paired-groupedK-...``).
+``paired-groupedK-...``). ``prestage PRE G0 TASK G`` runs a stage PRE before TASK, from the
+population TASK's to-level stage started from (``--eyes``: with the seeing rule's eyes given), then
+TASK from PRE's last population (``[paired-]prestage[-eyes]-PRE-sN/``, ``...-TASK-sN/``).
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -133,12 +135,13 @@ def _extend(job) -> str:
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
 
 
-def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dict, adapt=None, rec0=None):
+def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dict, adapt=None, rec0=None,
+                 seed_run: Path | None = None):
     """The TASK stage of curriculum ``src`` run again in ``dst/run``: resumed if it has begun,
     else started with the stored stage's experiment but for ``changes``, generation 0 the
-    previous stage's last population (through ``adapt``, if given). Returns the run, the task,
-    its record (``dst/record``: ``rec0`` and where it was seeded from, for a new run) and the
-    record's path."""
+    previous stage's last population (or the last population of the run ``seed_run``, if
+    given), through ``adapt``, if given. Returns the run, the task, its record (``dst/record``:
+    ``rec0`` and where it was seeded from, for a new run) and the record's path."""
     import json
 
     from evolution.curriculum import Curriculum
@@ -152,17 +155,25 @@ def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dic
     if run.checkpoint.exists():
         return Evolution.resume(run, task.scene), task, json.loads(rec_path.read_text()), rec_path
     cur = Curriculum.load(src)
-    i = [s.task for s in cur.stages].index(task_name)
-    seed_stage = Evolution.resume(cur.run_dir(i - 1), get_task(cur.stages[i - 1].task).scene)
+    names = [st.task for st in cur.stages]
+    i = names.index(task_name)
+    seed_dir = RunDir(seed_run) if seed_run is not None else cur.run_dir(i - 1)
+    seed_stage = Evolution.resume(seed_dir, get_task(_run_task(seed_dir)).scene)
     seed_stage.close()
     stored = Evolution.resume(cur.run_dir(i), task.scene)
     stored.close()
     ev = Evolution(stored.exp.replace(**changes), run, task.scene, backend_options=task.backend_options)
     population = seed_stage.population
     ev.start(population=adapt(population) if adapt else population)
-    rec = {"reached_at": None, "best_fresh": None, "generations": 0, **(rec0 or {}),
-           "seeded_from": cur.run_dir(i - 1).root.name}
+    where = seed_dir.root.name if seed_run is None else f"{seed_dir.root.parent.name}/{seed_dir.root.name}"
+    rec = {"reached_at": None, "best_fresh": None, "generations": 0, **(rec0 or {}), "seeded_from": where}
     return ev, task, rec, rec_path
+
+
+def _run_task(run: "RunDir") -> str:
+    """The task a run evolved on (its stored experiment's)."""
+    import json
+    return json.loads(run.checkpoint.read_text())["experiment"]["task"]
 
 
 def _elevate(job) -> str:
@@ -191,6 +202,56 @@ def _elevate(job) -> str:
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
 
 
+def given_eyes(population):
+    """A test: every robot given ``seeing_rule.py``'s eyes (format 3), still under genetic control."""
+    from evolution.genotype import Genotype
+    from seeing_rule import GENOTYPE_OPTICS
+    return [Genotype(g.network, GENOTYPE_OPTICS, g.blind, g.framing) for g in population]
+
+
+def _prestage(job) -> str:
+    """A stage PRE before TASK, for one seed of a to-level succession: PRE (its stored stage's
+    experiment) from the population TASK's stage started from, with the seeing rule's eyes
+    given (``eyes``) and elevations genetic, to PRE's level (confirmed on ``level_trials``) or
+    ``pre_budget`` (``{tag}-PRE-sN/``); then TASK (its stored stage's experiment) from PRE's last
+    population, to its level or ``budget`` (``{tag}-TASK-sN/``, the ``grouped.json`` record the
+    report reads). Both one worst of 4 a generation, ``paired`` as asked."""
+    src, pre, pre_budget, task_name, budget, level_trials, eyes, paired = job
+    from evolution.curriculum import Curriculum
+
+    seed = src.name.rsplit("-s", 1)[1]
+    tag = f"{'paired-' if paired else ''}prestage{'-eyes' if eyes else ''}"
+    cur = Curriculum.load(src)
+    names = [st.task for st in cur.stages]
+    first = cur.run_dir(names.index(task_name) - 1).root
+    lines = []
+    for name, dst, gens, seed_run in ((pre, RUNS / f"{tag}-{pre}-s{seed}", pre_budget, first),
+                                      (task_name, RUNS / f"{tag}-{task_name}-s{seed}", budget,
+                                       RUNS / f"{tag}-{pre}-s{seed}" / "run")):
+        ev, task, rec, rec_path = _stage_again(
+            src, name, dst, "grouped.json",
+            {"trial_groups": 1, "generations": gens, "receptor_elevation": True, "paired_swaps": paired},
+            given_eyes if eyes and name == pre else None,
+            {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials}, seed_run=seed_run)
+        ev.level, ev.level_trials = task.level, level_trials
+        _climb(ev, task.level, rec, rec_path)
+        lines.append(f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, "
+                     f"{rec['unconfirmed']} refused")
+    return "; ".join(lines)
+
+
+def prestage(args) -> None:
+    jobs = [(d, args.pre, args.pre_generations, args.task, args.generations, args.level_trials, args.eyes,
+             args.paired)
+            for d in sorted(RUNS.glob(f"{args.source}-s*"))
+            if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
+    if not jobs:
+        sys.exit(f"no runs {RUNS / args.source}-s* for seeds {args.seeds}")
+    with mp.get_context("spawn").Pool(args.workers) as pool:
+        for line in pool.imap_unordered(_prestage, jobs):
+            print(line, flush=True)
+
+
 def _regroup(job) -> str:
     """A new TASK stage for one seed of a to-level succession (``run --name tolevel``): generation 0
     is the seed's previous stage's last population, the experiment the stored stage's but for
@@ -206,12 +267,6 @@ def _regroup(job) -> str:
     src, task_name, budget, groups, level_trials, elevation, eyes, paired = job
     tag = "-eyes" if eyes else "-elevated" if elevation else ""
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
-
-    def given_eyes(population):  # a test: every robot given seeing_rule.py's eyes, still under genetic control
-        from evolution.genotype import Genotype
-        from seeing_rule import GENOTYPE_OPTICS
-        return [Genotype(g.network, GENOTYPE_OPTICS, g.blind, g.framing) for g in population]
-
     ev, task, rec, rec_path = _stage_again(
         src, task_name, dst, "grouped.json",
         {"trial_groups": groups, "generations": budget, "receptor_elevation": elevation or eyes,
@@ -344,6 +399,19 @@ def main(argv=None) -> None:
     g.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
     g.add_argument("--seeds", default="1-8")
     g.add_argument("--workers", type=int, default=2)
+    q = sub.add_parser("prestage", help="a stage PRE before TASK from the population TASK's to-level stage started "
+                                        "from, then TASK from PRE's; confirmed levels, one worst of 4")
+    q.add_argument("pre")
+    q.add_argument("pre_generations", type=int)
+    q.add_argument("task")
+    q.add_argument("generations", type=int)
+    q.add_argument("--level-trials", type=int, default=32)
+    q.add_argument("--eyes", action="store_true",
+                   help="every robot given the eyes of seeing_rule.py (elevations genetic) before PRE")
+    q.add_argument("--paired", action="store_true", help="a swap task's trials paired (Experiment.paired_swaps)")
+    q.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
+    q.add_argument("--seeds", default="1-8")
+    q.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
@@ -354,6 +422,8 @@ def main(argv=None) -> None:
         elevate(args)
     elif args.what == "regroup":
         regroup(args)
+    elif args.what == "prestage":
+        prestage(args)
     else:
         from curriculum_figures import report
         report(OUT, RUNS, SUCCESSIONS)

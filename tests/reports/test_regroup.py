@@ -53,3 +53,45 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
     want = [tuple(str(s[k]) for k in ("hidden", "links", "receptors"))
             for s in (genotype_summary(g, seed_stage.network) for g in seed_stage.population)]
     assert got == want and len(got) == 4
+
+
+def test_a_prestage_starts_from_the_tasks_first_population_with_the_rules_eyes_and_seeds_the_task(tmp_path, monkeypatch):
+    from evolution.config import Experiment
+    from evolution.curriculum import Curriculum
+    from evolution.executors import LocalExecutor
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+    from seeing_rule import GENOTYPE_OPTICS
+
+    monkeypatch.setattr(curriculum_report, "RUNS", tmp_path)
+    src = tmp_path / "tolevel-wander-gantry-s5"
+    base = Experiment(seed=5, record="none", population=4, steps=20, trials=2, genetic_receptors=True,
+                      initial_genes=24)
+    Curriculum.plan(src, ["approach-target", "follow-target", "triangle-not-square"], base, budget=1,
+                    levels=[1e9] * 3, level_trials=0).run(LocalExecutor())
+    follow = Evolution.resume(RunDir(src / "02-follow-target"), get_task("follow-target").scene)
+    follow.close()
+
+    line = curriculum_report._prestage((src, "approach-target", 2, "triangle-not-square", 3, 8, True, True))
+    pre_dir, task_dir = tmp_path / "paired-prestage-eyes-approach-target-s5", tmp_path / "paired-prestage-eyes-triangle-not-square-s5"
+    assert pre_dir.name in line and task_dir.name in line
+    pre = Evolution.resume(RunDir(pre_dir / "run"), get_task("approach-target").scene)
+    pre.close()
+    assert (pre.exp.task, pre.generation, pre.exp.receptor_elevation) == ("approach-target", 2, True)
+    task = Evolution.resume(RunDir(task_dir / "run"), get_task("triangle-not-square").scene)
+    task.close()
+    assert (task.exp.task, task.generation, task.exp.paired_swaps) == ("triangle-not-square", 3, True)
+    rec = json.loads((task_dir / "grouped.json").read_text())
+    assert rec["seeded_from"] == f"{pre_dir.name}/run" and rec["level_trials"] == 8
+    with open(pre_dir / "run" / "population.csv") as f:   # the pre-stage's generation 0: follow-target's robots,
+        rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]   # each given the rule's four receptors
+    from evolution.episode import genotype_summary
+    given = curriculum_report.given_eyes(follow.population)
+    assert [g.network for g in given] == [g.network for g in follow.population]
+    assert [(r["hidden"], r["links"], r["receptors"]) for r in rows] == [
+        tuple(str(s[k]) for k in ("hidden", "links", "receptors")) for s in (genotype_summary(g, follow.network)
+                                                                             for g in given)]
+    assert {r["receptors"] for r in rows} == {"4"}
+    assert json.loads((pre_dir / "grouped.json").read_text())["seeded_from"].endswith("02-follow-target")
+    assert all(g.optics != GENOTYPE_OPTICS for g in follow.population)   # the eyes were not already the rule's
