@@ -170,8 +170,8 @@ def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dic
     return ev, task, rec, rec_path
 
 
-def _run_task(run: "RunDir") -> str:
-    """The task a run evolved on (its stored experiment's)."""
+def _run_task(run) -> str:
+    """The task a run (an ``evolution.rundir.RunDir``) evolved on: its stored experiment's."""
     import json
     return json.loads(run.checkpoint.read_text())["experiment"]["task"]
 
