@@ -796,7 +796,10 @@ GROUPED_ARMS = (
      "regroup triangle-not-square 1000 --groups 1 --elevation --paired", "paired"),
     ("paired-grouped1-eyes", "a test: the trials paired, every robot given the seeing rule's eyes first (still "
      "genetic), one worst of 4 a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes --paired",
-     "paired"))
+     "paired"),
+    ("paired-prestage-eyes", "a test: the trials paired, every robot given the seeing rule's eyes (still genetic) "
+     "and evolved on approach-target first (to its level, confirmed, or 200 generations), one worst of 4 a "
+     "generation", 1000, "prestage approach-target 200 triangle-not-square 1000 --eyes --paired", "paired"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
 on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command, and
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting). A paired arm's
@@ -886,6 +889,14 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
         running = [s for s in sorted(recs) if recs[s].get("reached_at") is None
                    and recs[s].get("generations", 0) < budget]
         out.append(f"**{what[0].upper() + what[1:]}** (`{command}`; `{prefix}-{task}-sN/`):")
+        if command.startswith("prestage "):
+            pre = command.split()[1]
+            pre_recs = {s: json.loads(p.read_text()) for s in sorted(recs)
+                        if (p := runs / f"{prefix}-{pre}-s{s}" / "grouped.json").exists()}
+            hit = {s: r["reached_at"] for s, r in pre_recs.items() if r.get("reached_at") is not None}
+            out.append(f"- The `{pre}` stage before it reached its level, confirmed, in {len(hit)} of {len(pre_recs)} "
+                       f"seeds (" + (", ".join(f"seed {s} at generation {g}" for s, g in hit.items()) or "none")
+                       + f"; `{prefix}-{pre}-sN/`); the others moved on at its budget.")
         out.append(f"- Reached the level, confirmed, in **{k} of {n}** seeds within {budget} generations "
                    f"[Wilson 95 % {100 * lo:.0f}%, {100 * hi:.0f}%]"
                    + (f" ({len(running)} stopped short of the budget, for machine time: seed{'' if len(running) == 1 else 's'} "
