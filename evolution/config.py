@@ -35,8 +35,8 @@ even partner's start turned half round the room, under the same noise
 gantry papers swapped them, so that only vision can decide. Without it (runs made before it,
 no such key) each trial's start was drawn on its own and the odd ones turned, which leaves
 the starts' distribution as it was: a controller that cannot tell the shapes apart then
-went to the triangle in all four trials one time in sixteen, and selection climbed on that
-luck. Paired, it meets the square in every pair.
+went to the triangle in all four trials about one time in sixteen, and selection could climb
+on that luck. Paired, it meets the square in every pair (``tests/evolution/test_visual_tasks.py``).
 """
 
 from __future__ import annotations
