@@ -20,7 +20,7 @@ cannot settle which shape it sees.
 
 Usage (from the repository root)::
 
-    python reports/scripts/seeing_rule.py [--trials 64] [--seed 9100]
+    python reports/scripts/seeing_rule.py [--trials 64] [--seed 9100] [--steps 300] [--independent]
 """
 
 from __future__ import annotations
@@ -99,28 +99,42 @@ def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True):
     return scores, [first_shape(p, scene) for p in poses]
 
 
-def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paired: bool = True) -> dict:
-    """The rule's fitness on the level's scale (worst of each 4, their mean, Student-t 95 %)
-    and the share of trials it went to the triangle first (Wilson 95 %)."""
+def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paired: bool = True,
+            steps: int = 300) -> dict:
+    """The rule's fitness on the level's scale (worst of each 4, their mean, Student-t 95 %),
+    the share of trials it went to the triangle first (Wilson 95 %) and the pose-aware scripted
+    controller's median fitness on the same trials (``evolution.scripted``: what the level is
+    0.7 of at 300 steps)."""
+    import numpy as np
+
+    from evolution.panel import run_policy, worst_of
+    from evolution.scripted import scripted
     from evolution.stats import mean_interval, wilson_interval
+    from evolution.tasks import get_task
     if trials % 4 or trials < 8:
         raise ValueError("trials must be a multiple of 4, at least 8")
-    scores, first = run(discriminate, range(seed, seed + trials), paired=paired)
+    seeds = range(seed, seed + trials)
+    scores, first = run(discriminate, seeds, steps, paired)
     k = first.count("triangle")
+    task = get_task("triangle-not-square")
+    best = float(np.median(worst_of(run_policy(task, scripted(task), seeds, steps, paired=paired), 4)))
     return {"level": mean_interval(scores.reshape(-1, 4).min(axis=1)), "mean": float(scores.mean()),
-            "triangle": (k, trials, wilson_interval(k, trials)), "square": first.count("square")}
+            "triangle": (k, trials, wilson_interval(k, trials)), "square": first.count("square"), "scripted": best}
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=64)
     ap.add_argument("--seed", type=int, default=9100)
+    ap.add_argument("--steps", type=int, default=300, help="steps per trial (the task's runs: 300)")
+    ap.add_argument("--independent", action="store_true", help="the swapped trials unpaired, as runs before pairing")
     a = ap.parse_args(argv)
     for discriminate in (True, False):
-        m = measure(discriminate, a.trials, a.seed)
+        m = measure(discriminate, a.trials, a.seed, not a.independent, a.steps)
         lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
         print(f"{'the rule' if discriminate else 'without the triangle test'}: fitness {lv.mean:.0f} [{lv.lo:.0f}, {lv.hi:.0f}] "
-              f"(worst of 4, mean over {lv.n}), mean trial score {m['mean']:.0f}; to the triangle first in "
+              f"(worst of 4, mean over {lv.n}; {lv.mean / m['scripted']:.2f} of the scripted controller's median "
+              f"{m['scripted']:.0f}), mean trial score {m['mean']:.0f}; to the triangle first in "
               f"{k} of {n} [{100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}")
 
 

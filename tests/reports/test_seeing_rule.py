@@ -27,3 +27,11 @@ def test_the_rule_goes_to_the_triangle_either_way_round_and_the_test_is_what_mak
     assert seeing["triangle"][0] >= 14 and seeing["square"] <= 1
     assert blind_to_shape["square"] >= 3                      # approaching whatever it sees, it meets the square
     assert seeing["level"].mean > blind_to_shape["level"].mean + 40
+
+
+def test_the_rule_is_measured_beside_the_scripted_controller_on_the_same_trials_and_length():
+    short = seeing_rule.measure(True, trials=8, seed=9300, steps=60)
+    long = seeing_rule.measure(True, trials=8, seed=9300, steps=120)
+    assert 0 < short["scripted"] < long["scripted"]              # progress accrues step by step
+    assert short["level"].mean < long["level"].mean
+    assert seeing_rule.main(["--trials", "8", "--seed", "9300", "--steps", "30", "--independent"]) is None
