@@ -786,24 +786,27 @@ def extended_section(runs: Path) -> list[str]:
 
 
 GROUPED_ARMS = (
-    ("grouped4", "four groups of 4 trials a generation", 500, "regroup triangle-not-square 500 --groups 4", None),
+    ("grouped4", "four groups of 4 trials a generation", 500, "regroup triangle-not-square 500 --groups 4", None,
+     None),
     ("grouped4-elevated", "four groups of 4 trials a generation, the receptors' elevations genetic", 500,
-     "regroup triangle-not-square 500 --groups 4 --elevation", None),
+     "regroup triangle-not-square 500 --groups 4 --elevation", None, None),
     ("grouped1-eyes", "a test: every robot given the seeing rule's eyes first (still genetic), one worst of 4 "
-     "a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes", None),
+     "a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes", None, None),
     ("paired-grouped1-elevated", "the trials paired (each swapped trial its partner's start, half turned), the "
      "receptors' elevations genetic, one worst of 4 a generation", 1000,
-     "regroup triangle-not-square 1000 --groups 1 --elevation --paired", "paired"),
+     "regroup triangle-not-square 1000 --groups 1 --elevation --paired", "paired", None),
     ("paired-grouped1-eyes", "a test: the trials paired, every robot given the seeing rule's eyes first (still "
      "genetic), one worst of 4 a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes --paired",
-     "paired"),
+     "paired", "grouped1-eyes"),
     ("paired-prestage-eyes", "a test: the trials paired, every robot given the seeing rule's eyes (still genetic) "
      "and evolved on approach-target first (to its level, confirmed, or 200 generations), one worst of 4 a "
-     "generation", 1000, "prestage approach-target 200 triangle-not-square 1000 --eyes --paired", "paired"))
+     "generation", 1000, "prestage approach-target 200 triangle-not-square 1000 --eyes --paired", "paired",
+     "paired-grouped1-eyes"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command, and
-the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting). A paired arm's
-champions, and the to-level champions beside them, are scored on paired trials."""
+on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
+the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
+differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
+champions they are compared with, are scored on paired trials."""
 GROUPED_BASE = "tolevel-wander-gantry"
 """The runs whose shape stage each grouped run is paired with: the same seed's, from the same population."""
 
@@ -829,6 +832,30 @@ def _base_shape_champions(runs: Path, task: str = "triangle-not-square") -> dict
     return out
 
 
+def _against_line(runs: Path, task: str, against: str, other_recs: dict, recs: dict, again: dict, choice: dict,
+                  swaps) -> str:
+    """One arm against the arm it differs from in one thing, on the seeds both ran: reached
+    (confirmed), the champions on the same new trials and their triangle-first counts, with
+    exact sign-flip tests over the seeds."""
+    from evolution.stats import paired_permutation_test
+    other = {s: b for s in other_recs if (b := runs / f"{against}-{task}-s{s}" / "run" / "best.json").exists()}
+    common = sorted(set(again) & set(other))
+    if not common:
+        return f"- Against `{against}`: no seed run by both."
+    lv = {s: fresh_level(other[s], swaps) for s in common}
+    ch = {s: shape_choice(other[s], swaps) for s in common}
+    hit = sum(recs[s].get("reached_at") is not None for s in common)
+    hit_o = sum(other_recs[s].get("reached_at") is not None for s in common)
+    d = [again[s].mean - lv[s].mean for s in common]
+    p = paired_permutation_test([again[s].mean for s in common], [lv[s].mean for s in common])
+    kt, ko = [choice[s]["triangle"][0] for s in common], [ch[s]["triangle"][0] for s in common]
+    p2 = paired_permutation_test(kt, ko)
+    return (f"- Against `{against}-{task}-sN/` (the one change, seed for seed; {len(common)} seeds): reached "
+            f"{hit} against {hit_o}; the champions on the same 64 new trials differ by {np.mean(d):+.0f} on average "
+            f"(sign-flip p = {p:.2g}); to the triangle first {sum(kt)} against {sum(ko)} of {64 * len(common)} "
+            f"(p = {p2:.2g}).")
+
+
 def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path | None = None) -> list[str]:
     """The shape stage with four groups of trials a generation and confirmed levels (``GROUPED_ARMS``),
     each seed beside its to-level run's shape stage from the same population: reached (confirmed),
@@ -843,7 +870,7 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
         return []
     level = get_task(task).level
     base = _base_shape_champions(runs, task)
-    out = ["## `triangle-not-square` again: less noise, tilted eyes, and what sight alone can do", "",
+    out = ["## `triangle-not-square` again: less noise, tilted eyes, paired trials, and what sight alone can do", "",
            "Three measures beside the score, all on trials no run chose: where each shape champion goes first "
            "(`reports/scripts/shape_choice.py`: of 64 new trials, those in which it came within 0.3 m of the "
            "triangle's front point before the square's), what one receptor reads facing each shape "
@@ -857,7 +884,7 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
            "groups of 4 trials and takes the mean of the groups' worsts: the level's own scale, with less noise, "
            "at G times the cost. The first three arms ran on independent trials, as every earlier run did: each "
            "trial's start drawn on its own and the odd ones half turned, so a robot blind to the shapes reached "
-           "the triangle in all four trials of a worst-of-four one time in sixteen. The paired arms "
+           "the triangle in all four trials of a worst-of-four about one time in sixteen. The paired arms "
            "(`Experiment.paired_swaps`) start each odd trial from its even partner's pose, half turned, under the "
            "same noise: one start with the shapes swapped, which such a robot meets once at the square. A paired "
            "arm's champions, and the to-level champions beside them, are scored on paired new trials; the other "
@@ -873,7 +900,7 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
                            f"[{lv.lo:.0f}, {lv.hi:.0f}] against the level of {level:.0f}; to the triangle first in "
                            f"{k} of {n} [Wilson {100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}.")
     out.append("")
-    for prefix, what, budget, command, swaps in GROUPED_ARMS:
+    for prefix, what, budget, command, swaps, against in GROUPED_ARMS:
         recs = arms[prefix]
         if not recs:
             continue
@@ -916,6 +943,8 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
             p2 = paired_permutation_test([kt[s] for s in common], [kb[s] for s in common])
             out.append(f"- To the triangle first: {sum(kt.values())} of {64 * len(common)} new trials, against "
                        f"{sum(kb.values())} for the to-level champions (per seed, sign-flip p = {p2:.2g}).")
+        if against and arms.get(against):
+            out.append(_against_line(runs, task, against, arms[against], recs, again, choice, swaps))
         out += ["", "| seed | reached at (confirmed) | on the level's own trials | refused | generations "
                 "| best on fresh trials | α (°) | elevations (°) | champion on 64 new trials [95 %] "
                 "| to the triangle first [Wilson 95 %] | to-level champion on 64 new trials | its triangle first |",
