@@ -240,16 +240,26 @@ def _prestage(job) -> str:
     return "; ".join(lines)
 
 
+def _in_pool(fn, jobs, workers: int) -> None:
+    """Run ``fn`` on each job in ``workers`` spawned processes, printing each result line as it ends."""
+    with mp.get_context("spawn").Pool(workers) as pool:
+        for line in pool.imap_unordered(fn, jobs):
+            print(line, flush=True)
+
+
+def _source_runs(args) -> list[Path]:
+    """The ``--source`` runs (``SOURCE-sN``) of the ``--seeds`` asked for; exits if there are none."""
+    seeds = {str(s) for s in _seeds(args.seeds)}
+    runs = [d for d in sorted(RUNS.glob(f"{args.source}-s*")) if d.name.rsplit("-s", 1)[1] in seeds]
+    if not runs:
+        sys.exit(f"no runs {RUNS / args.source}-s* for seeds {args.seeds}")
+    return runs
+
+
 def prestage(args) -> None:
     jobs = [(d, args.pre, args.pre_generations, args.task, args.generations, args.level_trials, args.eyes,
-             args.paired)
-            for d in sorted(RUNS.glob(f"{args.source}-s*"))
-            if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
-    if not jobs:
-        sys.exit(f"no runs {RUNS / args.source}-s* for seeds {args.seeds}")
-    with mp.get_context("spawn").Pool(args.workers) as pool:
-        for line in pool.imap_unordered(_prestage, jobs):
-            print(line, flush=True)
+             args.paired) for d in _source_runs(args)]
+    _in_pool(_prestage, jobs, args.workers)
 
 
 def _regroup(job) -> str:
@@ -279,22 +289,15 @@ def _regroup(job) -> str:
 
 def regroup(args) -> None:
     jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, args.eyes, args.paired)
-            for d in sorted(RUNS.glob(f"{args.source}-s*"))
-            if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
-    if not jobs:
-        sys.exit(f"no runs {RUNS / args.source}-s* for seeds {args.seeds}")
-    with mp.get_context("spawn").Pool(args.workers) as pool:
-        for line in pool.imap_unordered(_regroup, jobs):
-            print(line, flush=True)
+            for d in _source_runs(args)]
+    _in_pool(_regroup, jobs, args.workers)
 
 
 def elevate(args) -> None:
     jobs = [(d, args.task, args.generations, args.fields, args.cap, args.narrow)
             for d in sorted(RUNS.glob("incremental-gantry-s*"))
             if d.name.rsplit("-s", 1)[1] in {str(s) for s in _seeds(args.seeds)}]
-    with mp.get_context("spawn").Pool(args.workers) as pool:
-        for line in pool.imap_unordered(_elevate, jobs):
-            print(line, flush=True)
+    _in_pool(_elevate, jobs, args.workers)
 
 
 def extend(args) -> None:
@@ -309,9 +312,7 @@ def extend(args) -> None:
         for i, st in enumerate(cur.stages):
             if st.task == args.task and st.done and st.reached_at is None:  # only the stages that did not reach it
                 jobs.append((cur.run_dir(i).root, args.task, args.generations, args.elitism))
-    with mp.get_context("spawn").Pool(args.workers) as pool:
-        for line in pool.imap_unordered(_extend, jobs):
-            print(line, flush=True)
+    _in_pool(_extend, jobs, args.workers)
 
 
 def run(args) -> None:
@@ -337,9 +338,7 @@ def run(args) -> None:
     # the longest first, so no long run is left alone at the end
     jobs.sort(key=lambda j: -(sum(j[4]) if isinstance(j[4], list) else len(j[3]) * j[4]))
     RUNS.mkdir(parents=True, exist_ok=True)
-    with mp.get_context("spawn").Pool(args.workers) as pool:
-        for line in pool.imap_unordered(_one, jobs):
-            print(line, flush=True)
+    _in_pool(_one, jobs, args.workers)
 
 
 def main(argv=None) -> None:
