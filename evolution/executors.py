@@ -21,6 +21,7 @@ import logging
 import os
 import signal
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
@@ -247,6 +248,12 @@ class ProcessExecutor:
             if p.exitcode is None:
                 p.kill()
                 p.join(5)
+            # the pool's own thread joins its workers too: when it reaps one first, this side's wait
+            # finds no child and reads no exit code until that thread has stored it on the shared
+            # handle, a moment later (on a loaded machine, later than the joins above)
+            deadline = time.monotonic() + 1.0
+            while p.exitcode is None and time.monotonic() < deadline:
+                time.sleep(0.01)
         log.debug("broken pool's workers: %s", [(p.pid, p.exitcode) for p in procs])
         dead = [f"(pid {p.pid}) {_death(p.exitcode)}" for p in procs if p.exitcode not in (None, 0, -signal.SIGTERM)]
         self.pool = self._new_pool()
