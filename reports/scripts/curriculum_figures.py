@@ -798,6 +798,9 @@ GROUPED_ARMS = (
     ("paired-grouped1-eyes", "a test: the trials paired, every robot given the seeing rule's eyes first (still "
      "genetic), one worst of 4 a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes --paired",
      "paired", "grouped1-eyes"),
+    ("paired-grouped2-eyes", "a test: the trials paired, every robot given the seeing rule's eyes first (still "
+     "genetic), two groups of 4 trials a generation (the mean of their worsts)", 1000,
+     "regroup triangle-not-square 1000 --groups 2 --eyes --paired", "paired", "paired-grouped1-eyes"),
     ("paired-prestage-eyes", "a test: the trials paired, every robot given the seeing rule's eyes (still genetic) "
      "and evolved on approach-target first (to its level, confirmed, or 200 generations), one worst of 4 a "
      "generation", 1000, "prestage approach-target 200 triangle-not-square 1000 --eyes --paired", "paired",
@@ -813,8 +816,16 @@ GROUPED_BASE = "tolevel-wander-gantry"
 
 @functools.lru_cache(maxsize=None)
 def shape_choice(path, swaps=None):
-    from shape_choice import shape_choices, tally
-    return tally(shape_choices(path, swaps=swaps))
+    from shape_choice import losses, shape_trials, tally
+    shapes, scores = zip(*shape_trials(path, swaps=swaps))
+    return {**tally(list(shapes)), "losses": losses(scores, shapes)}
+
+
+def _loss_cell(t) -> str:
+    lo = t["losses"]
+    cw = lo["clean_worst"]
+    return (f"{lo['wrong']} of {lo['groups']}; {lo['clean']}"
+            + ("" if cw is None else f", {cw.mean:.0f} [{cw.lo:.0f}, {cw.hi:.0f}]"))
 
 
 def _choice_cell(t) -> str:
@@ -875,7 +886,11 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
            "(`reports/scripts/shape_choice.py`: of 64 new trials, those in which it came within 0.3 m of the "
            "triangle's front point before the square's), what one receptor reads facing each shape "
            "(`reports/scripts/shape_signal.py`, the table at the end of this section), and what a hand-written, "
-           "vision-only rule scores with eyes the genotype can grow (`reports/scripts/seeing_rule.py`, below).", "",
+           "vision-only rule scores with eyes the genotype can grow (`reports/scripts/seeing_rule.py`, below). "
+           "Where the score is lost (`shape_choice.losses`): of the 16 groups of 4 of those trials, how many had "
+           "their worst trial go to the square first (or to neither shape), and how many went to the triangle "
+           "first in all four, with those groups' worst on average: what the champion would score if it never "
+           "chose wrong, at its own speed.", "",
            "Each arm runs the shape stage again from each to-level seed's follow-target population (after "
            "`wander`, population 30; `python reports/scripts/curriculum_report.py COMMAND`), each level confirmed "
            "on 32 fresh trials of its own, to the level or its budget, and is paired seed by seed with that "
@@ -895,10 +910,13 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
             for disc in (True, False):
                 m = measure(disc, 64, seed, paired)
                 lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
+                cw = m["losses"]["clean_worst"]
                 out.append(f"- The seeing rule{'' if disc else ' without its triangle test'}, 64 "
                            f"{'paired' if paired else 'independent'} trials from seed {seed}: fitness {lv.mean:.0f} "
                            f"[{lv.lo:.0f}, {lv.hi:.0f}] against the level of {level:.0f}; to the triangle first in "
-                           f"{k} of {n} [Wilson {100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}.")
+                           f"{k} of {n} [Wilson {100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}"
+                           + ("." if cw is None else f"; the {m['losses']['clean']} groups of 4 that went to the "
+                              f"triangle first in every trial: worst {cw.mean:.0f} [{cw.lo:.0f}, {cw.hi:.0f}]."))
     out.append("")
     for prefix, what, budget, command, swaps, against in GROUPED_ARMS:
         recs = arms[prefix]
@@ -947,8 +965,9 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
             out.append(_against_line(runs, task, against, arms[against], recs, again, choice, swaps))
         out += ["", "| seed | reached at (confirmed) | on the level's own trials | refused | generations "
                 "| best on fresh trials | α (°) | elevations (°) | champion on 64 new trials [95 %] "
-                "| to the triangle first [Wilson 95 %] | to-level champion on 64 new trials | its triangle first |",
-                "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                "| to the triangle first [Wilson 95 %] | groups whose worst went wrong; groups all right, their worst [95 %] "
+                "| to-level champion on 64 new trials | its triangle first |",
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for s in sorted(recs):
             r = recs[s]
             o = load_genotype(champs[s]).decode_optics() if s in champs else None
@@ -959,6 +978,7 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
                      "" if o is None else ", ".join(f"{math.degrees(e):+.0f}" for e in o.elevation_array()),
                      "" if s not in again else f"{again[s].mean:.0f} [{again[s].lo:.0f}, {again[s].hi:.0f}]",
                      "" if s not in choice else _choice_cell(choice[s]),
+                     "" if s not in choice else _loss_cell(choice[s]),
                      "" if s not in base_level else f"{base_level[s].mean:.0f} [{base_level[s].lo:.0f}, {base_level[s].hi:.0f}]",
                      "" if s not in base_choice else _choice_cell(base_choice[s])]
             out.append("| " + " | ".join(cells) + " |")

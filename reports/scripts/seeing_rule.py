@@ -118,8 +118,10 @@ def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paire
     k = first.count("triangle")
     task = get_task("triangle-not-square")
     best = float(np.median(worst_of(run_policy(task, scripted(task), seeds, steps, paired=paired), 4)))
+    from shape_choice import losses
     return {"level": mean_interval(scores.reshape(-1, 4).min(axis=1)), "mean": float(scores.mean()),
-            "triangle": (k, trials, wilson_interval(k, trials)), "square": first.count("square"), "scripted": best}
+            "triangle": (k, trials, wilson_interval(k, trials)), "square": first.count("square"), "scripted": best,
+            "losses": losses(scores, first)}
 
 
 def main(argv=None) -> None:
@@ -129,6 +131,7 @@ def main(argv=None) -> None:
     ap.add_argument("--steps", type=int, default=300, help="steps per trial (the task's runs: 300)")
     ap.add_argument("--independent", action="store_true", help="the swapped trials unpaired, as runs before pairing")
     a = ap.parse_args(argv)
+    from shape_choice import loss_line
     for discriminate in (True, False):
         m = measure(discriminate, a.trials, a.seed, not a.independent, a.steps)
         lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
@@ -136,6 +139,7 @@ def main(argv=None) -> None:
               f"(worst of 4, mean over {lv.n}; {lv.mean / m['scripted']:.2f} of the scripted controller's median "
               f"{m['scripted']:.0f}), mean trial score {m['mean']:.0f}; to the triangle first in "
               f"{k} of {n} [{100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}")
+        print("  " + loss_line(m["losses"]))
 
 
 if __name__ == "__main__":

@@ -24,6 +24,11 @@ from pathlib import Path
 def shape_choices(genotype: Path, trials: int = 64, seed: int = 11, swaps: str | None = None) -> list[str]:
     """The first shape reached in each trial (``first_shape``), in trial order (the trials
     ``swaps``: ``sight_gain.swaps_flags``)."""
+    return [shape for shape, _ in shape_trials(genotype, trials, seed, swaps)]
+
+
+def shape_trials(genotype: Path, trials: int = 64, seed: int = 11, swaps: str | None = None) -> list[tuple]:
+    """(first shape reached, trial score) for each trial, in trial order."""
     from sight_gain import swaps_flags
     from evolution.tasks import get_task
     from rig.record import read_episodes
@@ -47,7 +52,24 @@ def shape_choices(genotype: Path, trials: int = 64, seed: int = 11, swaps: str |
         episodes = sorted(read_episodes(rec), key=lambda e: e.meta.trial)
     if len(episodes) != trials:
         sys.exit(f"rig run {genotype}: {len(episodes)} episodes recorded, {trials} expected")
-    return [first_shape(e.poses, scene) for e in episodes]
+    return [(first_shape(e.poses, scene), float(e.meta.trial_score)) for e in episodes]
+
+
+def losses(scores, first, group: int = 4) -> dict:
+    """Where a worst of ``group`` loses its score, from trial scores and first shapes in trial
+    order: ``wrong``, the groups whose worst trial did not go to the triangle first; ``clean``,
+    the groups all of whose trials did, and their worsts' mean (an ``evolution.stats.Interval``,
+    None for fewer than two): the fitness the robot would have if it never chose wrong, at its
+    own speed."""
+    import numpy as np
+
+    from evolution.stats import mean_interval
+    x = np.asarray(scores, float).reshape(-1, group)
+    right = (np.asarray(first) == "triangle").reshape(-1, group)
+    wrong = int((~right[np.arange(len(x)), x.argmin(axis=1)]).sum())
+    clean = x[right.all(axis=1)].min(axis=1)
+    return {"groups": len(x), "wrong": wrong, "clean": len(clean),
+            "clean_worst": mean_interval(clean) if len(clean) >= 2 else None}
 
 
 def tally(choices: list[str]) -> dict:
@@ -59,15 +81,25 @@ def tally(choices: list[str]) -> dict:
     return out
 
 
+def loss_line(lo: dict) -> str:
+    """``losses`` in words."""
+    cw = lo["clean_worst"]
+    clean = ("" if cw is None else f", their worst {cw.mean:.0f} [{cw.lo:.0f}, {cw.hi:.0f}] on average")
+    return (f"of {lo['groups']} groups of 4, {lo['wrong']} had their worst trial go to the square first or to "
+            f"neither; {lo['clean']} went to the triangle first in all four{clean}")
+
+
 def main(argv=None) -> None:
     from sight_gain import genotype_args
     args = genotype_args(__doc__.split("\n\n")[0], argv, 64, 11)
     for g in args.genotypes:
-        t = tally(shape_choices(g, args.trials, args.seed, args.swaps))
+        shapes, scores = zip(*shape_trials(g, args.trials, args.seed, args.swaps))
+        t = tally(list(shapes))
         k, n, (lo, hi) = t["triangle"]
         side = "; ".join(f"{w}: triangle {t[w]['triangle']}, square {t[w]['square']}, neither {t[w]['neither']}"
                          for w in ("placed", "swapped"))
         print(f"{g}: to the triangle first in {k} of {n} trials ({k / n:.0%}, Wilson 95 % [{lo:.0%}, {hi:.0%}]); {side}")
+        print("  " + loss_line(losses(scores, shapes)))
 
 
 if __name__ == "__main__":

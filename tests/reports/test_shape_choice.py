@@ -34,3 +34,18 @@ def test_a_champion_that_tells_the_shapes_apart_goes_to_the_triangle_either_way_
 def test_only_a_shape_champion_is_taken():
     with pytest.raises(SystemExit, match="not a triangle-not-square champion"):
         shape_choice.shape_choices(RUNS / "incremental-gantry-s4" / "02-follow-target" / "best.json", 4, 11)
+
+
+def test_losses_name_the_groups_lost_to_a_wrong_choice_and_score_the_groups_chosen_right():
+    scores = [200, 40, 210, 190,    # worst (40) went to the square: lost to a wrong choice
+              180, 150, 220, 200,   # all to the triangle: worst 150, lost to speed
+              30, 100, 90, 120,     # worst (30) to the triangle, slow; one square trial beside it
+              170, 160, 210, 190]   # all to the triangle: worst 160
+    first = ["triangle", "square", "triangle", "triangle",
+             "triangle"] * 1 + ["triangle"] * 3 + ["triangle", "square", "triangle", "triangle"] + ["triangle"] * 4
+    lo = shape_choice.losses(scores, first)
+    assert (lo["groups"], lo["wrong"], lo["clean"]) == (4, 1, 2)
+    assert lo["clean_worst"].mean == pytest.approx(155.0) and lo["clean_worst"].n == 2
+    none = shape_choice.losses(scores, ["square"] * 16)
+    assert (none["wrong"], none["clean"], none["clean_worst"]) == (4, 0, None)
+    assert "4 had their worst trial go to the square first" in shape_choice.loss_line(none)
