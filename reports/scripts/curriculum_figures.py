@@ -798,6 +798,9 @@ GROUPED_ARMS = (
     ("paired-grouped1-eyes", "a test: the trials paired, every robot given the seeing rule's eyes first (still "
      "genetic), one worst of 4 a generation", 1000, "regroup triangle-not-square 1000 --groups 1 --eyes --paired",
      "paired", "grouped1-eyes"),
+    ("paired-grouped2-elevated", "the trials paired, the receptors' elevations genetic, two groups of 4 trials a "
+     "generation (the mean of their worsts)", 1000, "regroup triangle-not-square 1000 --groups 2 --elevation --paired",
+     "paired", "paired-grouped1-elevated"),
     ("paired-grouped2-eyes", "a test: the trials paired, every robot given the seeing rule's eyes first (still "
      "genetic), two groups of 4 trials a generation (the mean of their worsts)", 1000,
      "regroup triangle-not-square 1000 --groups 2 --eyes --paired", "paired", "paired-grouped1-eyes"),
