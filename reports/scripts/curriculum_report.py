@@ -209,6 +209,20 @@ def given_eyes(population):
     return [Genotype(g.network, GENOTYPE_OPTICS, g.blind, g.framing) for g in population]
 
 
+def random_networks(seed: int):
+    """A test: generation 0 of random networks (``evolution.genotype.random_genotype``, the
+    stored stages' 30 genes, drawn from a generator seeded by the run's seed) with
+    ``seeing_rule.py``'s eyes, as many as the seed population: the shape stage without the
+    earlier stages' wiring."""
+    def adapt(population):
+        import numpy as np
+
+        from evolution.genotype import DEFAULT_GENES, random_genotype
+        rng = np.random.default_rng([seed, 16])
+        return given_eyes([random_genotype(rng, genes=DEFAULT_GENES, receptor_elevation=True) for _ in population])
+    return adapt
+
+
 def _prestage(job) -> str:
     """A stage PRE before TASK, for one seed of a to-level succession: PRE (its stored stage's
     experiment) from the population TASK's stage started from, with the seeing rule's eyes
@@ -273,23 +287,27 @@ def _regroup(job) -> str:
     ``elevation`` every receptor's elevation is genetic too (``groupedK-elevated-TASK-sN/``),
     each starting horizontal (``evolution.genotype.with_elevations``), as ``elevate`` does. With
     ``paired`` the trials are paired (``Experiment.paired_swaps``; ``paired-groupedK-...``): the
-    stored stages ran before pairing, and their experiment keeps it off unless asked."""
-    src, task_name, budget, groups, level_trials, elevation, eyes, paired = job
-    tag = "-eyes" if eyes else "-elevated" if elevation else ""
-    dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{src.name.rsplit('-s', 1)[1]}"
+    stored stages ran before pairing, and their experiment keeps it off unless asked. With
+    ``scratch`` (a test) generation 0 is random networks with the seeing rule's eyes
+    (``random_networks``; ``groupedK-scratch-eyes-TASK-sN/``), the experiment still the stored stage's."""
+    src, task_name, budget, groups, level_trials, elevation, eyes, paired, scratch = job
+    seed = int(src.name.rsplit('-s', 1)[1])
+    tag = "-scratch-eyes" if scratch else "-eyes" if eyes else "-elevated" if elevation else ""
+    dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     ev, task, rec, rec_path = _stage_again(
         src, task_name, dst, "grouped.json",
-        {"trial_groups": groups, "generations": budget, "receptor_elevation": elevation or eyes,
+        {"trial_groups": groups, "generations": budget, "receptor_elevation": elevation or eyes or scratch,
          "paired_swaps": paired},
-        given_eyes if eyes else None, {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials})
+        random_networks(seed) if scratch else given_eyes if eyes else None,
+        {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials})
     ev.level, ev.level_trials = task.level, level_trials
     _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
 
 
 def regroup(args) -> None:
-    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, args.eyes, args.paired)
-            for d in _source_runs(args)]
+    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, args.eyes, args.paired,
+             args.random_networks) for d in _source_runs(args)]
     _in_pool(_regroup, jobs, args.workers)
 
 
@@ -395,6 +413,9 @@ def main(argv=None) -> None:
     g.add_argument("--paired", action="store_true",
                    help="a swap task's trials paired (Experiment.paired_swaps: the odd trial its partner's start "
                         "half turned; paired-groupedK-...); the stored stage ran without")
+    g.add_argument("--random-networks", action="store_true",
+                   help="a test: generation 0 random networks with the eyes of seeing_rule.py, not the previous "
+                        "stage's population (groupedK-scratch-eyes-...)")
     g.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
     g.add_argument("--seeds", default="1-8")
     g.add_argument("--workers", type=int, default=2)

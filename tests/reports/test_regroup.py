@@ -35,7 +35,7 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
     seed_stage = Evolution.resume(RunDir(src / "01-approach-target"), get_task("approach-target").scene)
     seed_stage.close()
 
-    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True, False, paired))
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True, False, paired, False))
     dst = tmp_path / f"{'paired-' if paired else ''}grouped3-elevated-triangle-not-square-s3"
     assert line.startswith(dst.name) and "2 generations" in line
     rec = json.loads((dst / "grouped.json").read_text())
@@ -53,6 +53,42 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
     want = [tuple(str(s[k]) for k in ("hidden", "links", "receptors"))
             for s in (genotype_summary(g, seed_stage.network) for g in seed_stage.population)]
     assert got == want and len(got) == 4
+
+
+def test_a_stage_from_random_networks_starts_from_new_networks_with_the_rules_eyes(tmp_path, monkeypatch):
+    from evolution.config import Experiment
+    from evolution.curriculum import Curriculum
+    from evolution.executors import LocalExecutor
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+    from seeing_rule import GENOTYPE_OPTICS
+
+    monkeypatch.setattr(curriculum_report, "RUNS", tmp_path)
+    src = tmp_path / "tolevel-wander-gantry-s2"
+    base = Experiment(seed=2, record="none", population=4, steps=20, trials=2, genetic_receptors=True,
+                      initial_genes=24)
+    Curriculum.plan(src, ["approach-target", "triangle-not-square"], base, budget=1, levels=[1e9, 1e9],
+                    level_trials=0).run(LocalExecutor())
+    seed_stage = Evolution.resume(RunDir(src / "01-approach-target"), get_task("approach-target").scene)
+    seed_stage.close()
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, False, True, True))
+    dst = tmp_path / "paired-grouped1-scratch-eyes-triangle-not-square-s2"
+    assert line.startswith(dst.name)
+    ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert ev.exp.paired_swaps and ev.exp.receptor_elevation
+    drawn = curriculum_report.random_networks(2)(seed_stage.population)   # what generation 0 was
+    assert all(g.optics == GENOTYPE_OPTICS for g in drawn) and len(drawn) == 4
+    nets = [g.network for g in drawn]
+    assert len(set(nets)) == 4 and not set(nets) & {g.network for g in seed_stage.population}
+    assert [g.network for g in curriculum_report.random_networks(3)(seed_stage.population)] != nets
+    from evolution.episode import genotype_summary
+    with open(dst / "run" / "population.csv") as f:
+        rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]
+    assert [(r["hidden"], r["links"], r["receptors"]) for r in rows] == [
+        tuple(str(s[k]) for k in ("hidden", "links", "receptors")) for s in (genotype_summary(g, ev.network)
+                                                                             for g in drawn)]
 
 
 def test_a_prestage_starts_from_the_tasks_first_population_with_the_rules_eyes_and_seeds_the_task(tmp_path, monkeypatch):
