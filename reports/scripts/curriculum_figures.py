@@ -804,6 +804,9 @@ GROUPED_ARMS = (
     ("paired-grouped2-eyes", "a test: the trials paired, every robot given the seeing rule's eyes first (still "
      "genetic), two groups of 4 trials a generation (the mean of their worsts)", 1000,
      "regroup triangle-not-square 1000 --groups 2 --eyes --paired", "paired", "paired-grouped1-eyes"),
+    ("paired-grouped1-scratch-eyes", "a test: the trials paired, generation 0 random networks given the seeing "
+     "rule's eyes (still genetic), one worst of 4 a generation", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --random-networks --paired", "paired", "paired-grouped1-eyes"),
     ("paired-prestage-eyes", "a test: the trials paired, every robot given the seeing rule's eyes (still genetic) "
      "and evolved on approach-target first (to its level, confirmed, or 200 generations), one worst of 4 a "
      "generation", 1000, "prestage approach-target 200 triangle-not-square 1000 --eyes --paired", "paired",
