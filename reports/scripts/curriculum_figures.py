@@ -898,7 +898,8 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
            "first in all four, with those groups' worst on average: what the champion would score if it never "
            "chose wrong, at its own speed.", "",
            "Each arm runs the shape stage again from each to-level seed's follow-target population (after "
-           "`wander`, population 30; `python reports/scripts/curriculum_report.py COMMAND`), each level confirmed "
+           "`wander`, population 30; `python reports/scripts/curriculum_report.py COMMAND`; the random-networks arm "
+           "from new networks instead), each level confirmed "
            "on 32 fresh trials of its own, to the level or its budget, and is paired seed by seed with that "
            "seed's to-level shape stage (one worst of 4 a generation, 1000 generations, judged unconfirmed), "
            "whose champions are scored the same way. `Experiment.trial_groups` G scores each individual on G "
