@@ -16,9 +16,10 @@ sys.path.insert(0, str(ROOT / "reports" / "scripts"))
 import curriculum_report  # noqa: E402
 
 
-@pytest.mark.parametrize("paired", [False, True])
-def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_its_own_setting(tmp_path, monkeypatch,
-                                                                                                  paired):
+def _source(tmp_path, monkeypatch, seed: int, tasks: list[str]):
+    """A to-level-like curriculum ``tolevel-wander-gantry-sSEED`` of ``tasks`` (one generation a
+    stage, levels out of reach) in ``tmp_path``, which stands for the runs folder; returns it and
+    the stage before the last, reopened."""
     from evolution.config import Experiment
     from evolution.curriculum import Curriculum
     from evolution.executors import LocalExecutor
@@ -27,13 +28,24 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
     from evolution.tasks import get_task
 
     monkeypatch.setattr(curriculum_report, "RUNS", tmp_path)
-    src = tmp_path / "tolevel-wander-gantry-s3"
-    base = Experiment(seed=3, record="none", population=4, steps=20, trials=2, genetic_receptors=True,
+    src = tmp_path / f"tolevel-wander-gantry-s{seed}"
+    base = Experiment(seed=seed, record="none", population=4, steps=20, trials=2, genetic_receptors=True,
                       initial_genes=24)
-    Curriculum.plan(src, ["approach-target", "triangle-not-square"], base, budget=1, levels=[1e9, 1e9],
-                    level_trials=0).run(LocalExecutor())
-    seed_stage = Evolution.resume(RunDir(src / "01-approach-target"), get_task("approach-target").scene)
-    seed_stage.close()
+    Curriculum.plan(src, tasks, base, budget=1, levels=[1e9] * len(tasks), level_trials=0).run(LocalExecutor())
+    prev = tasks[-2]
+    stage = Evolution.resume(RunDir(src / f"{len(tasks) - 1:02d}-{prev}"), get_task(prev).scene)
+    stage.close()
+    return src, stage
+
+
+@pytest.mark.parametrize("paired", [False, True])
+def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_its_own_setting(tmp_path, monkeypatch,
+                                                                                                  paired):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    src, seed_stage = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
 
     line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True, False, paired, False))
     dst = tmp_path / f"{'paired-' if paired else ''}grouped3-elevated-triangle-not-square-s3"
@@ -56,22 +68,12 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
 
 
 def test_a_stage_from_random_networks_starts_from_new_networks_with_the_rules_eyes(tmp_path, monkeypatch):
-    from evolution.config import Experiment
-    from evolution.curriculum import Curriculum
-    from evolution.executors import LocalExecutor
     from evolution.loop import Evolution
     from evolution.rundir import RunDir
     from evolution.tasks import get_task
     from seeing_rule import GENOTYPE_OPTICS
 
-    monkeypatch.setattr(curriculum_report, "RUNS", tmp_path)
-    src = tmp_path / "tolevel-wander-gantry-s2"
-    base = Experiment(seed=2, record="none", population=4, steps=20, trials=2, genetic_receptors=True,
-                      initial_genes=24)
-    Curriculum.plan(src, ["approach-target", "triangle-not-square"], base, budget=1, levels=[1e9, 1e9],
-                    level_trials=0).run(LocalExecutor())
-    seed_stage = Evolution.resume(RunDir(src / "01-approach-target"), get_task("approach-target").scene)
-    seed_stage.close()
+    src, seed_stage = _source(tmp_path, monkeypatch, 2, ["approach-target", "triangle-not-square"])
     line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, False, True, True))
     dst = tmp_path / "paired-grouped1-scratch-eyes-triangle-not-square-s2"
     assert line.startswith(dst.name)
@@ -92,22 +94,12 @@ def test_a_stage_from_random_networks_starts_from_new_networks_with_the_rules_ey
 
 
 def test_a_prestage_starts_from_the_tasks_first_population_with_the_rules_eyes_and_seeds_the_task(tmp_path, monkeypatch):
-    from evolution.config import Experiment
-    from evolution.curriculum import Curriculum
-    from evolution.executors import LocalExecutor
     from evolution.loop import Evolution
     from evolution.rundir import RunDir
     from evolution.tasks import get_task
     from seeing_rule import GENOTYPE_OPTICS
 
-    monkeypatch.setattr(curriculum_report, "RUNS", tmp_path)
-    src = tmp_path / "tolevel-wander-gantry-s5"
-    base = Experiment(seed=5, record="none", population=4, steps=20, trials=2, genetic_receptors=True,
-                      initial_genes=24)
-    Curriculum.plan(src, ["approach-target", "follow-target", "triangle-not-square"], base, budget=1,
-                    levels=[1e9] * 3, level_trials=0).run(LocalExecutor())
-    follow = Evolution.resume(RunDir(src / "02-follow-target"), get_task("follow-target").scene)
-    follow.close()
+    src, follow = _source(tmp_path, monkeypatch, 5, ["approach-target", "follow-target", "triangle-not-square"])
 
     line = curriculum_report._prestage((src, "approach-target", 2, "triangle-not-square", 3, 8, True, True))
     pre_dir, task_dir = tmp_path / "paired-prestage-eyes-approach-target-s5", tmp_path / "paired-prestage-eyes-triangle-not-square-s5"
