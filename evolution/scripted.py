@@ -156,7 +156,7 @@ def scripted(task) -> Policy:
         return _nav_shuttle(scene, prm.get("a", (-0.7, 0.25)), prm.get("b", (0.8, -0.2)), 0.1)
     if name == "dynamic-world":
         return _orbit(scene, 0.2, 0.5)
-    if name in ("approach-target", "follow-target", "triangle-not-square"):
+    if name in ("approach-target", "follow-target") or name.startswith("triangle-not-square"):
         from evolution.visual_tasks import goal_points
         stop = task.params.get("keep", 0.3) if name == "follow-target" else 0.0
         return go_to(lambda t, s: goal_points(task, scene, s["seeds"], t), stop=stop)

@@ -292,9 +292,9 @@ TASKS: dict[str, Task] = {t.name: t for t in [
 ]}
 
 
-from evolution.visual_tasks import VISUAL_TASKS  # noqa: E402  (they build on the helpers above)
+from evolution.visual_tasks import FADED_TASKS, VISUAL_TASKS  # noqa: E402  (they build on the helpers above)
 
-TASKS.update({t.name: t for t in VISUAL_TASKS})
+TASKS.update({t.name: t for t in VISUAL_TASKS + FADED_TASKS})
 
 
 def task_names() -> list[str]:

@@ -97,7 +97,7 @@ def goal_points(task: Task, scene, seeds, t: float) -> np.ndarray:
     name = task.name.partition("+")[0]
     if name == "approach-target":
         return _front(scene, "rectangle")
-    if name == "triangle-not-square":
+    if name.startswith("triangle-not-square"):
         return _front(scene, "triangle")
     o = _target(scene, moving=True)
     return np.asarray(o.position_at(t))
@@ -111,3 +111,26 @@ VISUAL_TASKS = [
     Task("triangle-not-square", "go to the triangle, not the square; their places swapped between trials",
          "triangle-square", score_shapes, level=175.0, start_region=(-0.4, -0.6, 0.4, 0.6), swap=True),
 ]
+
+
+FADES = (0.5, 0.75)
+"""The square's brightness in the faded steps (the triangle's stays 1)."""
+
+
+def _faded(b: float) -> Task:
+    return Task(f"triangle-not-square-{round(100 * b)}",
+                f"triangle-not-square with the square drawn at brightness {b:g}: a step of fading in the distractor",
+                f"triangle-dim-square-{round(100 * b)}", score_shapes, level=175.0,
+                start_region=(-0.4, -0.6, 0.4, 0.6), swap=True)
+
+
+FADED_TASKS = [_faded(b) for b in FADES]
+"""Steps towards triangle-not-square that fade the distractor in (a shaping succession, not
+in the papers): the same room, starts, swaps, score and level, but the square is drawn
+dimmer (``FADES``), so a robot can first tell the shapes apart by brightness, then, as the
+square brightens to the triangle's white, must tell them apart by shape. The lower half of
+the triangle is the wider, so a receptor looking a little below the horizontal sees it
+brighter than the square at every start distance (``reports/scripts/shape_signal.py``): a
+threshold on brightness learnt on a dim square can rise with it and stay a test of shape.
+The pose-aware scripted controller and the degenerate panel score as on triangle-not-square
+(neither looks), so the level keeps its meaning."""

@@ -19,7 +19,9 @@ set first to those of ``seeing_rule.py``, still genetic (``groupedK-eyes-TASK-sN
 ``--paired``, each swapped trial paired with its partner (``Experiment.paired_swaps``;
 ``paired-groupedK-...``). ``prestage PRE G0 TASK G`` runs a stage PRE before TASK, from the
 population TASK's to-level stage started from (``--eyes``: with the seeing rule's eyes given), then
-TASK from PRE's last population (``[paired-]prestage[-eyes]-PRE-sN/``, ``...-TASK-sN/``).
+TASK from PRE's last population (``[paired-]prestage[-eyes]-PRE-sN/``, ``...-TASK-sN/``); PRE may be
+several stages, comma-separated, each seeded from the last (``--name fade`` with the faded steps
+``triangle-not-square-50,triangle-not-square-75``: ``paired-fade-eyes-...``).
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -136,12 +138,14 @@ def _extend(job) -> str:
 
 
 def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dict, adapt=None, rec0=None,
-                 seed_run: Path | None = None):
+                 seed_run: Path | None = None, like: str | None = None):
     """The TASK stage of curriculum ``src`` run again in ``dst/run``: resumed if it has begun,
     else started with the stored stage's experiment but for ``changes``, generation 0 the
     previous stage's last population (or the last population of the run ``seed_run``, if
-    given), through ``adapt``, if given. Returns the run, the task, its record (``dst/record``:
-    ``rec0`` and where it was seeded from, for a new run) and the record's path."""
+    given), through ``adapt``, if given. A task that is not one of ``src``'s stages (a faded
+    step, ``evolution.visual_tasks.FADED_TASKS``) takes the experiment of ``src``'s stage
+    ``like``, with its own task and scene. Returns the run, the task, its record
+    (``dst/record``: ``rec0`` and where it was seeded from, for a new run) and the record's path."""
     import json
 
     from evolution.curriculum import Curriculum
@@ -156,13 +160,14 @@ def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dic
         return Evolution.resume(run, task.scene), task, json.loads(rec_path.read_text()), rec_path
     cur = Curriculum.load(src)
     names = [st.task for st in cur.stages]
-    i = names.index(task_name)
+    i = names.index(like or task_name)
     seed_dir = RunDir(seed_run) if seed_run is not None else cur.run_dir(i - 1)
     seed_stage = Evolution.resume(seed_dir, get_task(_run_task(seed_dir)).scene)
     seed_stage.close()
-    stored = Evolution.resume(cur.run_dir(i), task.scene)
+    stored = Evolution.resume(cur.run_dir(i), get_task(names[i]).scene)
     stored.close()
-    ev = Evolution(stored.exp.replace(**changes), run, task.scene, backend_options=task.backend_options)
+    exp = stored.exp.replace(task=task.name, scene=task.scene_name, **changes)
+    ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
     population = seed_stage.population
     ev.start(population=adapt(population) if adapt else population)
     where = seed_dir.root.name if seed_run is None else f"{seed_dir.root.parent.name}/{seed_dir.root.name}"
@@ -224,33 +229,37 @@ def random_networks(seed: int):
 
 
 def _prestage(job) -> str:
-    """A stage PRE before TASK, for one seed of a to-level succession: PRE (its stored stage's
-    experiment) from the population TASK's stage started from, with the seeing rule's eyes
-    given (``eyes``) and elevations genetic, to PRE's level (confirmed on ``level_trials``) or
-    ``pre_budget`` (``{tag}-PRE-sN/``); then TASK (its stored stage's experiment) from PRE's last
-    population, to its level or ``budget`` (``{tag}-TASK-sN/``, the ``grouped.json`` record the
-    report reads). Both one worst of 4 a generation, ``paired`` as asked."""
-    src, pre, pre_budget, task_name, budget, level_trials, eyes, paired = job
+    """Stages PRE (one or more, in order) before TASK, for one seed of a to-level succession:
+    the first PRE from the population TASK's stage started from, with the seeing rule's eyes
+    given (``eyes``) and elevations genetic, each PRE to its level (confirmed on
+    ``level_trials``) or ``pre_budget`` (``{tag}-PRE-sN/``), each from the last one's last
+    population; then TASK from the last PRE's, to its level or ``budget`` (``{tag}-TASK-sN/``,
+    the ``grouped.json`` record the report reads). Each stage has its stored stage's
+    experiment (a faded step, not among the stored stages, TASK's: ``_stage_again``). All
+    one worst of 4 a generation, ``paired`` as asked; ``tag`` is ``[paired-]NAME[-eyes]``."""
+    src, pres, pre_budget, task_name, budget, level_trials, eyes, paired, name = job
     from evolution.curriculum import Curriculum
 
     seed = src.name.rsplit("-s", 1)[1]
-    tag = f"{'paired-' if paired else ''}prestage{'-eyes' if eyes else ''}"
+    tag = f"{'paired-' if paired else ''}{name}{'-eyes' if eyes else ''}"
     cur = Curriculum.load(src)
     names = [st.task for st in cur.stages]
-    first = cur.run_dir(names.index(task_name) - 1).root
+    seed_run = cur.run_dir(names.index(task_name) - 1).root
     lines = []
-    for name, dst, gens, seed_run in ((pre, RUNS / f"{tag}-{pre}-s{seed}", pre_budget, first),
-                                      (task_name, RUNS / f"{tag}-{task_name}-s{seed}", budget,
-                                       RUNS / f"{tag}-{pre}-s{seed}" / "run")):
+    for k, stage in enumerate([*pres, task_name]):
+        dst = RUNS / f"{tag}-{stage}-s{seed}"
         ev, task, rec, rec_path = _stage_again(
-            src, name, dst, "grouped.json",
-            {"trial_groups": 1, "generations": gens, "receptor_elevation": True, "paired_swaps": paired},
-            given_eyes if eyes and name == pre else None,
-            {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials}, seed_run=seed_run)
+            src, stage, dst, "grouped.json",
+            {"trial_groups": 1, "generations": budget if stage == task_name else pre_budget,
+             "receptor_elevation": True, "paired_swaps": paired},
+            given_eyes if eyes and k == 0 else None,
+            {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials}, seed_run=seed_run,
+            like=None if stage in names else task_name)
         ev.level, ev.level_trials = task.level, level_trials
         _climb(ev, task.level, rec, rec_path)
         lines.append(f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, "
                      f"{rec['unconfirmed']} refused")
+        seed_run = dst / "run"
     return "; ".join(lines)
 
 
@@ -271,8 +280,8 @@ def _source_runs(args) -> list[Path]:
 
 
 def prestage(args) -> None:
-    jobs = [(d, args.pre, args.pre_generations, args.task, args.generations, args.level_trials, args.eyes,
-             args.paired) for d in _source_runs(args)]
+    jobs = [(d, args.pre.split(","), args.pre_generations, args.task, args.generations, args.level_trials, args.eyes,
+             args.paired, args.name) for d in _source_runs(args)]
     _in_pool(_prestage, jobs, args.workers)
 
 
@@ -419,8 +428,9 @@ def main(argv=None) -> None:
     g.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
     g.add_argument("--seeds", default="1-8")
     g.add_argument("--workers", type=int, default=2)
-    q = sub.add_parser("prestage", help="a stage PRE before TASK from the population TASK's to-level stage started "
-                                        "from, then TASK from PRE's; confirmed levels, one worst of 4")
+    q = sub.add_parser("prestage", help="stages PRE (comma-separated, in order) before TASK, the first from the "
+                                        "population TASK's to-level stage started from, then TASK from the last "
+                                        "one's; confirmed levels, one worst of 4")
     q.add_argument("pre")
     q.add_argument("pre_generations", type=int)
     q.add_argument("task")
@@ -429,6 +439,8 @@ def main(argv=None) -> None:
     q.add_argument("--eyes", action="store_true",
                    help="every robot given the eyes of seeing_rule.py (elevations genetic) before PRE")
     q.add_argument("--paired", action="store_true", help="a swap task's trials paired (Experiment.paired_swaps)")
+    q.add_argument("--name", default="prestage",
+                   help="the runs' directory prefix ([paired-]NAME[-eyes]-STAGE-sN) [%(default)s]")
     q.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
     q.add_argument("--seeds", default="1-8")
     q.add_argument("--workers", type=int, default=2)

@@ -101,7 +101,8 @@ def test_a_prestage_starts_from_the_tasks_first_population_with_the_rules_eyes_a
 
     src, follow = _source(tmp_path, monkeypatch, 5, ["approach-target", "follow-target", "triangle-not-square"])
 
-    line = curriculum_report._prestage((src, "approach-target", 2, "triangle-not-square", 3, 8, True, True))
+    line = curriculum_report._prestage((src, ["approach-target"], 2, "triangle-not-square", 3, 8, True, True,
+                                        "prestage"))
     pre_dir, task_dir = tmp_path / "paired-prestage-eyes-approach-target-s5", tmp_path / "paired-prestage-eyes-triangle-not-square-s5"
     assert pre_dir.name in line and task_dir.name in line
     pre = Evolution.resume(RunDir(pre_dir / "run"), get_task("approach-target").scene)
@@ -123,3 +124,33 @@ def test_a_prestage_starts_from_the_tasks_first_population_with_the_rules_eyes_a
     assert {r["receptors"] for r in rows} == {"4"}
     assert json.loads((pre_dir / "grouped.json").read_text())["seeded_from"].endswith("02-follow-target")
     assert all(g.optics != GENOTYPE_OPTICS for g in follow.population)   # the eyes were not already the rule's
+
+
+def test_faded_steps_run_in_order_each_in_its_own_room_with_the_shape_stages_experiment(tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+    from seeing_rule import GENOTYPE_OPTICS
+
+    src, follow = _source(tmp_path, monkeypatch, 4, ["approach-target", "follow-target", "triangle-not-square"])
+    steps = ["triangle-not-square-50", "triangle-not-square-75"]
+    line = curriculum_report._prestage((src, steps, 1, "triangle-not-square", 2, 8, True, True, "fade"))
+    dirs = [tmp_path / f"paired-fade-eyes-{s}-s4" for s in [*steps, "triangle-not-square"]]
+    assert [line.index(d.name) for d in dirs] == sorted(line.index(d.name) for d in dirs)
+    runs = []
+    for d, name, gens in zip(dirs, [*steps, "triangle-not-square"], (1, 1, 2)):
+        ev = Evolution.resume(RunDir(d / "run"), get_task(name).scene)
+        ev.close()
+        runs.append(ev)
+        assert (ev.exp.task, ev.exp.scene, ev.generation) == (name, get_task(name).scene_name, gens)
+        assert ev.exp.paired_swaps and ev.exp.receptor_elevation and ev.exp.trials == 2
+    assert [r.exp.scene for r in runs] == ["triangle-dim-square-50", "triangle-dim-square-75", "triangle-square"]
+    seeded = [json.loads((d / "grouped.json").read_text())["seeded_from"] for d in dirs]
+    assert seeded[0].endswith("02-follow-target") and seeded[1:] == [f"{d.name}/run" for d in dirs[:2]]
+    assert all(g.optics == GENOTYPE_OPTICS for g in curriculum_report.given_eyes(follow.population))
+    with open(dirs[1] / "run" / "population.csv") as f:   # the second step starts from the first's last robots,
+        rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]   # not given the eyes again
+    from evolution.episode import genotype_summary
+    assert [(r["hidden"], r["links"], r["receptors"]) for r in rows] == [
+        tuple(str(s[k]) for k in ("hidden", "links", "receptors")) for s in (genotype_summary(g, runs[0].network)
+                                                                             for g in runs[0].population)]
