@@ -810,7 +810,12 @@ GROUPED_ARMS = (
     ("paired-prestage-eyes", "a test: the trials paired, every robot given the seeing rule's eyes (still genetic) "
      "and evolved on approach-target first (to its level, confirmed, or 200 generations), one worst of 4 a "
      "generation", 1000, "prestage approach-target 200 triangle-not-square 1000 --eyes --paired", "paired",
-     "paired-grouped1-eyes"))
+     "paired-grouped1-eyes"),
+    ("paired-fade-eyes", "a test: the trials paired, every robot given the seeing rule's eyes (still genetic) and "
+     "evolved first on two faded steps, the square drawn at brightness 0.5, then 0.75 (each to its level, "
+     "confirmed, or 150 generations), one worst of 4 a generation", 1000,
+     "prestage triangle-not-square-50,triangle-not-square-75 150 triangle-not-square 1000 --name fade --eyes --paired",
+     "paired", "paired-grouped1-eyes"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
 on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
@@ -941,8 +946,7 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
         running = [s for s in sorted(recs) if recs[s].get("reached_at") is None
                    and recs[s].get("generations", 0) < budget]
         out.append(f"**{what[0].upper() + what[1:]}** (`{command}`; `{prefix}-{task}-sN/`):")
-        if command.startswith("prestage "):
-            pre = command.split()[1]
+        for pre in command.split()[1].split(",") if command.startswith("prestage ") else ():
             pre_recs = {s: json.loads(p.read_text()) for s in sorted(recs)
                         if (p := runs / f"{prefix}-{pre}-s{s}" / "grouped.json").exists()}
             hit = {s: r["reached_at"] for s, r in pre_recs.items() if r.get("reached_at") is not None}

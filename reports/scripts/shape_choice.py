@@ -38,9 +38,10 @@ def shape_trials(genotype: Path, trials: int = 64, seed: int = 11, swaps: str | 
 
     info = json.loads(Path(genotype).read_text(encoding="utf-8")).get("info") or {}
     config = info.get("config") or {}
-    if config.get("experiment", {}).get("task", "").partition("+")[0] != "triangle-not-square":
+    task = config.get("experiment", {}).get("task", "").partition("+")[0]
+    if not task.startswith("triangle-not-square"):    # the task, or one of its faded steps
         sys.exit(f"{genotype}: not a triangle-not-square champion")
-    scene = scene_from_dict(config["scene"]) if "scene" in config else get_task("triangle-not-square").scene
+    scene = scene_from_dict(config["scene"]) if "scene" in config else get_task(task).scene
     with tempfile.TemporaryDirectory() as tmp:
         rec = Path(tmp) / "trials.mcap"
         r = subprocess.run([sys.executable, "-c", "from rig.cli import main; main()", "run", str(genotype),
