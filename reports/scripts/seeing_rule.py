@@ -18,9 +18,14 @@ score's intermediate step. With level receptors the test could not work at all (
 would be the same two receptors): ``shape_signal.py`` shows why a level receptor's reading
 cannot settle which shape it sees.
 
+``--short-way`` is a bound, not a vision-only rule: the robot spins towards the side the
+triangle lies on, as seen from its pose (the sign of the triangle's bearing from its heading,
+each step), instead of always to the left. That is the most that eyes to the sides could
+tell it, so what the rule scores with it bounds what such eyes could add to this rule.
+
 Usage (from the repository root)::
 
-    python reports/scripts/seeing_rule.py [--trials 64] [--seed 9100] [--steps 300] [--independent]
+    python reports/scripts/seeing_rule.py [--trials 64] [--seed 9100] [--steps 300] [--independent] [--short-way]
 """
 
 from __future__ import annotations
@@ -43,9 +48,10 @@ def optics():
     return Optics(r(ALPHA), (r(AZIMUTH), r(-AZIMUTH), r(AZIMUTH), r(-AZIMUTH)), 4, el)
 
 
-def rule(eyes, state: dict, discriminate: bool = True):
+def rule(eyes, state: dict, discriminate: bool = True, turn=None):
     """Motor signals (n, 2) from the four receptors' readings (n, 4: left and right below, left
-    and right above) and a per-run ``state``."""
+    and right above) and a per-run ``state``; it spins to the left, or to the side ``turn``
+    (n: +1 left, -1 right) names."""
     import numpy as np
     L, R, U = eyes[:, 0], eyes[:, 1], (eyes[:, 2] + eyes[:, 3]) / 2
     D = (L + R) / 2
@@ -60,8 +66,9 @@ def rule(eyes, state: dict, discriminate: bool = True):
     away[:] = np.where(square & (away == 0), SKIP, np.maximum(away - 1, 0))
     lost[:] = np.where(np.maximum(L, R) > TURN_GAP, 0, lost + 1)
     on &= lost < 10
-    out = np.tile([-SPIN, SPIN], (n, 1))
-    out[away > 0] = (-1.0, 1.0)
+    side = np.ones(n) if turn is None else np.where(np.asarray(turn) < 0, -1.0, 1.0)
+    out = np.stack([-SPIN * side, SPIN * side], axis=1)
+    out[away > 0] = np.stack([-side, side], axis=1)[away > 0]
     drive = np.tile([1.0, 1.0], (n, 1))
     drive[L - R > TURN_GAP] = (0.5, 1.0)
     drive[R - L > TURN_GAP] = (1.0, 0.5)
@@ -71,16 +78,24 @@ def rule(eyes, state: dict, discriminate: bool = True):
     return out
 
 
-def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True):
+def bearing_side(poses, point):
+    """+1 where ``point`` lies to the left of each pose's heading (poses (n, 3)), -1 to the right."""
+    import numpy as np
+    d = np.arctan2(point[1] - poses[:, 1], point[0] - poses[:, 0]) - poses[:, 2]
+    return np.where(np.sin(d) < 0, -1.0, 1.0)
+
+
+def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_way: bool = False):
     """(trial scores, first shape reached per trial) of the rule on triangle-not-square, one
     trial per seed, trial k of each four swapped as the task swaps it (k odd) and, ``paired``,
-    paired as a run pairs it (``Task.trial_starts``)."""
+    paired as a run pairs it (``Task.trial_starts``); ``short_way``, spinning towards the
+    triangle's side as the pose gives it (the bound in the module's docstring)."""
     import numpy as np
 
     import evolution.tasks  # noqa: F401  (the visual tasks register with it)
     from evolution.panel import ROBOT
     from evolution.tasks import get_task
-    from evolution.visual_tasks import first_shape
+    from evolution.visual_tasks import _front, first_shape
     from sim import SimRig
 
     task = get_task("triangle-not-square")
@@ -90,8 +105,10 @@ def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True):
     obs = rig.reset(scene, optics(), start, seed=noise)
     state: dict = {}
     traj = [rig.poses()]
+    goal = _front(scene, "triangle")
     for _ in range(steps):
-        obs = rig.step(rule(obs.eyes, state, discriminate))
+        turn = bearing_side(traj[-1], goal) if short_way else None
+        obs = rig.step(rule(obs.eyes, state, discriminate, turn))
         traj.append(rig.poses())
     rig.close()
     poses = np.stack(traj, axis=1)
@@ -100,7 +117,7 @@ def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True):
 
 
 def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paired: bool = True,
-            steps: int = 300) -> dict:
+            steps: int = 300, short_way: bool = False) -> dict:
     """The rule's fitness on the level's scale (worst of each 4, their mean, Student-t 95 %),
     the share of trials it went to the triangle first (Wilson 95 %) and the pose-aware scripted
     controller's median fitness on the same trials (``evolution.scripted``: what the level is
@@ -114,12 +131,13 @@ def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paire
     if trials % 4 or trials < 8:
         raise ValueError("trials must be a multiple of 4, at least 8")
     seeds = range(seed, seed + trials)
-    scores, first = run(discriminate, seeds, steps, paired)
+    scores, first = run(discriminate, seeds, steps, paired, short_way)
     k = first.count("triangle")
     task = get_task("triangle-not-square")
     best = float(np.median(worst_of(run_policy(task, scripted(task), seeds, steps, paired=paired), 4)))
     from shape_choice import losses
-    return {"level": mean_interval(scores.reshape(-1, 4).min(axis=1)), "mean": float(scores.mean()),
+    worsts = scores.reshape(-1, 4).min(axis=1)
+    return {"level": mean_interval(worsts), "worsts": worsts, "mean": float(scores.mean()),
             "triangle": (k, trials, wilson_interval(k, trials)), "square": first.count("square"), "scripted": best,
             "losses": losses(scores, first)}
 
@@ -130,16 +148,27 @@ def main(argv=None) -> None:
     ap.add_argument("--seed", type=int, default=9100)
     ap.add_argument("--steps", type=int, default=300, help="steps per trial (the task's runs: 300)")
     ap.add_argument("--independent", action="store_true", help="the swapped trials unpaired, as runs before pairing")
+    ap.add_argument("--short-way", action="store_true",
+                    help="spin towards the triangle's side as the pose gives it (a bound on what eyes to the sides could add)")
     a = ap.parse_args(argv)
     from shape_choice import loss_line
-    for discriminate in (True, False):
-        m = measure(discriminate, a.trials, a.seed, not a.independent, a.steps)
+
+    from evolution.stats import mean_interval, paired_permutation_test
+    # the pose names the triangle's side, so without the triangle test --short-way is not a rule that does not discriminate
+    for discriminate in (True,) if a.short_way else (True, False):
+        m = measure(discriminate, a.trials, a.seed, not a.independent, a.steps, a.short_way)
         lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
-        print(f"{'the rule' if discriminate else 'without the triangle test'}: fitness {lv.mean:.0f} [{lv.lo:.0f}, {lv.hi:.0f}] "
+        name = "the rule, spinning the short way" if a.short_way else "the rule" if discriminate else "without the triangle test"
+        print(f"{name}: fitness {lv.mean:.0f} [{lv.lo:.0f}, {lv.hi:.0f}] "
               f"(worst of 4, mean over {lv.n}; {lv.mean / m['scripted']:.2f} of the scripted controller's median "
               f"{m['scripted']:.0f}), mean trial score {m['mean']:.0f}; to the triangle first in "
               f"{k} of {n} [{100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}")
         print("  " + loss_line(m["losses"]))
+    if a.short_way:
+        left = measure(True, a.trials, a.seed, not a.independent, a.steps)["worsts"]
+        d = mean_interval(m["worsts"] - left)
+        print(f"  against the rule spinning left on the same trials: {d.mean:+.0f} [{d.lo:+.0f}, {d.hi:+.0f}] a group "
+              f"(Student-t 95 %), paired sign-flip p = {paired_permutation_test(m['worsts'], left):.3f}")
 
 
 if __name__ == "__main__":

@@ -35,3 +35,24 @@ def test_the_rule_is_measured_beside_the_scripted_controller_on_the_same_trials_
     assert 0 < short["scripted"] < long["scripted"]              # progress accrues step by step
     assert short["level"].mean < long["level"].mean
     assert seeing_rule.main(["--trials", "8", "--seed", "9300", "--steps", "30", "--independent"]) is None
+
+
+def test_the_short_way_bound_spins_towards_the_side_the_pose_names():
+    import numpy as np
+    poses = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [1.0, 1.0, math.pi]])
+    # facing +x, a point up the y axis lies to the left, one down it to the right; facing -x, (0, 2) from (1, 1) is to the right
+    assert list(seeing_rule.bearing_side(poses[:2], np.array([0.0, 1.0]))) == [1.0, 1.0]
+    assert list(seeing_rule.bearing_side(poses[:2], np.array([0.0, -1.0]))) == [-1.0, -1.0]
+    assert list(seeing_rule.bearing_side(poses[2:], np.array([0.0, 2.0]))) == [-1.0]
+    dark = np.zeros((3, 4))                                  # nothing seen: every robot spins
+    out = seeing_rule.rule(dark, {}, True, turn=np.array([1.0, -1.0, -1.0]))
+    assert out.tolist() == [[-1.0, 1.0], [1.0, -1.0], [1.0, -1.0]]
+    assert seeing_rule.rule(dark, {}, True).tolist() == [[-1.0, 1.0]] * 3   # without it, to the left
+
+
+def test_spinning_the_short_way_reaches_the_triangle_sooner_on_the_same_trials():
+    left = seeing_rule.measure(True, trials=16, seed=9300, steps=150)
+    short = seeing_rule.measure(True, trials=16, seed=9300, steps=150, short_way=True)
+    assert short["triangle"][0] >= left["triangle"][0] - 1
+    assert short["mean"] > left["mean"] + 5                  # less turning, more progress in the same 150 steps
+    assert seeing_rule.main(["--trials", "8", "--seed", "9300", "--steps", "30", "--short-way"]) is None
