@@ -815,7 +815,10 @@ GROUPED_ARMS = (
      "evolved first on two faded steps, the square drawn at brightness 0.5, then 0.75 (each to its level, "
      "confirmed, or 150 generations), one worst of 4 a generation", 1000,
      "prestage triangle-not-square-50,triangle-not-square-75 150 triangle-not-square 1000 --name fade --eyes --paired",
-     "paired", "paired-grouped1-eyes"))
+     "paired", "paired-grouped1-eyes"),
+    ("paired-grouped1-side-eyes", "a test: the trials paired, every robot given the side-eyed rule's six receptors "
+     "first (a pair ahead, a pair on each side; still genetic), one worst of 4 a generation", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --side-eyes --paired", "paired", "paired-grouped1-eyes"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
 on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
@@ -929,6 +932,12 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
                            f"{k} of {n} [Wilson {100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}"
                            + ("." if cw is None else f"; the {m['losses']['clean']} groups of 4 that went to the "
                               f"triangle first in every trial: worst {cw.mean:.0f} [{cw.lo:.0f}, {cw.hi:.0f}]."))
+    for seed in (9100, 9200):
+        m = measure(True, 64, seed, True, side_eyes=True)
+        lv, (k, n, _) = m["level"], m["triangle"]
+        out.append(f"- The side-eyed rule (`seeing_rule.py --side-eyes`: a pair of receptors ahead, a pair on each side "
+                   f"at ±56.25°), 64 paired trials from seed {seed}: fitness {lv.mean:.0f} [{lv.lo:.0f}, {lv.hi:.0f}] "
+                   f"against the level of {level:.0f}; to the triangle first in {k} of {n}, the square in {m['square']}.")
     out.append("")
     for prefix, what, budget, command, swaps, against in GROUPED_ARMS:
         recs = arms[prefix]

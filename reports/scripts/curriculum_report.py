@@ -214,6 +214,14 @@ def given_eyes(population):
     return [Genotype(g.network, GENOTYPE_OPTICS, g.blind, g.framing) for g in population]
 
 
+def given_side_eyes(population):
+    """A test: every robot given the side-eyed rule's six receptors (``seeing_rule.SIDE_GENOTYPE_OPTICS``,
+    format 3), still under genetic control; the networks, wired to fewer eyes, meet two or more new inputs."""
+    from evolution.genotype import Genotype
+    from seeing_rule import SIDE_GENOTYPE_OPTICS
+    return [Genotype(g.network, SIDE_GENOTYPE_OPTICS, g.blind, g.framing) for g in population]
+
+
 def random_networks(seed: int):
     """A test: generation 0 of random networks (``evolution.genotype.random_genotype``, the
     stored stages' 30 genes, drawn from a generator seeded by the run's seed) with
@@ -298,16 +306,19 @@ def _regroup(job) -> str:
     ``paired`` the trials are paired (``Experiment.paired_swaps``; ``paired-groupedK-...``): the
     stored stages ran before pairing, and their experiment keeps it off unless asked. With
     ``scratch`` (a test) generation 0 is random networks with the seeing rule's eyes
-    (``random_networks``; ``groupedK-scratch-eyes-TASK-sN/``), the experiment still the stored stage's."""
+    (``random_networks``; ``groupedK-scratch-eyes-TASK-sN/``), the experiment still the stored stage's.
+    ``eyes`` is ``"front"`` (``given_eyes``; ``groupedK-eyes-...``), ``"side"`` (``given_side_eyes``;
+    ``groupedK-side-eyes-...``) or None."""
     src, task_name, budget, groups, level_trials, elevation, eyes, paired, scratch = job
     seed = int(src.name.rsplit('-s', 1)[1])
-    tag = "-scratch-eyes" if scratch else "-eyes" if eyes else "-elevated" if elevation else ""
+    tag = ("-scratch-eyes" if scratch else "-side-eyes" if eyes == "side" else "-eyes" if eyes
+           else "-elevated" if elevation else "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     ev, task, rec, rec_path = _stage_again(
         src, task_name, dst, "grouped.json",
-        {"trial_groups": groups, "generations": budget, "receptor_elevation": elevation or eyes or scratch,
+        {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
          "paired_swaps": paired},
-        random_networks(seed) if scratch else given_eyes if eyes else None,
+        random_networks(seed) if scratch else given_side_eyes if eyes == "side" else given_eyes if eyes else None,
         {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials})
     ev.level, ev.level_trials = task.level, level_trials
     _climb(ev, task.level, rec, rec_path)
@@ -315,7 +326,8 @@ def _regroup(job) -> str:
 
 
 def regroup(args) -> None:
-    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, args.eyes, args.paired,
+    eyes = "side" if args.side_eyes else "front" if args.eyes else None
+    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, eyes, args.paired,
              args.random_networks) for d in _source_runs(args)]
     _in_pool(_regroup, jobs, args.workers)
 
@@ -419,6 +431,9 @@ def main(argv=None) -> None:
                    help="each receptor's elevation under genetic control too (each starts horizontal)")
     g.add_argument("--eyes", action="store_true",
                    help="a test: every robot given the eyes of seeing_rule.py (elevations genetic) before the stage")
+    g.add_argument("--side-eyes", action="store_true",
+                   help="a test: every robot given the side-eyed rule's six receptors (seeing_rule.py --side-eyes; "
+                        "elevations genetic) before the stage (groupedK-side-eyes-...)")
     g.add_argument("--paired", action="store_true",
                    help="a swap task's trials paired (Experiment.paired_swaps: the odd trial its partner's start "
                         "half turned; paired-groupedK-...); the stored stage ran without")

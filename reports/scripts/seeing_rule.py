@@ -23,9 +23,19 @@ triangle lies on, as seen from its pose (the sign of the triangle's bearing from
 each step), instead of always to the left. That is the most that eyes to the sides could
 tell it, so what the rule scores with it bounds what such eyes could add to this rule.
 
+``--side-eyes`` is the vision-only rule with eyes to the sides that comes to that bound: six
+receptors of 11.25° (the most the genotype allows), a pair ahead at ±11.25° tilted 5.625° down
+to steer by, and a pair on each side at ±56.25°, one tilted 5.625° down and one up (format 3's
+direction fields 10 and 5, elevation fields 6 and 10). While it spins, a side pair whose lower
+receptor sees a shape reading 0.10 more than its upper one has seen the triangle: the robot
+turns towards that side, and it drives at a shape ahead only once a side pair has named the
+triangle. The side azimuth and tilt were chosen on seeds 9000–9063 (6 layouts: ±33.75°,
+±56.25° and ±78.75°, tilted 5.625° or 11.25°); the rule's other numbers are the front rule's.
+
 Usage (from the repository root)::
 
-    python reports/scripts/seeing_rule.py [--trials 64] [--seed 9100] [--steps 300] [--independent] [--short-way]
+    python reports/scripts/seeing_rule.py [--trials 64] [--seed 9100] [--steps 300] [--independent]
+                                          [--short-way | --side-eyes]
 """
 
 from __future__ import annotations
@@ -41,9 +51,23 @@ GENOTYPE_OPTICS = ("0000" + "011" + "1000" "0111" "1000" "0111" "0000" "0000"
 directions 8, 7, 8, 7 (+11.25°, −11.25°), elevations 6, 6, 10, 10 (−5.625°, +5.625°)."""
 
 
-def optics():
+SIDE_AZIMUTH = 56.25                       # degrees: the genotype's direction fields 10 (and 5)
+SIDE_GENOTYPE_OPTICS = ("0000" + "101" + "1000" "0111" "1010" "1010" "0101" "0101"
+                        + "0110" "0110" "0110" "1010" "0110" "1010")
+"""The side-eyed rule's eyes as a format-3 optics chromosome: α field 0, count field 5 (six
+receptors), directions 8, 7 (±11.25°), 10, 10 (+56.25°), 5, 5 (−56.25°), elevations 6, 6
+(both ahead −5.625°), 6, 10 and 6, 10 (each side's pair: −5.625°, +5.625°)."""
+
+
+def optics(side_eyes: bool = False):
+    """The rule's eyes (``GENOTYPE_OPTICS``), or with ``side_eyes`` the side-eyed rule's
+    (``SIDE_GENOTYPE_OPTICS``)."""
     from rig.interface import Optics
     r = math.radians
+    if side_eyes:
+        az, side = r(AZIMUTH), r(SIDE_AZIMUTH)
+        return Optics(r(ALPHA), (az, -az, side, side, -side, -side), 6,
+                      tuple(r(e) for e in (-TILT, -TILT, -TILT, TILT, -TILT, TILT)))
     el = (r(-TILT), r(-TILT), r(TILT), r(TILT))
     return Optics(r(ALPHA), (r(AZIMUTH), r(-AZIMUTH), r(AZIMUTH), r(-AZIMUTH)), 4, el)
 
@@ -78,6 +102,27 @@ def rule(eyes, state: dict, discriminate: bool = True, turn=None):
     return out
 
 
+def side_rule(eyes, state: dict, discriminate: bool = True):
+    """Motor signals (n, 2) of the side-eyed rule from its six receptors' readings (n, 6: ahead
+    left and right, then each side's lower and upper one, left side first): ``rule`` with the
+    turn and the triangle test given by the side pairs (without ``discriminate``, every shape a
+    side pair sees is taken for the triangle)."""
+    import numpy as np
+    n = len(eyes)
+    L, R = eyes[:, 0], eyes[:, 1]
+    named_left = (eyes[:, 2] > SEEN) & ((eyes[:, 2] - eyes[:, 3] > TAU) | (not discriminate))
+    named_right = (eyes[:, 4] > SEEN) & ((eyes[:, 4] - eyes[:, 5] > TAU) | (not discriminate))
+    side = state.setdefault("side", np.ones(n))
+    named = state.setdefault("named", np.zeros(n, bool))
+    searching = ~state.get("on_triangle", np.zeros(n, bool))
+    side[:] = np.where(searching & named_left, 1.0, np.where(searching & named_right, -1.0, side))
+    named |= named_left | named_right
+    # the pair ahead has no upper receptors: its triangle test passes once a side pair has named the triangle
+    D = (L + R) / 2
+    U = np.where(named | (not discriminate), D - 1.0, D)
+    return rule(np.stack([L, R, U, U], axis=1), state, True, side)
+
+
 def bearing_side(poses, point):
     """+1 where ``point`` lies to the left of each pose's heading (poses (n, 3)), -1 to the right."""
     import numpy as np
@@ -85,11 +130,13 @@ def bearing_side(poses, point):
     return np.where(np.sin(d) < 0, -1.0, 1.0)
 
 
-def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_way: bool = False):
+def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_way: bool = False,
+        side_eyes: bool = False):
     """(trial scores, first shape reached per trial) of the rule on triangle-not-square, one
     trial per seed, trial k of each four swapped as the task swaps it (k odd) and, ``paired``,
     paired as a run pairs it (``Task.trial_starts``); ``short_way``, spinning towards the
-    triangle's side as the pose gives it (the bound in the module's docstring)."""
+    triangle's side as the pose gives it (the bound in the module's docstring); ``side_eyes``,
+    the side-eyed rule."""
     import numpy as np
 
     import evolution.tasks  # noqa: F401  (the visual tasks register with it)
@@ -102,13 +149,13 @@ def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_
     scene, seeds = task.scene, list(seeds)
     rig = SimRig(len(seeds))
     start, noise = task.trial_starts(seeds, scene, ROBOT, paired)
-    obs = rig.reset(scene, optics(), start, seed=noise)
+    obs = rig.reset(scene, optics(side_eyes), start, seed=noise)
     state: dict = {}
     traj = [rig.poses()]
     goal = _front(scene, "triangle")
     for _ in range(steps):
         turn = bearing_side(traj[-1], goal) if short_way else None
-        obs = rig.step(rule(obs.eyes, state, discriminate, turn))
+        obs = rig.step(side_rule(obs.eyes, state, discriminate) if side_eyes else rule(obs.eyes, state, discriminate, turn))
         traj.append(rig.poses())
     rig.close()
     poses = np.stack(traj, axis=1)
@@ -117,7 +164,7 @@ def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_
 
 
 def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paired: bool = True,
-            steps: int = 300, short_way: bool = False) -> dict:
+            steps: int = 300, short_way: bool = False, side_eyes: bool = False) -> dict:
     """The rule's fitness on the level's scale (worst of each 4, their mean, Student-t 95 %),
     the share of trials it went to the triangle first (Wilson 95 %) and the pose-aware scripted
     controller's median fitness on the same trials (``evolution.scripted``: what the level is
@@ -131,7 +178,7 @@ def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paire
     if trials % 4 or trials < 8:
         raise ValueError("trials must be a multiple of 4, at least 8")
     seeds = range(seed, seed + trials)
-    scores, first = run(discriminate, seeds, steps, paired, short_way)
+    scores, first = run(discriminate, seeds, steps, paired, short_way, side_eyes)
     k = first.count("triangle")
     task = get_task("triangle-not-square")
     best = float(np.median(worst_of(run_policy(task, scripted(task), seeds, steps, paired=paired), 4)))
@@ -150,25 +197,31 @@ def main(argv=None) -> None:
     ap.add_argument("--independent", action="store_true", help="the swapped trials unpaired, as runs before pairing")
     ap.add_argument("--short-way", action="store_true",
                     help="spin towards the triangle's side as the pose gives it (a bound on what eyes to the sides could add)")
+    ap.add_argument("--side-eyes", action="store_true", help="the vision-only rule with a receptor pair on each side")
     a = ap.parse_args(argv)
+    if a.short_way and a.side_eyes:
+        ap.error("--short-way and --side-eyes are two different rules: give one")
     from shape_choice import loss_line
 
     from evolution.stats import mean_interval, paired_permutation_test
     # the pose names the triangle's side, so without the triangle test --short-way is not a rule that does not discriminate
     for discriminate in (True,) if a.short_way else (True, False):
-        m = measure(discriminate, a.trials, a.seed, not a.independent, a.steps, a.short_way)
+        m = measure(discriminate, a.trials, a.seed, not a.independent, a.steps, a.short_way, a.side_eyes)
         lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
-        name = "the rule, spinning the short way" if a.short_way else "the rule" if discriminate else "without the triangle test"
+        name = "the rule, spinning the short way" if a.short_way else "the side-eyed rule" if a.side_eyes else "the rule"
+        name += "" if discriminate else " without the triangle test"
+        if discriminate:
+            kept = m
         print(f"{name}: fitness {lv.mean:.0f} [{lv.lo:.0f}, {lv.hi:.0f}] "
               f"(worst of 4, mean over {lv.n}; {lv.mean / m['scripted']:.2f} of the scripted controller's median "
               f"{m['scripted']:.0f}), mean trial score {m['mean']:.0f}; to the triangle first in "
               f"{k} of {n} [{100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}")
         print("  " + loss_line(m["losses"]))
-    if a.short_way:
+    if a.short_way or a.side_eyes:
         left = measure(True, a.trials, a.seed, not a.independent, a.steps)["worsts"]
-        d = mean_interval(m["worsts"] - left)
-        print(f"  against the rule spinning left on the same trials: {d.mean:+.0f} [{d.lo:+.0f}, {d.hi:+.0f}] a group "
-              f"(Student-t 95 %), paired sign-flip p = {paired_permutation_test(m['worsts'], left):.3f}")
+        d = mean_interval(kept["worsts"] - left)
+        print(f"against the rule with its eyes ahead, spinning left, on the same trials: {d.mean:+.0f} [{d.lo:+.0f}, {d.hi:+.0f}] "
+              f"a group (Student-t 95 %), paired sign-flip p = {paired_permutation_test(kept['worsts'], left):.3f}")
 
 
 if __name__ == "__main__":

@@ -154,3 +154,24 @@ def test_faded_steps_run_in_order_each_in_its_own_room_with_the_shape_stages_exp
     assert [(r["hidden"], r["links"], r["receptors"]) for r in rows] == [
         tuple(str(s[k]) for k in ("hidden", "links", "receptors")) for s in (genotype_summary(g, runs[0].network)
                                                                              for g in runs[0].population)]
+
+
+def test_a_stage_with_the_side_eyes_gives_every_robot_the_side_eyed_rules_six_receptors(tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+    from seeing_rule import SIDE_GENOTYPE_OPTICS
+
+    src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, "side", True, False))
+    dst = tmp_path / "paired-grouped1-side-eyes-triangle-not-square-s6"
+    assert line.startswith(dst.name)
+    ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert ev.exp.paired_swaps and ev.exp.receptor_elevation and ev.exp.trial_groups == 1
+    given = curriculum_report.given_side_eyes(seed_stage.population)
+    assert [g.network for g in given] == [g.network for g in seed_stage.population]
+    assert all(g.optics == SIDE_GENOTYPE_OPTICS for g in given)
+    with open(dst / "run" / "population.csv") as f:
+        rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]
+    assert {r["receptors"] for r in rows} == {"6"} and len(rows) == 4

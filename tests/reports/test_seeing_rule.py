@@ -56,3 +56,38 @@ def test_spinning_the_short_way_reaches_the_triangle_sooner_on_the_same_trials()
     assert short["triangle"][0] >= left["triangle"][0] - 1
     assert short["mean"] > left["mean"] + 5                  # less turning, more progress in the same 150 steps
     assert seeing_rule.main(["--trials", "8", "--seed", "9300", "--steps", "30", "--short-way"]) is None
+
+
+def test_the_side_eyed_rules_eyes_are_ones_the_genotype_can_grow():
+    from evolution.genotype import decode_optics
+    # α field 0; six receptors (count field 5); directions 8, 7, 10, 10, 5, 5; elevations 6, 6, 6, 10, 6, 10
+    grown, rule = decode_optics(seeing_rule.SIDE_GENOTYPE_OPTICS), seeing_rule.optics(side_eyes=True)
+    for a, b in ((grown.directions, rule.directions), (grown.elevations, rule.elevations)):
+        assert all(math.isclose(x, y, abs_tol=1e-12) for x, y in zip(a, b)) and len(a) == len(b) == 6
+    assert math.isclose(grown.acceptance, rule.acceptance)
+    assert math.isclose(math.degrees(rule.directions[2]), 56.25) and rule.elevations[3] > 0 > rule.elevations[2]
+
+
+def test_the_side_eyed_rule_turns_towards_the_side_pair_that_sees_the_triangle_and_only_then_drives_at_a_shape():
+    import numpy as np
+    quiet = np.zeros((2, 6))
+    seen = quiet.copy()
+    seen[0, 2:4] = (0.6, 0.3)          # robot 0: the left pair's lower receptor 0.3 brighter: the triangle, to the left
+    seen[1, 4:6] = (0.6, 0.3)          # robot 1: the same on the right
+    state: dict = {}
+    assert seeing_rule.side_rule(seen, state).tolist() == [[-1.0, 1.0], [1.0, -1.0]]
+    square_ahead = np.zeros((1, 6))
+    square_ahead[0, :2] = 0.6          # a shape ahead, no side pair ever named the triangle: keep spinning
+    assert seeing_rule.side_rule(square_ahead, {}).tolist() == [[-1.0, 1.0]]
+    named: dict = {}
+    seeing_rule.side_rule(seen[:1], named)
+    assert seeing_rule.side_rule(square_ahead, named).tolist() == [[1.0, 1.0]]   # named first: drive at it
+
+
+def test_the_side_eyed_rule_goes_to_the_triangle_and_the_side_pairs_test_is_what_makes_it():
+    seeing = seeing_rule.measure(True, trials=16, seed=9300, side_eyes=True)
+    blind_to_shape = seeing_rule.measure(False, trials=16, seed=9300, side_eyes=True)
+    assert seeing["triangle"][0] >= 15 and seeing["square"] == 0
+    assert blind_to_shape["square"] >= 3
+    assert seeing["level"].mean > blind_to_shape["level"].mean + 60
+    assert seeing_rule.main(["--trials", "8", "--seed", "9300", "--steps", "30", "--side-eyes"]) is None
