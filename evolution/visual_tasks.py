@@ -133,4 +133,7 @@ the triangle is the wider, so a receptor looking a little below the horizontal s
 brighter than the square at every start distance (``reports/scripts/shape_signal.py``): a
 threshold on brightness learnt on a dim square can rise with it and stay a test of shape.
 The pose-aware scripted controller and the degenerate panel score as on triangle-not-square
-(neither looks), so the level keeps its meaning."""
+(neither looks), so the level keeps its meaning. Measured since (reports/curriculum, "More
+generations, eyes to the sides, and a fade"): with the seeing rule's eyes given, lineages
+evolved on the two steps learnt the brightness cue and lost it as the square brightened; the
+threshold did not become a test of shape."""

@@ -8,12 +8,12 @@ its slope in points per 100 generations with a 95 % interval (normal quantile; a
 generations are asked for), and the column's mean over the first and the last 100 of those
 generations. The column is the generation's champion's mean trial score on 8 fresh trials, the
 best of the 3 re-evaluated (``evolution.loop``): the scale of one trial, not the worst of four,
-and a selected maximum, so its level is biased upwards; its slope is the trend. The interval takes successive generations as independent, which they
-are not (a champion's lineage persists), so it is too narrow: read it as a bound on the size of
-a trend, not as a test. A run that stopped (at its level, or for time) before ``--from + 100``
-generations is listed as such. This reads the runs'
-own records and nothing else: it is the measured answer to "would more generations help"
-for an arm already run, without running them.
+and a selected maximum, so its level is biased upwards; its slope is the trend. The interval
+takes successive generations as independent, which they are not (a champion's lineage
+persists), so it is too narrow: read it as a bound on the size of a trend, not as a test. A run
+that stopped (at its level, or for time) before ``--from + 100`` generations is listed as such.
+This reads the runs' own records and nothing else: it is the measured answer to "would more
+generations help" for an arm already run, without running them.
 """
 
 from __future__ import annotations

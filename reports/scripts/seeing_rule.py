@@ -142,7 +142,7 @@ def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_
     import evolution.tasks  # noqa: F401  (the visual tasks register with it)
     from evolution.panel import ROBOT
     from evolution.tasks import get_task
-    from evolution.visual_tasks import _front, first_shape
+    from evolution.visual_tasks import first_shape, goal_points
     from sim import SimRig
 
     task = get_task("triangle-not-square")
@@ -152,7 +152,7 @@ def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_
     obs = rig.reset(scene, optics(side_eyes), start, seed=noise)
     state: dict = {}
     traj = [rig.poses()]
-    goal = _front(scene, "triangle")
+    goal = goal_points(task, scene, seeds, 0.0)      # the triangle's front point, where the score measures progress to
     for _ in range(steps):
         turn = bearing_side(traj[-1], goal) if short_way else None
         obs = rig.step(side_rule(obs.eyes, state, discriminate) if side_eyes else rule(obs.eyes, state, discriminate, turn))
