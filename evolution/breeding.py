@@ -5,6 +5,10 @@ takes its network from a SAGA crossover of its two parents' networks (gene-frame
 default, ``framing="bit"`` for the bit-level variant; ``evolution.saga``) and its optics
 from a one-point crossover of their optics, then every bit of both is flipped with the
 per-bit probability that gives ``mutation`` expected flips over the whole genotype.
+With ``hold_count`` (``Experiment.hold_receptor_count``) a genetic-count optics chromosome's
+count bits (``evolution.genotype.COUNT_FIELD``) are put back after mutation: the same random
+draws, no flip there. Crossover still takes them from a parent, so a population whose
+genotypes all share one receptor count keeps it.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
-from evolution.genotype import Genotype
+from evolution.genotype import COUNT_FIELD, OPTICS_BITS, Genotype
 from evolution.saga import CROSSOVERS, mutate, one_point_crossover, per_bit_rate, rank_select
 
 
@@ -27,7 +31,7 @@ def _str(b: np.ndarray) -> str:
 
 
 def make_child(a: Genotype, b: Genotype, rng: np.random.Generator, *, crossover: float, mutation: float,
-               framing: str = "gene") -> Genotype:
+               framing: str = "gene", hold_count: bool = False) -> Genotype:
     na, nb = _bits(a.network), _bits(b.network)
     oa, ob = _bits(a.optics), _bits(b.optics)
     if rng.random() < crossover:
@@ -37,7 +41,9 @@ def make_child(a: Genotype, b: Genotype, rng: np.random.Generator, *, crossover:
         net, opt = na.copy(), oa.copy()
     rate = per_bit_rate(mutation, len(net) + len(opt))
     net = mutate(net, rate, rng)
-    opt = mutate(opt, rate, rng)
+    crossed, opt = opt, mutate(opt, rate, rng)
+    if hold_count and len(opt) > OPTICS_BITS:
+        opt[COUNT_FIELD] = crossed[COUNT_FIELD]
     return dataclasses.replace(a, network=_str(net), optics=_str(opt), framing=framing)
 
 
@@ -51,15 +57,18 @@ def next_generation(
     pressure: float = 2.0,
     elitism: int = 0,
     framing: str = "gene",
+    hold_count: bool = False,
 ) -> list[Genotype]:
     """The next population, the same size: ``elitism`` best kept, the rest bred with the
-    network crossover of ``framing`` ("gene" or "bit", ``evolution.saga.CROSSOVERS``)."""
+    network crossover of ``framing`` ("gene" or "bit", ``evolution.saga.CROSSOVERS``),
+    receptor counts held by mutation with ``hold_count``."""
     if framing not in CROSSOVERS:
         raise ValueError(f"crossover framing must be one of {', '.join(CROSSOVERS)}, got {framing!r}")
     n = len(population)
     f = np.nan_to_num(np.asarray(fitness, dtype=float), nan=-np.inf)
     elite = [population[i] for i in np.argsort(-f, kind="stable")[:elitism]]
     parents = rank_select(f, 2 * (n - elitism), rng, pressure).reshape(-1, 2)
-    children = [make_child(population[i], population[j], rng, crossover=crossover, mutation=mutation, framing=framing)
+    children = [make_child(population[i], population[j], rng, crossover=crossover, mutation=mutation, framing=framing,
+                           hold_count=hold_count)
                 for i, j in parents]
     return elite + children

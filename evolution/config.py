@@ -37,6 +37,12 @@ no such key) each trial's start was drawn on its own and the odd ones turned, wh
 the starts' distribution as it was: a controller that cannot tell the shapes apart then
 went to the triangle in all four trials about one time in sixteen, and selection could climb
 on that luck. Paired, it meets the square in every pair (``tests/evolution/test_visual_tasks.py``).
+
+``hold_receptor_count`` (not in the paper, off by default; with ``genetic_receptors``): mutation
+never flips the receptor count's bits (``evolution.breeding``), while the directions, elevations
+and widths still evolve. A population given eyes (a test: ``reports/scripts/curriculum_report.py
+regroup --side-eyes --hold-count``) then keeps all of them, where with the count genetic the
+lineages can shed receptors before the networks find a use for them.
 """
 
 from __future__ import annotations
@@ -111,6 +117,7 @@ class Experiment:
     receptor_elevation: bool = False  # each receptor's elevation under genetic control too (genotype format 3)
     receptor_acceptance: bool = False  # and each receptor's own acceptance angle (genotype format 4)
     paired_swaps: bool = True       # a swap task's odd trial: its even partner's start, half turned (Task.pair_trials)
+    hold_receptor_count: bool = False  # genetic receptors: mutation leaves the count bits (directions still evolve)
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:
@@ -150,6 +157,8 @@ class Experiment:
              "receptor_elevation places the genetic receptors on the panorama: it needs genetic_receptors = true")
         need(self.receptor_elevation or not self.receptor_acceptance,
              "receptor_acceptance gives each placed receptor its own width: it needs receptor_elevation = true")
+        need(self.genetic_receptors or not self.hold_receptor_count,
+             "hold_receptor_count holds the genetic receptor count: it needs genetic_receptors = true")
         need(self.reevaluate >= 0, f"reevaluate must be >= 0 (0 = no re-evaluation), got {self.reevaluate}")
         need(self.reevaluate_trials >= 2, f"reevaluate_trials must be at least 2, got {self.reevaluate_trials}")
         _check_round_trip(self)

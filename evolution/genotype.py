@@ -79,6 +79,8 @@ OPTICS_BITS = 8
 GENETIC_COUNT_BITS = 3
 GENETIC_OPTICS_BITS = 4 + GENETIC_COUNT_BITS + 6 * 4
 """Optics bits of format 2 (receptor count under genetic control)."""
+COUNT_FIELD = slice(4, 4 + GENETIC_COUNT_BITS)
+"""The receptor count's bits in a format-2, -3 or -4 optics chromosome (``Experiment.hold_receptor_count``)."""
 ELEVATION_OPTICS_BITS = GENETIC_OPTICS_BITS + 6 * 4
 """Optics bits of format 3 (format 2 plus each receptor's elevation)."""
 LEVEL_ELEVATION = "1000"

@@ -398,7 +398,8 @@ class Evolution:
         improved = self.best is not held  # a new best was kept (rig.record.retention keeps its generation)
         self.population = next_generation(
             self.population, fitness, self.rng, crossover=self.exp.crossover, mutation=self.exp.mutation,
-            pressure=self.exp.selection_pressure, elitism=self.exp.elitism, framing=self.exp.crossover_framing)
+            pressure=self.exp.selection_pressure, elitism=self.exp.elitism, framing=self.exp.crossover_framing,
+            hold_count=self.exp.hold_receptor_count)
         self.generation = g + 1
         report.wall_time = time.perf_counter() - t0
         s = report.summary

@@ -246,6 +246,34 @@ def test_a_stage_with_own_receptor_widths_starts_from_format_2_robots_unchanged_
     assert all((ep.meta.acceptances, ep.meta.elevations) == (o.acceptances, o.elevations) for ep, o in episodes)
 
 
+def _receptor_counts(hold, root):
+    """The receptor count of every individual of a 4-generation run from six-eyed robots (mutation
+    16 bits a genotype), with the count held or not."""
+    from evolution.genotype import COUNT_FIELD, Genotype
+
+    six = [Genotype(g.network, g.optics[:COUNT_FIELD.start] + "101" + g.optics[COUNT_FIELD.stop:], g.blind, g.framing)
+           for g in _format_2(SMALL.population)]
+    exp = SMALL.replace(genetic_receptors=True, hold_receptor_count=hold, generations=4, mutation=16.0, record="none",
+                        reevaluate=0)
+    ev = Evolution(exp, RunDir(root), cylinder())
+    ev.start(population=six)
+    assert {len(g.decode_optics().directions) for g in ev.population} == {6}
+    while not ev.done:
+        ev.step(LocalExecutor())
+    ev.close()
+    return [int(r["receptors"]) for r in rows(root / "population.csv")], ev
+
+
+def test_a_held_receptor_count_stays_what_the_population_started_with_while_the_directions_evolve(tmp_path):
+    held, ev = _receptor_counts(True, tmp_path / "held")
+    free, _ = _receptor_counts(False, tmp_path / "free")
+    assert len(held) == 4 * SMALL.population and set(held) == {6}
+    assert set(free) != {6}                                      # the same run without the hold sheds eyes
+    assert len({g.decode_optics().directions for g in ev.population}) > 1   # the directions still mutate
+    with pytest.raises(ConfigError, match="hold_receptor_count .* needs genetic_receptors"):
+        SMALL.replace(hold_receptor_count=True)
+
+
 def test_trial_groups_score_each_individual_on_that_many_groups_and_take_the_mean_of_their_worsts(tmp_path):
     from evolution.fitness import grouped_worst
 

@@ -70,3 +70,23 @@ def test_one_point_crossover_keeps_length_and_takes_a_prefix_and_suffix():
         c = one_point_crossover(a, b, rng)
         assert len(c) == 8
         assert np.all(np.diff(c.astype(int)) >= 0)  # 0...0 1...1
+
+
+def test_a_held_count_changes_only_the_count_bits_and_takes_the_same_random_draws():
+    from evolution.breeding import make_child
+    from evolution.genotype import COUNT_FIELD, random_genotype
+
+    rng = np.random.default_rng(3)
+    a, b = (random_genotype(rng, genetic_receptors=True, receptor_elevation=True) for _ in range(2))
+    b = b.__class__(b.network, b.optics[:COUNT_FIELD.start] + a.optics[COUNT_FIELD] + b.optics[COUNT_FIELD.stop:])
+    rest = lambda g: g.optics[:COUNT_FIELD.start] + g.optics[COUNT_FIELD.stop:]  # noqa: E731
+    changed = 0
+    for seed in range(200):
+        r_free, r_held = np.random.default_rng(seed), np.random.default_rng(seed)
+        free = make_child(a, b, r_free, crossover=1.0, mutation=20.0)
+        held = make_child(a, b, r_held, crossover=1.0, mutation=20.0, hold_count=True)
+        assert r_held.bit_generator.state == r_free.bit_generator.state     # the same draws
+        assert (held.network, rest(held)) == (free.network, rest(free))     # the same child elsewhere
+        assert held.optics[COUNT_FIELD] == a.optics[COUNT_FIELD]            # the parents' shared count
+        changed += held.optics[COUNT_FIELD] != free.optics[COUNT_FIELD]
+    assert changed > 0                                                      # without the hold, mutation reaches it

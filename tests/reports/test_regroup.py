@@ -47,7 +47,7 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
 
     src, seed_stage = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
 
-    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True, False, paired, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True, False, paired, False, False))
     dst = tmp_path / f"{'paired-' if paired else ''}grouped3-elevated-triangle-not-square-s3"
     assert line.startswith(dst.name) and "2 generations" in line
     rec = json.loads((dst / "grouped.json").read_text())
@@ -74,7 +74,7 @@ def test_a_stage_from_random_networks_starts_from_new_networks_with_the_rules_ey
     from seeing_rule import GENOTYPE_OPTICS
 
     src, seed_stage = _source(tmp_path, monkeypatch, 2, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, False, True, True))
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, False, True, True, False))
     dst = tmp_path / "paired-grouped1-scratch-eyes-triangle-not-square-s2"
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
@@ -163,7 +163,7 @@ def test_a_stage_with_the_side_eyes_gives_every_robot_the_side_eyed_rules_six_re
     from seeing_rule import SIDE_GENOTYPE_OPTICS
 
     src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, "side", True, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, "side", True, False, False))
     dst = tmp_path / "paired-grouped1-side-eyes-triangle-not-square-s6"
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
@@ -175,3 +175,20 @@ def test_a_stage_with_the_side_eyes_gives_every_robot_the_side_eyed_rules_six_re
     with open(dst / "run" / "population.csv") as f:
         rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]
     assert {r["receptors"] for r in rows} == {"6"} and len(rows) == 4
+
+
+def test_a_stage_with_the_side_eyes_held_keeps_six_receptors_in_every_generation(tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    src, _ = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", 3, 1, 8, False, "side", True, False, True))
+    dst = tmp_path / "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    assert line.startswith(dst.name)
+    ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert ev.exp.hold_receptor_count and ev.exp.paired_swaps and ev.exp.receptor_elevation
+    with open(dst / "run" / "population.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert {r["generation"] for r in rows} == {"0", "1", "2"} and {r["receptors"] for r in rows} == {"6"}
