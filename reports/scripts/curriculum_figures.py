@@ -818,7 +818,11 @@ GROUPED_ARMS = (
      "paired", "paired-grouped1-eyes"),
     ("paired-grouped1-side-eyes", "a test: the trials paired, every robot given the side-eyed rule's six receptors "
      "first (a pair ahead, a pair on each side; still genetic), one worst of 4 a generation", 1000,
-     "regroup triangle-not-square 1000 --groups 1 --side-eyes --paired", "paired", "paired-grouped1-eyes"))
+     "regroup triangle-not-square 1000 --groups 1 --side-eyes --paired", "paired", "paired-grouped1-eyes"),
+    ("paired-grouped1-side-eyes-held", "a test: the side-eyes arm with the receptor count held by mutation "
+     "(`Experiment.hold_receptor_count`): every robot keeps the six receptors, their directions still genetic", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --side-eyes --hold-count --paired", "paired",
+     "paired-grouped1-side-eyes"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
 on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
