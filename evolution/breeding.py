@@ -8,7 +8,9 @@ per-bit probability that gives ``mutation`` expected flips over the whole genoty
 With ``hold_count`` (``Experiment.hold_receptor_count``) a genetic-count optics chromosome's
 count bits (``evolution.genotype.COUNT_FIELD``) are put back after mutation: the same random
 draws, no flip there. Crossover still takes them from a parent, so a population whose
-genotypes all share one receptor count keeps it.
+genotypes all share one receptor count keeps it. With ``hold_optics``
+(``Experiment.hold_optics``) the whole optics chromosome is put back after mutation, again with the
+same draws: a population whose genotypes all share one set of eyes keeps them exactly.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ def _str(b: np.ndarray) -> str:
 
 
 def make_child(a: Genotype, b: Genotype, rng: np.random.Generator, *, crossover: float, mutation: float,
-               framing: str = "gene", hold_count: bool = False) -> Genotype:
+               framing: str = "gene", hold_count: bool = False, hold_optics: bool = False) -> Genotype:
     na, nb = _bits(a.network), _bits(b.network)
     oa, ob = _bits(a.optics), _bits(b.optics)
     if rng.random() < crossover:
@@ -42,7 +44,9 @@ def make_child(a: Genotype, b: Genotype, rng: np.random.Generator, *, crossover:
     rate = per_bit_rate(mutation, len(net) + len(opt))
     net = mutate(net, rate, rng)
     crossed, opt = opt, mutate(opt, rate, rng)
-    if hold_count and len(opt) > OPTICS_BITS:
+    if hold_optics:
+        opt = crossed
+    elif hold_count and len(opt) > OPTICS_BITS:
         opt[COUNT_FIELD] = crossed[COUNT_FIELD]
     return dataclasses.replace(a, network=_str(net), optics=_str(opt), framing=framing)
 
@@ -58,10 +62,11 @@ def next_generation(
     elitism: int = 0,
     framing: str = "gene",
     hold_count: bool = False,
+    hold_optics: bool = False,
 ) -> list[Genotype]:
     """The next population, the same size: ``elitism`` best kept, the rest bred with the
     network crossover of ``framing`` ("gene" or "bit", ``evolution.saga.CROSSOVERS``),
-    receptor counts held by mutation with ``hold_count``."""
+    receptor counts held by mutation with ``hold_count``, the whole optics with ``hold_optics``."""
     if framing not in CROSSOVERS:
         raise ValueError(f"crossover framing must be one of {', '.join(CROSSOVERS)}, got {framing!r}")
     n = len(population)
@@ -69,6 +74,6 @@ def next_generation(
     elite = [population[i] for i in np.argsort(-f, kind="stable")[:elitism]]
     parents = rank_select(f, 2 * (n - elitism), rng, pressure).reshape(-1, 2)
     children = [make_child(population[i], population[j], rng, crossover=crossover, mutation=mutation, framing=framing,
-                           hold_count=hold_count)
+                           hold_count=hold_count, hold_optics=hold_optics)
                 for i, j in parents]
     return elite + children

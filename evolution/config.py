@@ -43,6 +43,12 @@ never flips the receptor count's bits (``evolution.breeding``), while the direct
 and widths still evolve. A population given eyes (a test: ``reports/scripts/curriculum_report.py
 regroup --side-eyes --hold-count``) then keeps all of them, where with the count genetic the
 lineages can shed receptors before the networks find a use for them.
+
+``hold_optics`` (not in the paper, off by default; a test): mutation never flips any optics bit,
+so the eyes are the ones generation 0 was given (crossover still takes a parent's, which changes
+nothing where every genotype has the same) and only the networks evolve. It asks whether
+evolution finds a network for eyes known to suffice (``regroup --side-eyes --hold-optics``), apart
+from whether it keeps and places them.
 """
 
 from __future__ import annotations
@@ -118,6 +124,7 @@ class Experiment:
     receptor_acceptance: bool = False  # and each receptor's own acceptance angle (genotype format 4)
     paired_swaps: bool = True       # a swap task's odd trial: its even partner's start, half turned (Task.pair_trials)
     hold_receptor_count: bool = False  # genetic receptors: mutation leaves the count bits (directions still evolve)
+    hold_optics: bool = False       # mutation leaves the whole optics chromosome: the eyes generation 0 had (a test)
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:

@@ -399,7 +399,7 @@ class Evolution:
         self.population = next_generation(
             self.population, fitness, self.rng, crossover=self.exp.crossover, mutation=self.exp.mutation,
             pressure=self.exp.selection_pressure, elitism=self.exp.elitism, framing=self.exp.crossover_framing,
-            hold_count=self.exp.hold_receptor_count)
+            hold_count=self.exp.hold_receptor_count, hold_optics=self.exp.hold_optics)
         self.generation = g + 1
         report.wall_time = time.perf_counter() - t0
         s = report.summary

@@ -822,6 +822,10 @@ GROUPED_ARMS = (
     ("paired-grouped1-side-eyes-held", "a test: the side-eyes arm with the receptor count held by mutation "
      "(`Experiment.hold_receptor_count`): every robot keeps the six receptors, their directions still genetic", 1000,
      "regroup triangle-not-square 1000 --groups 1 --side-eyes --hold-count --paired", "paired",
+     "paired-grouped1-side-eyes"),
+    ("paired-grouped1-side-eyes-fixed", "a test: the side-eyes arm with the whole optics held by mutation "
+     "(`Experiment.hold_optics`): every robot keeps the side-eyed rule's six receptors exactly, only the networks "
+     "evolve", 1000, "regroup triangle-not-square 1000 --groups 1 --side-eyes --hold-optics --paired", "paired",
      "paired-grouped1-side-eyes"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
 on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,

@@ -308,17 +308,19 @@ def _regroup(job) -> str:
     ``scratch`` (a test) generation 0 is random networks with the seeing rule's eyes
     (``random_networks``; ``groupedK-scratch-eyes-TASK-sN/``), the experiment still the stored stage's.
     ``eyes`` is ``"front"`` (``given_eyes``; ``groupedK-eyes-...``), ``"side"`` (``given_side_eyes``;
-    ``groupedK-side-eyes-...``) or None; ``hold`` holds the receptor count by mutation
-    (``Experiment.hold_receptor_count``; ``...-side-eyes-held-...``), so that given eyes stay."""
+    ``groupedK-side-eyes-...``) or None; ``hold`` is ``"count"`` (mutation holds the receptor
+    count, ``Experiment.hold_receptor_count``; ``...-side-eyes-held-...``, so that given eyes stay),
+    ``"optics"`` (it holds the whole optics chromosome, ``Experiment.hold_optics``;
+    ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty."""
     src, task_name, budget, groups, level_trials, elevation, eyes, paired, scratch, hold = job
     seed = int(src.name.rsplit('-s', 1)[1])
     tag = ("-scratch-eyes" if scratch else "-side-eyes" if eyes == "side" else "-eyes" if eyes
-           else "-elevated" if elevation else "") + ("-held" if hold else "")
+           else "-elevated" if elevation else "") + {"count": "-held", "optics": "-fixed"}.get(hold or "", "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     ev, task, rec, rec_path = _stage_again(
         src, task_name, dst, "grouped.json",
         {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
-         "paired_swaps": paired, "hold_receptor_count": hold},
+         "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics"},
         random_networks(seed) if scratch else given_side_eyes if eyes == "side" else given_eyes if eyes else None,
         {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials})
     ev.level, ev.level_trials = task.level, level_trials
@@ -329,7 +331,8 @@ def _regroup(job) -> str:
 def regroup(args) -> None:
     eyes = "side" if args.side_eyes else "front" if args.eyes else None
     jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, eyes, args.paired,
-             args.random_networks, args.hold_count) for d in _source_runs(args)]
+             args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "")
+            for d in _source_runs(args)]
     _in_pool(_regroup, jobs, args.workers)
 
 
@@ -438,6 +441,9 @@ def main(argv=None) -> None:
     g.add_argument("--hold-count", action="store_true",
                    help="a test: mutation leaves the receptor count (Experiment.hold_receptor_count), so given eyes "
                         "stay (...-held-...)")
+    g.add_argument("--hold-optics", action="store_true",
+                   help="a test: mutation leaves the whole optics chromosome (Experiment.hold_optics), so the given "
+                        "eyes stay exactly and only the networks evolve (...-fixed-...)")
     g.add_argument("--paired", action="store_true",
                    help="a swap task's trials paired (Experiment.paired_swaps: the odd trial its partner's start "
                         "half turned; paired-groupedK-...); the stored stage ran without")

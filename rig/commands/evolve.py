@@ -11,7 +11,7 @@ import click
 OPTION_FIELDS = ("backend", "fitness", "blind", "population", "generations", "trials", "trial_groups", "steps", "seed", "record",
                  "elitism", "scene", "task", "link_cost", "genetic_receptors", "crossover_framing", "wall_response",
                  "distance_point", "initial_genes", "reevaluate", "reevaluate_trials", "pose_grid", "receptor_elevation",
-                 "receptor_acceptance", "hold_receptor_count")
+                 "receptor_acceptance", "hold_receptor_count", "hold_optics")
 
 
 def default_run_dir(fitness: str, blind: bool) -> Path:
@@ -49,6 +49,8 @@ def default_run_dir(fitness: str, blind: bool) -> Path:
               help="With --receptor-elevation: each receptor's own acceptance angle too (format 4).")
 @click.option("--hold-receptor-count", is_flag=True, default=None,
               help="With --genetic-receptors: mutation leaves the receptor count as it is; directions still evolve.")
+@click.option("--hold-optics", is_flag=True, default=None,
+              help="A test: mutation leaves the optics chromosome as it is; only the networks evolve.")
 @click.option("--robust", type=click.FloatRange(min=0, max=5), default=None,
               help="Evolve in a widened sim whose uncertain parameters vary per trial (sim.robust): strength [0 = off].")
 @click.option("--crossover-framing", type=click.Choice(["gene", "bit"]), default=None,

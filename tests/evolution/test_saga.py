@@ -90,3 +90,22 @@ def test_a_held_count_changes_only_the_count_bits_and_takes_the_same_random_draw
         assert held.optics[COUNT_FIELD] == a.optics[COUNT_FIELD]            # the parents' shared count
         changed += held.optics[COUNT_FIELD] != free.optics[COUNT_FIELD]
     assert changed > 0                                                      # without the hold, mutation reaches it
+
+
+def test_held_optics_keep_the_parents_shared_eyes_exactly_and_take_the_same_random_draws():
+    from evolution.breeding import make_child
+    from evolution.genotype import random_genotype
+
+    rng = np.random.default_rng(4)
+    a, b = (random_genotype(rng, genetic_receptors=True, receptor_elevation=True) for _ in range(2))
+    b = b.__class__(b.network, a.optics)                                    # one set of eyes, two networks
+    changed = 0
+    for seed in range(200):
+        r_free, r_held = np.random.default_rng(seed), np.random.default_rng(seed)
+        free = make_child(a, b, r_free, crossover=1.0, mutation=20.0)
+        held = make_child(a, b, r_held, crossover=1.0, mutation=20.0, hold_optics=True)
+        assert r_held.bit_generator.state == r_free.bit_generator.state     # the same draws
+        assert held.network == free.network                                 # the same network
+        assert held.optics == a.optics                                      # the eyes, every bit
+        changed += free.optics != a.optics
+    assert changed > 0                                                      # without the hold, mutation reaches them

@@ -183,7 +183,7 @@ def test_a_stage_with_the_side_eyes_held_keeps_six_receptors_in_every_generation
     from evolution.tasks import get_task
 
     src, _ = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 3, 1, 8, False, "side", True, False, True))
+    line = curriculum_report._regroup((src, "triangle-not-square", 3, 1, 8, False, "side", True, False, "count"))
     dst = tmp_path / "paired-grouped1-side-eyes-held-triangle-not-square-s6"
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
@@ -192,3 +192,21 @@ def test_a_stage_with_the_side_eyes_held_keeps_six_receptors_in_every_generation
     with open(dst / "run" / "population.csv") as f:
         rows = list(csv.DictReader(f))
     assert {r["generation"] for r in rows} == {"0", "1", "2"} and {r["receptors"] for r in rows} == {"6"}
+
+
+def test_a_stage_with_the_side_eyes_fixed_keeps_the_given_optics_exactly_while_the_networks_evolve(tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+    from seeing_rule import SIDE_GENOTYPE_OPTICS
+
+    src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", 3, 1, 8, False, "side", True, False, "optics"))
+    dst = tmp_path / "paired-grouped1-side-eyes-fixed-triangle-not-square-s6"
+    assert line.startswith(dst.name)
+    ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert ev.exp.hold_optics and not ev.exp.hold_receptor_count and ev.exp.paired_swaps
+    assert ev.generation == 3 and all(g.optics == SIDE_GENOTYPE_OPTICS for g in ev.population)
+    given = curriculum_report.given_side_eyes(seed_stage.population)
+    assert [g.network for g in ev.population] != [g.network for g in given]   # the networks moved on
