@@ -850,6 +850,14 @@ def _loss_cell(t) -> str:
             + ("" if cw is None else f", {cw.mean:.0f} [{cw.lo:.0f}, {cw.hi:.0f}]"))
 
 
+def _wired_cell(net, optics) -> str:
+    """How many of a champion's receptors reach a motor unit (``shape_choice.wired_eyes``), and their directions."""
+    from shape_choice import wired_eyes
+    w = wired_eyes(net)
+    return f"{len(w)} of {net.n_eyes}" + (": " + ", ".join(f"{math.degrees(optics.directions[i]):+.0f}" for i in w)
+                                          if w else "")
+
+
 def _choice_cell(t) -> str:
     k, n, (lo, hi) = t["triangle"]
     return f"{k}/{n} [{100 * lo:.0f}%, {100 * hi:.0f}%]"
@@ -992,18 +1000,20 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
         if against and arms.get(against):
             out.append(_against_line(runs, task, against, arms[against], recs, again, choice, swaps))
         out += ["", "| seed | reached at (confirmed) | on the level's own trials | refused | generations "
-                "| best on fresh trials | α (°) | elevations (°) | champion on 64 new trials [95 %] "
+                "| best on fresh trials | α (°) | elevations (°) | receptors wired to the motors: directions (°) "
+                "| champion on 64 new trials [95 %] "
                 "| to the triangle first [Wilson 95 %] | groups whose worst went wrong; groups all right, their worst [95 %] "
                 "| to-level champion on 64 new trials | its triangle first |",
-                "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for s in sorted(recs):
             r = recs[s]
-            o = load_genotype(champs[s]).decode_optics() if s in champs else None
+            net, o = load_genotype(champs[s]).decode() if s in champs else (None, None)
             cells = [str(s), "—" if r.get("reached_at") is None else str(r["reached_at"]),
                      "" if r.get("confirmed") is None else f"{r['confirmed']:.0f}", str(r.get("unconfirmed", 0)),
                      str(r.get("generations", "")), "" if r.get("best_fresh") is None else f"{r['best_fresh']:.0f}",
                      "" if o is None else f"{math.degrees(o.acceptance):.0f}",
                      "" if o is None else ", ".join(f"{math.degrees(e):+.0f}" for e in o.elevation_array()),
+                     "" if o is None else _wired_cell(net, o),
                      "" if s not in again else f"{again[s].mean:.0f} [{again[s].lo:.0f}, {again[s].hi:.0f}]",
                      "" if s not in choice else _choice_cell(choice[s]),
                      "" if s not in choice else _loss_cell(choice[s]),

@@ -56,6 +56,24 @@ def shape_trials(genotype: Path, trials: int = 64, seed: int = 11, swaps: str | 
     return [(first_shape(e.poses, scene), float(e.meta.trial_score)) for e in episodes]
 
 
+def wired_eyes(net) -> list[int]:
+    """The eyes of a ``controller.encoding.Network`` (0 .. n_eyes − 1, receptor order) from which a
+    path of expressed links, normal or veto, leads to a motor unit (S1..S4): the receptors whose
+    readings can move the robot at all. An eye wired only to units that reach no motor is left out."""
+    into: dict[int, set[int]] = {}
+    for src, dst in ((net.normal_src, net.normal_dst), (net.veto_src, net.veto_dst)):
+        for s, d in zip(src.tolist(), dst.tolist()):
+            into.setdefault(d, set()).add(s)
+    seen, todo = set(net.output_units), list(net.output_units)
+    while todo:
+        for s in into.get(todo.pop(), ()):
+            if s not in seen:
+                seen.add(s)
+                todo.append(s)
+    first = net.n_inputs - net.n_eyes
+    return [i for i in range(net.n_eyes) if first + i in seen]
+
+
 def losses(scores, first, group: int = 4) -> dict:
     """Where a worst of ``group`` loses its score, from trial scores and first shapes in trial
     order: ``wrong``, the groups whose worst trial did not go to the triangle first; ``clean``,

@@ -49,3 +49,14 @@ def test_losses_name_the_groups_lost_to_a_wrong_choice_and_score_the_groups_chos
     none = shape_choice.losses(scores, ["square"] * 16)
     assert (none["wrong"], none["clean"], none["clean_worst"]) == (4, 0, None)
     assert "4 had their worst trial go to the square first" in shape_choice.loss_line(none)
+
+
+def test_wired_eyes_are_those_with_a_path_of_links_to_a_motor_unit():
+    from controller.encoding import Network
+
+    # units: touch 0..5, eyes 6..9 (four), outputs 10..13, hidden 14, 15
+    net = Network.build(4, normal=[(6, 14), (14, 10), (8, 15), (15, 15)], veto=[(9, 14)], hidden=2)
+    assert shape_choice.wired_eyes(net) == [0, 3]      # eye 0 by a normal path, eye 3 by a veto link
+    net = Network.build(4, normal=[(6, 14), (8, 15), (15, 15)], veto=[(9, 14)], hidden=2)
+    assert shape_choice.wired_eyes(net) == []          # H0 and H1 reach no motor: nothing moves the robot
+    assert shape_choice.wired_eyes(Network.build(2, normal=[(7, 9)])) == [1]   # eye 1 straight into S2, eye 0 unlinked
