@@ -826,7 +826,12 @@ GROUPED_ARMS = (
     ("paired-grouped1-side-eyes-fixed", "a test: the side-eyes arm with the whole optics held by mutation "
      "(`Experiment.hold_optics`): every robot keeps the side-eyed rule's six receptors exactly, only the networks "
      "evolve", 1000, "regroup triangle-not-square 1000 --groups 1 --side-eyes --hold-optics --paired", "paired",
-     "paired-grouped1-side-eyes"))
+     "paired-grouped1-side-eyes"),
+    ("paired-grouped1-side-eyes-behind-fixed", "a test: the fixed side eyes turned half round, for the lineages that "
+     "drive in reverse (`travel.py`; run on those seeds only): the pair that looked ahead looks where they go, only the "
+     "networks evolve", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --side-eyes-behind --hold-optics --paired", "paired",
+     "paired-grouped1-side-eyes-fixed"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
 on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it

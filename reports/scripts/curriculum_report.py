@@ -222,6 +222,25 @@ def given_side_eyes(population):
     return [Genotype(g.network, SIDE_GENOTYPE_OPTICS, g.blind, g.framing) for g in population]
 
 
+def turned_half_round(bits: str) -> str:
+    """A genetic-count optics chromosome (format 2, 3 or 4) with every direction field i turned
+    to (i + 8) mod 16: each receptor's direction turned by 180° (directions are (i − 7.5)·22.5°,
+    ``evolution.genotype.decode_optics``), the rest as it was."""
+    from evolution.genotype import FIELD_BITS, GENETIC_COUNT_BITS, MAX_EYES
+    start = FIELD_BITS + GENETIC_COUNT_BITS
+    dirs = [int(bits[start + FIELD_BITS * j: start + FIELD_BITS * (j + 1)], 2) for j in range(MAX_EYES)]
+    return bits[:start] + "".join(format((i + 8) % 16, f"0{FIELD_BITS}b") for i in dirs) + bits[start + FIELD_BITS * MAX_EYES:]
+
+
+def given_side_eyes_behind(population):
+    """A test: ``given_side_eyes`` with the layout turned half round (``turned_half_round``): the
+    pair that looked ahead looks back, for lineages that drive in reverse (``travel.py``)."""
+    from evolution.genotype import Genotype
+    from seeing_rule import SIDE_GENOTYPE_OPTICS
+    behind = turned_half_round(SIDE_GENOTYPE_OPTICS)
+    return [Genotype(g.network, behind, g.blind, g.framing) for g in population]
+
+
 def random_networks(seed: int):
     """A test: generation 0 of random networks (``evolution.genotype.random_genotype``, the
     stored stages' 30 genes, drawn from a generator seeded by the run's seed) with
@@ -308,20 +327,23 @@ def _regroup(job) -> str:
     ``scratch`` (a test) generation 0 is random networks with the seeing rule's eyes
     (``random_networks``; ``groupedK-scratch-eyes-TASK-sN/``), the experiment still the stored stage's.
     ``eyes`` is ``"front"`` (``given_eyes``; ``groupedK-eyes-...``), ``"side"`` (``given_side_eyes``;
-    ``groupedK-side-eyes-...``) or None; ``hold`` is ``"count"`` (mutation holds the receptor
+    ``groupedK-side-eyes-...``), ``"behind"`` (``given_side_eyes_behind``; ``groupedK-side-eyes-behind-...``)
+    or None; ``hold`` is ``"count"`` (mutation holds the receptor
     count, ``Experiment.hold_receptor_count``; ``...-side-eyes-held-...``, so that given eyes stay),
     ``"optics"`` (it holds the whole optics chromosome, ``Experiment.hold_optics``;
     ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty."""
     src, task_name, budget, groups, level_trials, elevation, eyes, paired, scratch, hold = job
     seed = int(src.name.rsplit('-s', 1)[1])
-    tag = ("-scratch-eyes" if scratch else "-side-eyes" if eyes == "side" else "-eyes" if eyes
+    tag = ("-scratch-eyes" if scratch else "-side-eyes" if eyes == "side" else "-side-eyes-behind" if eyes == "behind"
+           else "-eyes" if eyes
            else "-elevated" if elevation else "") + {"count": "-held", "optics": "-fixed"}.get(hold or "", "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     ev, task, rec, rec_path = _stage_again(
         src, task_name, dst, "grouped.json",
         {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
          "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics"},
-        random_networks(seed) if scratch else given_side_eyes if eyes == "side" else given_eyes if eyes else None,
+        random_networks(seed) if scratch else given_side_eyes if eyes == "side" else given_side_eyes_behind
+        if eyes == "behind" else given_eyes if eyes else None,
         {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials})
     ev.level, ev.level_trials = task.level, level_trials
     _climb(ev, task.level, rec, rec_path)
@@ -329,7 +351,7 @@ def _regroup(job) -> str:
 
 
 def regroup(args) -> None:
-    eyes = "side" if args.side_eyes else "front" if args.eyes else None
+    eyes = "behind" if args.side_eyes_behind else "side" if args.side_eyes else "front" if args.eyes else None
     jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, eyes, args.paired,
              args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "")
             for d in _source_runs(args)]
@@ -438,6 +460,9 @@ def main(argv=None) -> None:
     g.add_argument("--side-eyes", action="store_true",
                    help="a test: every robot given the side-eyed rule's six receptors (seeing_rule.py --side-eyes; "
                         "elevations genetic) before the stage (groupedK-side-eyes-...)")
+    g.add_argument("--side-eyes-behind", action="store_true",
+                   help="a test: --side-eyes with the layout turned half round, for lineages that drive in reverse "
+                        "(travel.py; groupedK-side-eyes-behind-...)")
     g.add_argument("--hold-count", action="store_true",
                    help="a test: mutation leaves the receptor count (Experiment.hold_receptor_count), so given eyes "
                         "stay (...-held-...)")

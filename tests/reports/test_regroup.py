@@ -210,3 +210,35 @@ def test_a_stage_with_the_side_eyes_fixed_keeps_the_given_optics_exactly_while_t
     assert ev.generation == 3 and all(g.optics == SIDE_GENOTYPE_OPTICS for g in ev.population)
     given = curriculum_report.given_side_eyes(seed_stage.population)
     assert [g.network for g in ev.population] != [g.network for g in given]   # the networks moved on
+
+
+def test_the_side_eyes_turned_half_round_keep_count_and_elevations_and_turn_every_direction_by_180_degrees():
+    import math
+
+    from evolution.genotype import decode_optics
+    from seeing_rule import SIDE_GENOTYPE_OPTICS
+
+    bits = curriculum_report.turned_half_round(SIDE_GENOTYPE_OPTICS)
+    a, b = decode_optics(SIDE_GENOTYPE_OPTICS), decode_optics(bits)
+    assert len(bits) == len(SIDE_GENOTYPE_OPTICS) and curriculum_report.turned_half_round(bits) == SIDE_GENOTYPE_OPTICS
+    assert (b.acceptance, b.elevations) == (a.acceptance, a.elevations) and len(b.directions) == 6
+    for d0, d1 in zip(a.directions, b.directions):
+        assert math.isclose(math.cos(d1 - d0), -1.0)              # the opposite way
+    assert [round(math.degrees(d), 2) for d in b.directions] == [-168.75, 168.75, -123.75, -123.75, 123.75, 123.75]
+
+
+def test_a_stage_with_the_side_eyes_behind_gives_every_robot_the_turned_layout_and_its_own_folder(tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+    from seeing_rule import SIDE_GENOTYPE_OPTICS
+
+    src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, "behind", True, False, "optics"))
+    dst = tmp_path / "paired-grouped1-side-eyes-behind-fixed-triangle-not-square-s6"
+    assert line.startswith(dst.name)
+    ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert ev.exp.hold_optics and ev.exp.receptor_elevation
+    behind = curriculum_report.turned_half_round(SIDE_GENOTYPE_OPTICS)
+    assert behind != SIDE_GENOTYPE_OPTICS and all(g.optics == behind for g in ev.population)
