@@ -31,7 +31,6 @@ def shape_trials(genotype: Path, trials: int = 64, seed: int = 11, swaps: str | 
     """(first shape reached, trial score) for each trial, in trial order."""
     from sight_gain import swaps_flags
     from evolution.tasks import get_task
-    from rig.record import read_episodes
     from rig.scene import scene_from_dict
 
     from evolution.visual_tasks import first_shape
@@ -42,18 +41,26 @@ def shape_trials(genotype: Path, trials: int = 64, seed: int = 11, swaps: str | 
     if not task.startswith("triangle-not-square"):    # the task, or one of its faded steps
         sys.exit(f"{genotype}: not a triangle-not-square champion")
     scene = scene_from_dict(config["scene"]) if "scene" in config else get_task(task).scene
+    return [(first_shape(e.poses, scene), float(e.meta.trial_score))
+            for e in recorded_trials(genotype, trials, seed, swaps_flags(swaps))]
+
+
+def recorded_trials(genotype: Path, trials: int, seed: int, flags=()) -> list:
+    """The episodes of ``rig run GENOTYPE --trials N --seed S --record`` (with ``flags``), in trial
+    order; exits with rig run's last error line, or if a trial is missing."""
+    from rig.record import read_episodes
+
     with tempfile.TemporaryDirectory() as tmp:
         rec = Path(tmp) / "trials.mcap"
         r = subprocess.run([sys.executable, "-c", "from rig.cli import main; main()", "run", str(genotype),
-                            "--trials", str(trials), "--seed", str(seed), "--record", str(rec),
-                            *swaps_flags(swaps)],
+                            "--trials", str(trials), "--seed", str(seed), "--record", str(rec), *flags],
                            capture_output=True, text=True)
         if r.returncode != 0:
             sys.exit(f"rig run {genotype}: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else r.returncode}")
         episodes = sorted(read_episodes(rec), key=lambda e: e.meta.trial)
     if len(episodes) != trials:
         sys.exit(f"rig run {genotype}: {len(episodes)} episodes recorded, {trials} expected")
-    return [(first_shape(e.poses, scene), float(e.meta.trial_score)) for e in episodes]
+    return episodes
 
 
 def wired_eyes(net) -> list[int]:

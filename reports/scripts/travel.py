@@ -14,9 +14,6 @@ Usage (from the repository root)::
 from __future__ import annotations
 
 import argparse
-import subprocess
-import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -34,16 +31,9 @@ def reverse_share(poses) -> tuple[float, float]:
 
 def travel(genotype: Path, trials: int = 16, seed: int = 11) -> float:
     """The share of the distance a champion covers in reverse over ``trials`` new trials (nan if it never moves)."""
-    from rig.record import read_episodes
+    from shape_choice import recorded_trials
 
-    with tempfile.TemporaryDirectory() as tmp:
-        rec = Path(tmp) / "trials.mcap"
-        r = subprocess.run([sys.executable, "-c", "from rig.cli import main; main()", "run", str(genotype),
-                            "--trials", str(trials), "--seed", str(seed), "--record", str(rec)],
-                           capture_output=True, text=True)
-        if r.returncode != 0:
-            sys.exit(f"rig run {genotype}: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else r.returncode}")
-        back, total = np.sum([reverse_share(e.poses) for e in read_episodes(rec)], axis=0)
+    back, total = np.sum([reverse_share(e.poses) for e in recorded_trials(genotype, trials, seed)], axis=0)
     return back / total if total > 0 else float("nan")
 
 

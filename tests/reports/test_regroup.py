@@ -177,35 +177,37 @@ def test_a_stage_with_the_side_eyes_gives_every_robot_the_side_eyed_rules_six_re
     assert {r["receptors"] for r in rows} == {"6"} and len(rows) == 4
 
 
-def test_a_stage_with_the_side_eyes_held_keeps_six_receptors_in_every_generation(tmp_path, monkeypatch):
+def _regrouped(tmp_path, monkeypatch, gens: int, eyes: str, hold: str, name: str):
+    """Seed 6's shape stage regrouped (one group, 8 level trials, paired) for ``gens`` generations
+    with ``eyes`` and ``hold``; asserts it went to ``tmp_path / name`` and returns the run reopened
+    and the seed stage."""
     from evolution.loop import Evolution
     from evolution.rundir import RunDir
     from evolution.tasks import get_task
 
-    src, _ = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 3, 1, 8, False, "side", True, False, "count"))
-    dst = tmp_path / "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", gens, 1, 8, False, eyes, True, False, hold))
+    dst = tmp_path / name
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
     ev.close()
+    return ev, seed_stage
+
+
+def test_a_stage_with_the_side_eyes_held_keeps_six_receptors_in_every_generation(tmp_path, monkeypatch):
+    name = "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    ev, _ = _regrouped(tmp_path, monkeypatch, 3, "side", "count", name)
     assert ev.exp.hold_receptor_count and ev.exp.paired_swaps and ev.exp.receptor_elevation
-    with open(dst / "run" / "population.csv") as f:
+    with open(tmp_path / name / "run" / "population.csv") as f:
         rows = list(csv.DictReader(f))
     assert {r["generation"] for r in rows} == {"0", "1", "2"} and {r["receptors"] for r in rows} == {"6"}
 
 
 def test_a_stage_with_the_side_eyes_fixed_keeps_the_given_optics_exactly_while_the_networks_evolve(tmp_path, monkeypatch):
-    from evolution.loop import Evolution
-    from evolution.rundir import RunDir
-    from evolution.tasks import get_task
     from seeing_rule import SIDE_GENOTYPE_OPTICS
 
-    src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 3, 1, 8, False, "side", True, False, "optics"))
-    dst = tmp_path / "paired-grouped1-side-eyes-fixed-triangle-not-square-s6"
-    assert line.startswith(dst.name)
-    ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
-    ev.close()
+    ev, seed_stage = _regrouped(tmp_path, monkeypatch, 3, "side", "optics",
+                                "paired-grouped1-side-eyes-fixed-triangle-not-square-s6")
     assert ev.exp.hold_optics and not ev.exp.hold_receptor_count and ev.exp.paired_swaps
     assert ev.generation == 3 and all(g.optics == SIDE_GENOTYPE_OPTICS for g in ev.population)
     given = curriculum_report.given_side_eyes(seed_stage.population)
@@ -228,17 +230,10 @@ def test_the_side_eyes_turned_half_round_keep_count_and_elevations_and_turn_ever
 
 
 def test_a_stage_with_the_side_eyes_behind_gives_every_robot_the_turned_layout_and_its_own_folder(tmp_path, monkeypatch):
-    from evolution.loop import Evolution
-    from evolution.rundir import RunDir
-    from evolution.tasks import get_task
     from seeing_rule import SIDE_GENOTYPE_OPTICS
 
-    src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, "behind", True, False, "optics"))
-    dst = tmp_path / "paired-grouped1-side-eyes-behind-fixed-triangle-not-square-s6"
-    assert line.startswith(dst.name)
-    ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
-    ev.close()
+    ev, _ = _regrouped(tmp_path, monkeypatch, 1, "behind", "optics",
+                       "paired-grouped1-side-eyes-behind-fixed-triangle-not-square-s6")
     assert ev.exp.hold_optics and ev.exp.receptor_elevation
     behind = curriculum_report.turned_half_round(SIDE_GENOTYPE_OPTICS)
     assert behind != SIDE_GENOTYPE_OPTICS and all(g.optics == behind for g in ev.population)
