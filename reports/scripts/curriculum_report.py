@@ -241,6 +241,24 @@ def given_side_eyes_behind(population):
     return [Genotype(g.network, behind, g.blind, g.framing) for g in population]
 
 
+def source_reverse_share(src: Path, task_name: str) -> float:
+    """The share of its distance the champion of TASK's previous stage in curriculum ``src``
+    (its ``best.json``) drives in reverse on new trials (``travel.travel``: 16 trials from seed 11)."""
+    from evolution.curriculum import Curriculum
+    from travel import travel
+
+    cur = Curriculum.load(src)
+    names = [st.task for st in cur.stages]
+    return travel(cur.run_dir(names.index(task_name) - 1).root / "best.json")
+
+
+def given_side_eyes_facing(reverse: float):
+    """A test: the side-eyed layout facing a lineage's way of travel: turned half round
+    (``given_side_eyes_behind``) when its champion drives more than half its distance in reverse
+    (``reverse``, ``source_reverse_share``), else as the rule has it (``given_side_eyes``)."""
+    return given_side_eyes_behind if reverse > 0.5 else given_side_eyes
+
+
 def random_networks(seed: int):
     """A test: generation 0 of random networks (``evolution.genotype.random_genotype``, the
     stored stages' 30 genes, drawn from a generator seeded by the run's seed) with
@@ -327,31 +345,39 @@ def _regroup(job) -> str:
     ``scratch`` (a test) generation 0 is random networks with the seeing rule's eyes
     (``random_networks``; ``groupedK-scratch-eyes-TASK-sN/``), the experiment still the stored stage's.
     ``eyes`` is ``"front"`` (``given_eyes``; ``groupedK-eyes-...``), ``"side"`` (``given_side_eyes``;
-    ``groupedK-side-eyes-...``), ``"behind"`` (``given_side_eyes_behind``; ``groupedK-side-eyes-behind-...``)
-    or None; ``hold`` is ``"count"`` (mutation holds the receptor
-    count, ``Experiment.hold_receptor_count``; ``...-side-eyes-held-...``, so that given eyes stay),
+    ``groupedK-side-eyes-...``), ``"behind"`` (``given_side_eyes_behind``; ``groupedK-side-eyes-behind-...``),
+    ``"travel"`` (each seed's layout facing its way of travel, ``given_side_eyes_facing``, the
+    measured reverse share and the layout in the record; ``groupedK-side-eyes-travel-...``) or
+    None; ``hold`` is ``"count"`` (mutation holds the receptor count, ``Experiment.hold_receptor_count``; ``...-side-eyes-held-...``, so that given eyes stay),
     ``"optics"`` (it holds the whole optics chromosome, ``Experiment.hold_optics``;
     ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty."""
     src, task_name, budget, groups, level_trials, elevation, eyes, paired, scratch, hold = job
     seed = int(src.name.rsplit('-s', 1)[1])
     tag = ("-scratch-eyes" if scratch else "-side-eyes" if eyes == "side" else "-side-eyes-behind" if eyes == "behind"
-           else "-eyes" if eyes
+           else "-side-eyes-travel" if eyes == "travel" else "-eyes" if eyes
            else "-elevated" if elevation else "") + {"count": "-held", "optics": "-fixed"}.get(hold or "", "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
+    rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials}
+    adapt = (random_networks(seed) if scratch else given_side_eyes if eyes == "side" else given_side_eyes_behind
+             if eyes == "behind" else given_eyes if eyes else None)
+    from evolution.rundir import RunDir
+    if eyes == "travel" and not RunDir(dst / "run").checkpoint.exists():   # a resumed run keeps its record's
+        share = source_reverse_share(src, task_name)
+        adapt = given_side_eyes_facing(share)
+        rec0 |= {"reverse_share": share, "layout": "behind" if adapt is given_side_eyes_behind else "side"}
     ev, task, rec, rec_path = _stage_again(
         src, task_name, dst, "grouped.json",
         {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
          "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics"},
-        random_networks(seed) if scratch else given_side_eyes if eyes == "side" else given_side_eyes_behind
-        if eyes == "behind" else given_eyes if eyes else None,
-        {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials})
+        adapt, rec0)
     ev.level, ev.level_trials = task.level, level_trials
     _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
 
 
 def regroup(args) -> None:
-    eyes = "behind" if args.side_eyes_behind else "side" if args.side_eyes else "front" if args.eyes else None
+    eyes = ("travel" if args.side_eyes_facing_travel else "behind" if args.side_eyes_behind
+            else "side" if args.side_eyes else "front" if args.eyes else None)
     jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, eyes, args.paired,
              args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "")
             for d in _source_runs(args)]
@@ -463,6 +489,10 @@ def main(argv=None) -> None:
     g.add_argument("--side-eyes-behind", action="store_true",
                    help="a test: --side-eyes with the layout turned half round, for lineages that drive in reverse "
                         "(travel.py; groupedK-side-eyes-behind-...)")
+    g.add_argument("--side-eyes-facing-travel", action="store_true",
+                   help="a test: --side-eyes turned half round for each seed whose previous stage's champion drives "
+                        "more than half its distance in reverse (travel.py), as given otherwise; the share and the "
+                        "layout in grouped.json (groupedK-side-eyes-travel-...)")
     g.add_argument("--hold-count", action="store_true",
                    help="a test: mutation leaves the receptor count (Experiment.hold_receptor_count), so given eyes "
                         "stay (...-held-...)")

@@ -237,3 +237,22 @@ def test_a_stage_with_the_side_eyes_behind_gives_every_robot_the_turned_layout_a
     assert ev.exp.hold_optics and ev.exp.receptor_elevation
     behind = curriculum_report.turned_half_round(SIDE_GENOTYPE_OPTICS)
     assert behind != SIDE_GENOTYPE_OPTICS and all(g.optics == behind for g in ev.population)
+
+
+@pytest.mark.parametrize("share, layout", [(0.97, "behind"), (0.02, "side")])
+def test_a_stage_with_the_side_eyes_facing_travel_turns_them_only_for_a_lineage_that_drives_in_reverse(
+        tmp_path, monkeypatch, share, layout):
+    import travel
+    from seeing_rule import SIDE_GENOTYPE_OPTICS
+
+    measured = []
+    monkeypatch.setattr(travel, "travel", lambda best: measured.append(best) or share)
+    name = "paired-grouped1-side-eyes-travel-fixed-triangle-not-square-s6"
+    ev, _ = _regrouped(tmp_path, monkeypatch, 1, "travel", "optics", name)   # fixed, so the layout is still there
+    # measured once, on the champion of the stage the population came from
+    assert measured == [tmp_path / "tolevel-wander-gantry-s6" / "01-approach-target" / "best.json"]
+    assert measured[0].exists()
+    want = curriculum_report.turned_half_round(SIDE_GENOTYPE_OPTICS) if layout == "behind" else SIDE_GENOTYPE_OPTICS
+    assert all(g.optics == want for g in ev.population)
+    rec = json.loads((tmp_path / name / "grouped.json").read_text())
+    assert (rec["reverse_share"], rec["layout"]) == (share, layout) and ev.exp.hold_optics
