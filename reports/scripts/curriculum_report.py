@@ -139,8 +139,9 @@ def _extend(job) -> str:
 
 def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dict, adapt=None, rec0=None,
                  seed_run: Path | None = None, like: str | None = None):
-    """The TASK stage of curriculum ``src`` run again in ``dst/run``: resumed if it has begun,
-    else started with the stored stage's experiment but for ``changes``, generation 0 the
+    """The TASK stage of curriculum ``src`` run again in ``dst/run``: resumed if it has begun (to
+    ``changes["generations"]`` if that is more than it was given: a longer budget continues
+    it), else started with the stored stage's experiment but for ``changes``, generation 0 the
     previous stage's last population (or the last population of the run ``seed_run``, if
     given), through ``adapt``, if given. A task that is not one of ``src``'s stages (a faded
     step, ``evolution.visual_tasks.FADED_TASKS``) takes the experiment of ``src``'s stage
@@ -156,8 +157,12 @@ def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dic
     task = get_task(task_name)
     rec_path = dst / record
     run = RunDir(dst / "run")
-    if run.checkpoint.exists():
-        return Evolution.resume(run, task.scene), task, json.loads(rec_path.read_text()), rec_path
+    if run.checkpoint.exists():   # resumed; a larger ``changes["generations"]`` continues it that far
+        ev = Evolution.resume(run, task.scene)
+        if changes.get("generations", 0) > ev.exp.generations:
+            ev.close()
+            ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=changes["generations"]))
+        return ev, task, json.loads(rec_path.read_text()), rec_path
     cur = Curriculum.load(src)
     names = [st.task for st in cur.stages]
     i = names.index(like or task_name)

@@ -256,3 +256,24 @@ def test_a_stage_with_the_side_eyes_facing_travel_turns_them_only_for_a_lineage_
     assert all(g.optics == want for g in ev.population)
     rec = json.loads((tmp_path / name / "grouped.json").read_text())
     assert (rec["reverse_share"], rec["layout"]) == (share, layout) and ev.exp.hold_optics
+
+
+def test_a_regrouped_stage_given_a_longer_budget_continues_from_where_it_stopped(tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    name = "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    ev, _ = _regrouped(tmp_path, monkeypatch, 2, "side", "count", name)
+    first = (tmp_path / name / "run" / "fitness.csv").read_text().splitlines()
+    src = tmp_path / "tolevel-wander-gantry-s6"
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 1, 8, False, "side", True, False, "count"))
+    assert line.endswith("2 generations, 0 refused")                      # the same budget: nothing more to run
+    line = curriculum_report._regroup((src, "triangle-not-square", 4, 1, 8, False, "side", True, False, "count"))
+    assert "4 generations" in line
+    rows = (tmp_path / name / "run" / "fitness.csv").read_text().splitlines()
+    assert rows[:len(first)] == first and len(rows) == len(first) + 2    # continued, not begun again
+    again = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
+    again.close()
+    assert again.exp.generations == 4 and again.exp.hold_receptor_count
+    assert json.loads((tmp_path / name / "grouped.json").read_text())["generations"] == 4
