@@ -89,7 +89,12 @@ def confirm_level(ev, executor, individual: int, generation: int, trials: int) -
     trials whose seeds come from (run seed, generation, ``LEVEL_STREAM``), used by nothing
     else. The champion was picked as the best of the re-evaluated on the re-evaluation's
     trials, and a level is tried every generation, so the first re-evaluated fitness at or
-    above a level is the luckiest of many; this score is free of both choices."""
+    above a level is the luckiest of many; this score is free of both choices. It is not free
+    of the tries: a level is tried again each generation a champion is refused, so a champion
+    whose fitness lies a little below the level passes one try in several, by luck
+    (``Stage.unconfirmed`` counts the refusals before the try that passed). Re-measure a
+    champion that reached a level on new trials (``reports/scripts/fresh_level.py``) before
+    taking the level as held."""
     seeds = np.random.default_rng([int(ev.exp.seed), int(generation), LEVEL_STREAM]).integers(
         0, 2**63 - 1, size=trials, dtype=np.int64)
     specs = [(individual, t, int(s)) for t, s in enumerate(seeds)]

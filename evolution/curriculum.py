@@ -31,6 +31,13 @@ only if that score does too; ``Stage.confirmed`` keeps the score that did,
 ``Stage.unconfirmed`` how many generations reached the level on the re-evaluation but
 not on their own trials. ``level_trials = 0`` (every plan written before this, whose
 record has no such field) judges on the re-evaluation alone, as before.
+
+The confirmation is tried again in every generation whose champion reaches the level on its
+re-evaluation, so it too can be passed by luck when it is tried often: in the 2026-12-23 runs
+the three shape stages that passed it after 20, 33 and 79 refusals scored below 175 on 256
+new trials (158.9 [150.6, 167.2], 172.5 [167.8, 177.1], 158.1 [147.8, 168.4]: two intervals
+wholly below; ``reports/curriculum/``). A stage's ``unconfirmed`` count says how often it was tried; re-measure its champion on new
+trials before taking the level as held.
 """
 
 from __future__ import annotations

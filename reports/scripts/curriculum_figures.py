@@ -832,11 +832,17 @@ GROUPED_ARMS = (
      "networks evolve", 1000,
      "regroup triangle-not-square 1000 --groups 1 --side-eyes-behind --hold-optics --paired", "paired",
      "paired-grouped1-side-eyes-fixed"),
-    ("paired-grouped1-side-eyes-travel-held", "a test: the held side eyes facing each lineage's way of travel "
-     "(turned half round for a lineage whose follow-target champion drives in reverse, `travel.py`; as given for the "
-     "others, where the arm is the held arm again), the count held, the directions still genetic", 1000,
+    ("paired-grouped1-side-eyes-travel-held-at1000", "a test: the held side eyes facing each lineage's way of "
+     "travel (turned half round for a lineage whose follow-target champion drives in reverse, `travel.py`; as given "
+     "for the others, where the arm is the held arm again, generation for generation), the count held, the "
+     "directions still genetic; the runs as they stood at generation 1000 (their records, champions and fitness "
+     "rows copied then, before they were continued)", 1000,
      "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --hold-count --paired", "paired",
-     "paired-grouped1-side-eyes-held"))
+     "paired-grouped1-side-eyes-held"),
+    ("paired-grouped1-side-eyes-travel-held", "a test: the same runs continued to 2000 generations, the seeds that "
+     "had not reached the level", 2000,
+     "regroup triangle-not-square 2000 --groups 1 --side-eyes-facing-travel --hold-count --paired", "paired",
+     "paired-grouped1-side-eyes-travel-held-at1000"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
 on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
