@@ -842,6 +842,10 @@ GROUPED_ARMS = (
     ("paired-grouped1-side-eyes-travel-held", "a test: the same runs continued to 2000 generations, the seeds that "
      "had not reached the level", 2000,
      "regroup triangle-not-square 2000 --groups 1 --side-eyes-facing-travel --hold-count --paired", "paired",
+     "paired-grouped1-side-eyes-travel-held-at1000"),
+    ("paired-grouped1-side-eyes-travel", "a test: the side eyes facing each lineage's way of travel as in the held "
+     "arm, but the receptor count genetic too (nothing held)", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --paired", "paired",
      "paired-grouped1-side-eyes-travel-held-at1000"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
 on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
