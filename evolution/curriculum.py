@@ -36,8 +36,8 @@ The confirmation is tried again in every generation whose champion reaches the l
 re-evaluation, so it too can be passed by luck when it is tried often: in the 2026-12-23 runs
 the three shape stages that passed it after 20, 33 and 79 refusals scored below 175 on 256
 new trials (158.9 [150.6, 167.2], 172.5 [167.8, 177.1], 158.1 [147.8, 168.4]: two intervals
-wholly below; ``reports/curriculum/``). A stage's ``unconfirmed`` count says how often it was tried; re-measure its champion on new
-trials before taking the level as held.
+wholly below; ``reports/curriculum/``). A stage's ``unconfirmed`` count says how often it
+was tried; re-measure its champion on new trials before taking the level as held.
 """
 
 from __future__ import annotations

@@ -234,7 +234,8 @@ def turned_half_round(bits: str) -> str:
     from evolution.genotype import FIELD_BITS, GENETIC_COUNT_BITS, MAX_EYES
     start = FIELD_BITS + GENETIC_COUNT_BITS
     dirs = [int(bits[start + FIELD_BITS * j: start + FIELD_BITS * (j + 1)], 2) for j in range(MAX_EYES)]
-    return bits[:start] + "".join(format((i + 8) % 16, f"0{FIELD_BITS}b") for i in dirs) + bits[start + FIELD_BITS * MAX_EYES:]
+    turned = "".join(format((i + 8) % 16, f"0{FIELD_BITS}b") for i in dirs)
+    return bits[:start] + turned + bits[start + FIELD_BITS * MAX_EYES:]
 
 
 def given_side_eyes_behind(population):
@@ -335,6 +336,12 @@ def prestage(args) -> None:
     _in_pool(_prestage, jobs, args.workers)
 
 
+GIVEN_EYES = {"front": ("-eyes", given_eyes), "side": ("-side-eyes", given_side_eyes),
+              "behind": ("-side-eyes-behind", given_side_eyes_behind),
+              "travel": ("-side-eyes-travel", None)}   # chosen per seed: given_side_eyes_facing
+"""``regroup``'s eyes: each one's folder tag and the eyes it gives generation 0."""
+
+
 def _regroup(job) -> str:
     """A new TASK stage for one seed of a to-level succession (``run --name tolevel``): generation 0
     is the seed's previous stage's last population, the experiment the stored stage's but for
@@ -350,23 +357,26 @@ def _regroup(job) -> str:
     ``scratch`` (a test) generation 0 is random networks with the seeing rule's eyes
     (``random_networks``; ``groupedK-scratch-eyes-TASK-sN/``), the experiment still the stored stage's.
     ``eyes`` is ``"front"`` (``given_eyes``; ``groupedK-eyes-...``), ``"side"`` (``given_side_eyes``;
-    ``groupedK-side-eyes-...``), ``"behind"`` (``given_side_eyes_behind``; ``groupedK-side-eyes-behind-...``),
-    ``"travel"`` (each seed's layout facing its way of travel, ``given_side_eyes_facing``, the
-    measured reverse share and the layout in the record; ``groupedK-side-eyes-travel-...``) or
-    None; ``hold`` is ``"count"`` (mutation holds the receptor count, ``Experiment.hold_receptor_count``; ``...-side-eyes-held-...``, so that given eyes stay),
+    ``groupedK-side-eyes-...``), ``"behind"`` (``given_side_eyes_behind``;
+    ``groupedK-side-eyes-behind-...``), ``"travel"`` (each seed's layout facing its way of
+    travel, ``given_side_eyes_facing``, the measured reverse share and the layout in the
+    record; ``groupedK-side-eyes-travel-...``) or None (``GIVEN_EYES``); ``hold`` is ``"count"``
+    (mutation holds the receptor count, ``Experiment.hold_receptor_count``;
+    ``...-side-eyes-held-...``, so that given eyes stay),
     ``"optics"`` (it holds the whole optics chromosome, ``Experiment.hold_optics``;
     ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty."""
+    from evolution.rundir import RunDir
+
     src, task_name, budget, groups, level_trials, elevation, eyes, paired, scratch, hold = job
     seed = int(src.name.rsplit('-s', 1)[1])
-    tag = ("-scratch-eyes" if scratch else "-side-eyes" if eyes == "side" else "-side-eyes-behind" if eyes == "behind"
-           else "-side-eyes-travel" if eyes == "travel" else "-eyes" if eyes
-           else "-elevated" if elevation else "") + {"count": "-held", "optics": "-fixed"}.get(hold or "", "")
+    eye_tag, adapt = GIVEN_EYES.get(eyes, ("", None))
+    tag = ("-scratch-eyes" if scratch else eye_tag or ("-elevated" if elevation else "")
+           ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials}
-    adapt = (random_networks(seed) if scratch else given_side_eyes if eyes == "side" else given_side_eyes_behind
-             if eyes == "behind" else given_eyes if eyes else None)
-    from evolution.rundir import RunDir
-    if eyes == "travel" and not RunDir(dst / "run").checkpoint.exists():   # a resumed run keeps its record's
+    if scratch:
+        adapt = random_networks(seed)
+    elif eyes == "travel" and not RunDir(dst / "run").checkpoint.exists():   # a resumed run keeps its record's
         share = source_reverse_share(src, task_name)
         adapt = given_side_eyes_facing(share)
         rec0 |= {"reverse_share": share, "layout": "behind" if adapt is given_side_eyes_behind else "side"}
