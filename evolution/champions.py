@@ -2,11 +2,23 @@
 
 Each generation the ``reevaluate`` best individuals by noisy fitness (worst of the
 generation's trials) are run again on ``reevaluate_trials`` fresh trials each; the one
-with the highest mean trial score is the generation's champion, and it replaces the
-run's best when its mean beats the mean the best was selected on. A new best is then
-scored once more on ``2 × reevaluate_trials`` further fresh trials, and that score —
-independent of both selections, so free of their winner's curse — is what
-``best.json`` states. Every seed comes from the run's RNG (``evolution.loop``).
+with the highest mean trial score is the generation's champion.
+
+The champion's mean is the best of several on few trials, so it is lucky, and a run's best
+must not be the luckiest champion of a thousand generations. So the run's best holds a
+*standing*: its mean trial score on the latest fresh trials it was scored on, none of them
+used to pick it. A champion whose picked mean beats the best's standing challenges it
+(``challenge``): both are scored on the same ``2 × reevaluate_trials`` fresh trials
+(paired: one start and one noise for both), the best's standing becomes its mean there,
+and the champion replaces it only if it scored higher on them. A new best is then scored
+once more on ``2 × reevaluate_trials`` further trials of its own (``BEST_STREAM``), and
+that score — independent of every choice, so free of their winner's curse — is what
+``best.json`` states and its first standing. (Before 2026-12-24 a champion replaced the
+best when its picked mean beat the mean the best had been picked on; a best picked early on
+a lucky 8 trials then stood for the whole run: in the 2026-12-23 shape runs, best means
+picked on 188–216 were stated at 122–202.) The run's first best is stated on the
+challenge's trials, which no choice used. Every seed comes from the run's RNG
+(``evolution.loop``) but the statement's and the level's, which have streams of their own.
 
 ``best.json`` is a genotype file whose ``info`` object says what it is::
 
@@ -15,8 +27,12 @@ independent of both selections, so free of their winner's curse — is what
                         "worst", "trials", "fitness"}: the stated score, on trials not used to pick it
     info.selection     {"noisy_fitness": worst of the generation's trials it was bred on,
                         "reevaluated_mean": the mean it was picked on, "reevaluated_trials",
+                        "beat": {"mean", "best_mean", "trials"} — its mean and the best it
+                        replaced on the challenge's common trials (absent for a run's first best),
+                        "standing": its mean on the latest trials it was scored on,
                         and, for the champion a curriculum stage moved on with, "level_confirmed":
-                        {"fitness" on the level's own trials, "trials", "level"}}
+                        {"fitness" on the level's own trials, "trials", "level", and from
+                        2026-12-24 "rule", "judged", "try", "alpha" (``confirm_level``)}}
                        A stage whose level is confirmed (``evolution.curriculum``) saves the
                        confirmed champion as its best, even where an earlier champion that
                        its level's trials refused was picked on a higher mean.
@@ -28,10 +44,11 @@ independent of both selections, so free of their winner's curse — is what
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
-from evolution.stats import mean_interval
+from evolution.stats import mean_interval, t_upper
 
 
 def _job(ev, specs):
@@ -56,6 +73,13 @@ def reevaluate(ev, executor, fitness: np.ndarray, seeds: np.ndarray) -> dict:
             "fitness": fresh_fitness(per[c], ev.exp.trials)}
 
 
+def group_worsts(scores, trials: int) -> np.ndarray:
+    """The worst of each consecutive group of ``trials`` scores (a trailing part group dropped)."""
+    s = np.asarray(scores, float)
+    g = len(s) // trials
+    return s[:g * trials].reshape(g, trials).min(axis=1)
+
+
 def fresh_fitness(scores, trials: int) -> float:
     """A fitness on the noisy fitness's own scale from fresh trial scores: the mean, over
     consecutive groups of ``trials``, of each group's worst (as a generation scores an
@@ -63,10 +87,9 @@ def fresh_fitness(scores, trials: int) -> float:
     (``Task.level``) is judged against this, not against the mean trial score, which a
     worst-of-trials level would flatter."""
     s = np.asarray(scores, float)
-    g = len(s) // trials
-    if g == 0:
+    if len(s) < trials:
         return float(np.min(s))
-    return float(np.mean(s[:g * trials].reshape(g, trials).min(axis=1)))
+    return float(np.mean(group_worsts(s, trials)))
 
 
 def confirm(ev, executor, individual: int, seeds: np.ndarray) -> dict:
@@ -84,22 +107,84 @@ LEVEL_STREAM = 0x6C6576656C
 the same episodes, and breeds the same populations, as one that does not."""
 
 
-def confirm_level(ev, executor, individual: int, generation: int, trials: int) -> float:
-    """A champion put to its level's own trials: its ``fresh_fitness`` on ``trials`` fresh
-    trials whose seeds come from (run seed, generation, ``LEVEL_STREAM``), used by nothing
-    else. The champion was picked as the best of the re-evaluated on the re-evaluation's
-    trials, and a level is tried every generation, so the first re-evaluated fitness at or
-    above a level is the luckiest of many; this score is free of both choices. It is not free
-    of the tries: a level is tried again each generation a champion is refused, so a champion
-    whose fitness lies a little below the level passes one try in several, by luck
-    (``Stage.unconfirmed`` counts the refusals before the try that passed). Re-measure a
-    champion that reached a level on new trials (``reports/scripts/fresh_level.py``) before
-    taking the level as held."""
-    seeds = np.random.default_rng([int(ev.exp.seed), int(generation), LEVEL_STREAM]).integers(
-        0, 2**63 - 1, size=trials, dtype=np.int64)
+LEVEL_RULES = ("point", "bound")
+"""How a champion put to its level's own trials is judged (``confirm_level``)."""
+LEVEL_ALPHA = 0.05
+"""The ``bound`` rule's error, over all the tries of a stage together."""
+
+
+def level_alpha(k: int, alpha: float = LEVEL_ALPHA) -> float:
+    """The one-sided error spent on a stage's ``k``-th try at its level (k ≥ 1):
+    alpha · 6 / (π² k²), so the tries' errors sum to at most ``alpha`` however many there are."""
+    return alpha * 6 / (math.pi ** 2 * k * k)
+
+
+def confirm_level(ev, executor, individual: int, generation: int, trials: int, *, rule: str = "point",
+                  tries_before: int = 0) -> dict:
+    """A champion put to its level's own trials, ``trials`` fresh ones whose seeds come from
+    (run seed, generation, ``LEVEL_STREAM``), used by nothing else. Returns {"fitness": its
+    ``fresh_fitness`` on them, "judged": what the level is compared with, "rule", "try": k,
+    "alpha", "trials"}.
+
+    The champion was picked as the best of the re-evaluated on the re-evaluation's trials,
+    and a level is tried every generation, so the first re-evaluated fitness at or above a
+    level is the luckiest of many; the level's own trials are free of both choices. They are
+    not free of the tries: a level is tried again each generation a champion is refused.
+
+    - ``rule="point"`` (every plan and record written before 2026-12-24): judged on the
+      fitness itself. A champion whose fitness lies a little below the level passes one try
+      in several, by luck: the three shape stages of the 2026-12-23 report that passed after
+      20, 33 and 79 refusals scored 158.9, 172.5 and 158.1 on 256 new trials, against 175.
+    - ``rule="bound"`` (new plans): judged on the one-sided lower confidence bound of that
+      fitness, mean − t(1 − α_k; g − 1) · sd / √g over the g groups' worsts, with
+      α_k = ``level_alpha(k)`` for the stage's k-th try (``tries_before`` + 1). A stage then
+      moves on with a champion whose fitness lies below its level with probability at most
+      ``LEVEL_ALPHA`` over all its tries (the union bound; t treats the groups' worsts as
+      normal), at the price that a champion must clear the level by more the more often
+      the stage has been refused. It needs at least two groups of ``ev.exp.trials``."""
+    if rule not in LEVEL_RULES:
+        raise ValueError(f"level rule must be one of {', '.join(LEVEL_RULES)}, got {rule!r}")
+    seeds = stream_seeds(ev, generation, LEVEL_STREAM, trials)
     specs = [(individual, t, int(s)) for t, s in enumerate(seeds)]
     scores, _ = executor.evaluate(_job(ev, specs))
-    return fresh_fitness(scores, ev.exp.trials)
+    fitness = fresh_fitness(scores, ev.exp.trials)
+    k = int(tries_before) + 1
+    out = {"fitness": fitness, "judged": fitness, "rule": rule, "try": k, "alpha": None, "trials": int(trials)}
+    if rule == "bound":
+        worsts = group_worsts(scores, ev.exp.trials)
+        if len(worsts) < 2:
+            raise ValueError(f"the bound rule needs at least 2 groups of {ev.exp.trials} trials, got {trials}")
+        a = level_alpha(k)
+        sd = float(np.std(worsts, ddof=1))
+        out["judged"] = fitness - t_upper(a, len(worsts) - 1) * sd / math.sqrt(len(worsts))
+        out["alpha"] = a
+    return out
+
+
+BEST_STREAM = 0x62657374
+"""Mixed with the run's seed and the generation into the trials a challenger that beat the
+run's best is stated on (``challenge``), so they are its own and the run's RNG, and so its
+populations, do not depend on the challenges."""
+
+
+def challenge(ev, executor, individual: int, incumbent: str, seeds: np.ndarray) -> tuple[float, float]:
+    """This generation's champion (population index ``individual``) and the run's best
+    (``incumbent``, genotype JSON) on the same fresh ``seeds``, paired: their mean trial scores."""
+    n = len(seeds)
+    out = len(ev.population)
+    specs = [(individual, t, int(s)) for t, s in enumerate(seeds)] + [(out, t, int(s)) for t, s in enumerate(seeds)]
+    job = _job(ev, specs)
+    job = dataclasses.replace(job, genotypes=(*job.genotypes, incumbent))
+    scores, _ = executor.evaluate(job)
+    s = np.asarray(scores, float)
+    a, b = float(np.mean(s[:n])), float(np.mean(s[n:]))
+    return (a if math.isfinite(a) else -math.inf), (b if math.isfinite(b) else -math.inf)
+
+
+def stream_seeds(ev, generation: int, stream: int, n: int) -> np.ndarray:
+    """``n`` trial seeds of (run seed, ``generation``, ``stream``), apart from the run's RNG."""
+    return np.random.default_rng([int(ev.exp.seed), int(generation), stream]).integers(
+        0, 2**63 - 1, size=n, dtype=np.int64)
 
 
 def best_file_info(best: dict, exp, scene, robot, network) -> dict:
@@ -110,6 +195,8 @@ def best_file_info(best: dict, exp, scene, robot, network) -> dict:
         "score": ({**stated, "fitness": exp.task or exp.fitness} if stated else None),
         "selection": {"noisy_fitness": best["fitness"], "reevaluated_mean": best.get("selected_on"),
                       "reevaluated_trials": best.get("selection_trials"),
+                      **({"beat": best["beat"]} if "beat" in best else {}),
+                      **({"standing": best["standing"]} if "standing" in best else {}),
                       **({"level_confirmed": best["level_confirmed"]} if "level_confirmed" in best else {})},
         "generation": best["generation"], "individual": best["individual"], "run_seed": exp.seed,
         "fitness": exp.fitness, "task": exp.task, "scene": scene.name,

@@ -33,11 +33,18 @@ not on their own trials. ``level_trials = 0`` (every plan written before this, w
 record has no such field) judges on the re-evaluation alone, as before.
 
 The confirmation is tried again in every generation whose champion reaches the level on its
-re-evaluation, so it too can be passed by luck when it is tried often: in the 2026-12-23 runs
-the three shape stages that passed it after 20, 33 and 79 refusals scored below 175 on 256
-new trials (158.9 [150.6, 167.2], 172.5 [167.8, 177.1], 158.1 [147.8, 168.4]: two intervals
-wholly below; ``reports/curriculum/``). A stage's ``unconfirmed`` count says how often it
-was tried; re-measure its champion on new trials before taking the level as held.
+re-evaluation, so judged on its fitness alone it too is passed by luck when it is tried
+often: in the 2026-12-23 runs the three shape stages that passed it after 20, 33 and 79
+refusals scored below 175 on 256 new trials (158.9 [150.6, 167.2], 172.5 [167.8, 177.1],
+158.1 [147.8, 168.4]; ``reports/curriculum/``). So a plan made from 2026-12-24 on judges it
+by ``Stage.level_rule = "bound"`` (``LEVEL_RULE``; ``rig curriculum --level-rule``) on
+``LEVEL_TRIALS`` = 128 trials: the stage's k-th try passes only when the one-sided lower
+confidence bound of the champion's fitness there, at an error α·6/(π²k²), is at or above the
+level, so a stage moves on with a champion below its level with probability at most
+α = 5 % however many tries it takes (``evolution.champions.confirm_level``).
+``Stage.judged`` keeps the bound that passed, beside ``Stage.confirmed``, the fitness. A
+record without ``level_rule`` (every plan before) is judged on the fitness (``"point"``),
+as it was made, so it resumes as it would have run.
 """
 
 from __future__ import annotations
@@ -54,8 +61,11 @@ from evolution.rundir import RunDir, RunError, atomic_write
 from evolution.tasks import get_task
 
 PLAN_FORMAT = "toytown-curriculum/1"
-LEVEL_TRIALS = 32
-"""A new plan's trials to confirm a level on: 8 groups of the default 4 (module docstring)."""
+LEVEL_TRIALS = 128
+"""A new plan's trials to confirm a level on: 32 groups of the default 4, enough groups for
+the ``bound`` rule's t to stay near the normal's (module docstring; 32 before 2026-12-24)."""
+LEVEL_RULE = "bound"
+"""A new plan's rule for judging a confirmation (``evolution.champions.confirm_level``)."""
 
 
 @dataclass
@@ -71,6 +81,8 @@ class Stage:
     level_trials: int = 0            # fresh trials a level is confirmed on (0: not confirmed; module docstring)
     confirmed: float | None = None   # the confirming score of the generation that reached the level
     unconfirmed: int = 0             # generations that reached the level on re-evaluation but not on their own trials
+    level_rule: str = "point"        # how a confirmation is judged (champions.confirm_level; a record without: point)
+    judged: float | None = None      # the value the rule compared with the level, for the try that passed
 
     def stop_reasons(self) -> list[str]:
         """Why this stage stops (empty while it goes on)."""
@@ -82,6 +94,16 @@ class Stage:
         return r
 
 
+def check_level_rule(rule, trials: int, group: int, error, where: str = "") -> None:
+    """Raises ``error`` unless ``rule`` is one the loop knows, with the groups of ``group``
+    trials the ``bound`` rule needs among ``trials``."""
+    from evolution.champions import LEVEL_RULES
+    if rule not in LEVEL_RULES:
+        raise error(f"{where}level_rule must be one of {', '.join(LEVEL_RULES)}, got {rule!r}")
+    if rule == "bound" and trials and trials < 2 * group:
+        raise error(f"{where}the bound rule needs level_trials >= {2 * group} (two groups of {group}), got {trials}")
+
+
 class Curriculum:
     def __init__(self, root: Path, stages: list[Stage], base: Experiment):
         self.root = Path(root)
@@ -90,11 +112,12 @@ class Curriculum:
 
     @classmethod
     def plan(cls, root: Path, tasks: list[str], base: Experiment, *, budget: int | list[int],
-             levels: list[float] | None = None, level_trials: int = LEVEL_TRIALS):
+             levels: list[float] | None = None, level_trials: int = LEVEL_TRIALS, level_rule: str = LEVEL_RULE):
         """A new curriculum in ``root``: ``budget`` is one generation budget for every
         task, or a list of one per task (a first stage that must teach a lineage to see
         can be given longer than the later ones); each stage's level is confirmed on
-        ``level_trials`` fresh trials of its own (0: judged on the re-evaluation alone)."""
+        ``level_trials`` fresh trials of its own (0: judged on the re-evaluation alone), judged
+        by ``level_rule`` (``evolution.champions.confirm_level``)."""
         for t in tasks:
             get_task(t)  # an unknown name fails before anything is written
         if levels is not None and len(levels) != len(tasks):
@@ -106,8 +129,9 @@ class Curriculum:
             raise RunError(f"budgets must be whole numbers of generations >= 1, got {budgets}")
         if isinstance(level_trials, bool) or not isinstance(level_trials, int) or level_trials < 0:
             raise RunError(f"level_trials must be a whole number >= 0, got {level_trials!r}")
-        stages = [Stage(t, levels[i] if levels else get_task(t).level, budgets[i], level_trials=level_trials)
-                  for i, t in enumerate(tasks)]
+        check_level_rule(level_rule, level_trials, base.trials, RunError)
+        stages = [Stage(t, levels[i] if levels else get_task(t).level, budgets[i], level_trials=level_trials,
+                        level_rule=level_rule) for i, t in enumerate(tasks)]
         root = Path(root)
         if root.exists() and any(p.name not in ("rig.lock", "rig.log") for p in root.iterdir()):
             raise RunError(f"{root}: curriculum directory exists and is not empty (use --resume {root})")
@@ -151,7 +175,12 @@ class Curriculum:
             if st.confirmed is not None:
                 safeio.number(st.confirmed, f"{w}.confirmed", error=RunError)
             safeio.integer(st.unconfirmed, f"{w}.unconfirmed", lo=0, error=RunError)
-        return cls(root, plan, experiment_from_dict(d.get("experiment"), f"{path} experiment"))
+            if st.judged is not None:
+                safeio.number(st.judged, f"{w}.judged", error=RunError)
+        base = experiment_from_dict(d.get("experiment"), f"{path} experiment")
+        for i, st in enumerate(plan):
+            check_level_rule(st.level_rule, st.level_trials, base.trials, RunError, f"{path}: stages[{i}]: ")
+        return cls(root, plan, base)
 
     def save(self) -> None:
         atomic_write(self.root / "curriculum.json", json.dumps(
@@ -178,7 +207,8 @@ class Curriculum:
             else:
                 ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
                 ev.start(population=previous)
-            ev.level, ev.level_trials = st.level, st.level_trials
+            ev.level, ev.level_trials, ev.level_rule, ev.level_tries = (st.level, st.level_trials, st.level_rule,
+                                                                        st.unconfirmed)
             try:
                 while not st.stop_reasons():
                     rep = ev.step(executor)
@@ -190,7 +220,7 @@ class Curriculum:
                                             rep.champion_fitness)
                     if st.reached_at is None and rep.level_fitness >= st.level:
                         st.reached_at = rep.generation
-                        st.confirmed = rep.level_confirmed
+                        st.confirmed, st.judged = rep.level_confirmed, rep.level_judged
                     elif rep.level_confirmed is not None:
                         st.unconfirmed += 1
                     self.save()

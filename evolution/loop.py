@@ -8,8 +8,8 @@ generation count, NaN as worst, files), the operators are the small pure functio
 2. evaluate every episode (one batch, or shares across workers) and score each
    individual by its worst trial;
 3. re-evaluate the ``reevaluate`` best by noisy fitness on fresh trials (seeds drawn
-   next from the run's RNG) and keep as ``best.json`` the individual with the best
-   re-evaluated mean (``evolution.champions``);
+   next from the run's RNG) and keep as ``best.json`` the best one on fresh trials: a
+   champion replaces it when it beats it on common trials (``evolution.champions``);
    write the generation's episodes (``episodes/gen-NNNN.mcap``), its rows of
    ``fitness.csv`` and ``population.csv``;
 4. breed the next population and write the checkpoint atomically.
@@ -40,7 +40,8 @@ import numpy as np
 
 from controller import NetworkParams
 from evolution.breeding import next_generation
-from evolution.champions import best_file_info, confirm, confirm_level, reevaluate
+from evolution.champions import (BEST_STREAM, best_file_info, challenge, confirm, confirm_level, reevaluate,
+                                 stream_seeds)
 from evolution.config import ConfigError, Experiment, dump_toml, stored_experiment
 from evolution.episode import genotype_summary
 from evolution.executors import Job
@@ -70,13 +71,17 @@ class GenerationReport:
     champion_mean: float | None = None    # the re-evaluated champion's mean trial score (None: no re-evaluation)
     champion_fitness: float | None = None  # its worst-of-trials on the fresh trials (evolution.champions.fresh_fitness)
     level_confirmed: float | None = None  # its fitness on the level's own trials, when it was put to them
+    level_judged: float | None = None     # what its level was compared with (champions.confirm_level's rule)
 
     @property
     def level_fitness(self) -> float:
-        """What a level is judged on (``evolution.curriculum``): the champion's fitness on
-        the level's own fresh trials when it was put to them (``Evolution.level``), else
-        its fitness on the re-evaluation's fresh trials, or the best noisy fitness when the
-        run re-evaluates no champions."""
+        """What a level is judged on (``evolution.curriculum``): when the champion was put
+        to the level's own fresh trials (``Evolution.level``), the value its rule compares
+        (``champions.confirm_level``: the fitness there, or its lower bound), else its
+        fitness on the re-evaluation's fresh trials, or the best noisy fitness when the run
+        re-evaluates no champions."""
+        if self.level_judged is not None:
+            return self.level_judged
         if self.level_confirmed is not None:
             return self.level_confirmed
         return self.best if self.champion_fitness is None else self.champion_fitness
@@ -117,8 +122,12 @@ class Evolution:
         self.generation = 0
         # a level to confirm (set by evolution.curriculum): a champion whose re-evaluated
         # fitness reaches ``level`` is scored on ``level_trials`` more fresh trials of its own
+        # and judged by ``level_rule``, this being try ``level_tries`` + 1 (the caller sets
+        # it from the stage's refusals on a resume; champions.confirm_level)
         self.level: float | None = None
         self.level_trials = 0
+        self.level_rule = "point"
+        self.level_tries = 0
         self.population: list = []
         self.rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(exp.seed)))
         self.best: dict | None = None
@@ -394,7 +403,9 @@ class Evolution:
         held = self.best
         champion = self._update_best(executor, fitness, best_i, g)
         if champion is not None:
-            report.champion_mean, report.champion_fitness, report.level_confirmed = champion
+            report.champion_mean, report.champion_fitness, trial = champion
+            if trial is not None:
+                report.level_confirmed, report.level_judged = trial["fitness"], trial["judged"]
         improved = self.best is not held  # a new best was kept (rig.record.retention keeps its generation)
         self.population = next_generation(
             self.population, fitness, self.rng, crossover=self.exp.crossover, mutation=self.exp.mutation,
@@ -421,9 +432,12 @@ class Evolution:
         its fitness on the level's own trials (``champions.confirm_level``; else None), or
         None without re-evaluation.
 
-        The seeds of both re-evaluations are drawn from the run's RNG every generation, in
-        a fixed number, so the run (and its resume) does not depend on whether the best
-        improved. Without re-evaluation the best is the best noisy fitness, as before."""
+        A champion replaces the run's best only by beating it on common fresh trials
+        (``champions`` module docstring). The seeds of the re-evaluation and of the
+        challenge are drawn from the run's RNG every generation, in a fixed number, and
+        those of a new best's statement and of a level's trials from streams of their own,
+        so the run (and its resume) does not depend on whether the best improved. Without
+        re-evaluation the best is the best noisy fitness, as before."""
         k = min(self.exp.reevaluate, self.exp.population)
         if self.exp.backend == "gantry" and not self.exp.reevaluate_on_gantry:
             k = 0
@@ -437,28 +451,39 @@ class Evolution:
         seeds = self.rng.integers(0, 2**63 - 1, size=(k, n), dtype=np.int64)
         confirm_seeds = self.rng.integers(0, 2**63 - 1, size=2 * n, dtype=np.int64)
         picked = reevaluate(self, executor, fitness, seeds)
-        held = None if self.best is None else self.best.get("selected_on")
         i = picked["individual"]
 
-        def make_best() -> None:  # this generation's champion becomes the run's best, stated on trials of its own
+        def make_best(stated_on: np.ndarray, beat: dict | None = None) -> None:
+            # this generation's champion becomes the run's best, stated on trials no choice used
+            stated = confirm(self, executor, i, stated_on)
             self.best = {"fitness": float(fitness[i]), "generation": g, "individual": i,
                          "genotype": genotype_to_json(self.population[i]), "selected_on": picked["selected_on"],
-                         "selection_trials": n, "reevaluated": confirm(self, executor, i, confirm_seeds)}
+                         "selection_trials": n, "reevaluated": stated, "standing": stated["mean"],
+                         **({"beat": beat} if beat else {})}
 
-        if held is None or not held >= picked["selected_on"]:  # a NaN held score cannot freeze it
-            make_best()
+        # a best from before 2026-12-24 has no standing: its stated mean is one
+        standing = None if self.best is None else self.best.get(
+            "standing", (self.best.get("reevaluated") or {}).get("mean"))
+        if standing is None or standing != standing:  # no best, or none with a score to defend (NaN: damaged)
+            make_best(confirm_seeds)
+            self._write_best()
+        elif not standing >= picked["selected_on"]:  # the champion challenges the best (champions.challenge)
+            mine, theirs = challenge(self, executor, i, self.best["genotype"], confirm_seeds)
+            self.best["standing"] = theirs
+            if mine > theirs:
+                make_best(stream_seeds(self, g, BEST_STREAM, 2 * n), {"mean": mine, "best_mean": theirs, "trials": 2 * n})
             self._write_best()
         confirmed = None
         if self.level is not None and self.level_trials and picked["fitness"] >= self.level:
-            confirmed = confirm_level(self, executor, i, g, self.level_trials)
-            if confirmed >= self.level:
+            confirmed = confirm_level(self, executor, i, g, self.level_trials, rule=self.level_rule,
+                                      tries_before=self.level_tries)
+            self.level_tries += 1
+            if confirmed["judged"] >= self.level:
                 # the champion a stage moves on with is the one its level's own trials confirmed:
-                # it becomes the run's best even where an earlier champion, refused, scored higher
-                # on its re-evaluation
+                # it becomes the run's best even where the best it holds scored higher
                 if self.best.get("generation") != g or self.best.get("individual") != i:
-                    make_best()
-                self.best["level_confirmed"] = {"fitness": confirmed, "trials": self.level_trials,
-                                                "level": self.level}
+                    make_best(stream_seeds(self, g, BEST_STREAM, 2 * n))
+                self.best["level_confirmed"] = {**confirmed, "level": self.level}
                 self._write_best()
         return picked["selected_on"], picked["fitness"], confirmed
 

@@ -10,8 +10,11 @@
 - ``paired_permutation_test``: a sign-flip test for paired samples (the same seeds early
   and late in their runs).
 - ``wilson_interval``: a proportion's 95 % interval (share of seeds showing a behaviour).
+- ``t_upper``: Student's t quantile for any one-sided tail (a level's confirmation bound,
+  ``evolution.champions.confirm_level``).
 
-No SciPy: the t quantiles are tabulated (exact to 3 decimals).
+No SciPy: the 97.5 % t quantiles are tabulated (exact to 3 decimals); ``t_upper`` inverts
+the exact finite series of t's distribution for whole degrees of freedom.
 """
 
 from __future__ import annotations
@@ -39,6 +42,42 @@ def t975(df: int) -> float:
     hi = min(k for k in _T975 if k > df)
     w = (1 / df - 1 / hi) / (1 / lo - 1 / hi)  # interpolate in 1/df, where t is nearly linear
     return _T975[hi] + w * (_T975[lo] - _T975[hi])
+
+
+def t_tail(t: float, df: int) -> float:
+    """P(T > t) for Student's t with whole ``df`` ≥ 1 degrees of freedom, ``t`` ≥ 0: the
+    exact finite series of Abramowitz & Stegun 26.7.3–4 for A(t|df) = P(|T| < t)."""
+    if isinstance(df, bool) or not isinstance(df, int) or df < 1:
+        raise ValueError(f"degrees of freedom must be a whole number >= 1, got {df!r}")
+    theta = math.atan(t / math.sqrt(df))
+    s, c = math.sin(theta), math.cos(theta)
+    if df % 2:  # odd: (2/π)[θ + sinθ (cosθ + 2/3 cos³θ + … + 2·4…(df−3)/(1·3…(df−2)) cos^(df−2)θ)]
+        term, total = c, 0.0
+        for k in range(1, (df - 1) // 2 + 1):
+            total += term
+            term *= c * c * (2 * k) / (2 * k + 1)
+        a = 2 / math.pi * (theta + s * total)
+    else:       # even: sinθ [1 + 1/2 cos²θ + 1·3/(2·4) cos⁴θ + … + 1·3…(df−3)/(2·4…(df−2)) cos^(df−2)θ]
+        term, total = 1.0, 0.0
+        for k in range(df // 2):
+            total += term
+            term *= c * c * (2 * k + 1) / (2 * k + 2)
+        a = s * total
+    return (1.0 - a) / 2
+
+
+def t_upper(alpha: float, df: int) -> float:
+    """The t with P(T > t) = ``alpha`` (0 < alpha ≤ 1/2) for Student's t with ``df``
+    degrees of freedom, by bisection on ``t_tail`` (to 1e-9; alpha down to about 1e-12)."""
+    if not 0 < alpha <= 0.5:
+        raise ValueError(f"alpha must lie in (0, 0.5], got {alpha!r}")
+    lo, hi = 0.0, 1.0
+    while t_tail(hi, df) > alpha:
+        lo, hi = hi, 2 * hi
+    while hi - lo > 1e-9 * max(1.0, hi):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if t_tail(mid, df) > alpha else (lo, mid)
+    return (lo + hi) / 2
 
 
 @dataclass(frozen=True)

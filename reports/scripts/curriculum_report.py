@@ -61,7 +61,7 @@ def _seeds(spec: str) -> list[int]:
 
 
 def _one(job) -> str:
-    kind, tag, seed, tasks, budget, population, steps, name, level_trials = job
+    kind, tag, seed, tasks, budget, population, steps, name, level_trials, level_rule = job
     from evolution.config import Experiment
     from evolution.curriculum import Curriculum
     from evolution.executors import LocalExecutor
@@ -75,9 +75,22 @@ def _one(job) -> str:
     else:
         base = Experiment(seed=seed, record="none", population=population, steps=steps, trials=4,
                           genetic_receptors=True, pose_grid=False)  # the committed runs predate the pose lattice
-        cur = Curriculum.plan(root, tasks, base, budget=budget, level_trials=level_trials)
+        cur = Curriculum.plan(root, tasks, base, budget=budget, level_trials=level_trials, level_rule=level_rule)
     cur.run(LocalExecutor())
     return f"{root.name}: " + ", ".join(f"{s.task} {s.reached_at}" for s in cur.stages)
+
+
+LEVEL_RULE_HELP = ("how a level's confirmation is judged (evolution.champions.confirm_level): point, as every "
+                   "committed arm was, or bound, the lower confidence bound with its error spent over the "
+                   "tries (give it --level-trials 128) [point]")
+
+
+def _set_level(ev, task, rec: dict, level_trials: int) -> None:
+    """``ev`` judged at ``task``'s level on ``level_trials`` trials by its record's rule (a
+    record without one, every arm before 2026-12-24: ``"point"``), its tries counted on from
+    the record's refusals (``evolution.champions.confirm_level``)."""
+    ev.level, ev.level_trials = task.level, level_trials
+    ev.level_rule, ev.level_tries = rec.get("level_rule", "point"), rec.get("unconfirmed", 0)
 
 
 def _climb(ev, level: float, rec: dict, rec_path: Path, cap: int = 0) -> None:
@@ -101,6 +114,8 @@ def _climb(ev, level: float, rec: dict, rec_path: Path, cap: int = 0) -> None:
             if rep.level_fitness >= level:
                 rec["reached_at"] = rep.generation
                 rec["confirmed"] = rep.level_confirmed
+                if rep.level_judged is not None and rep.level_judged != rep.level_confirmed:
+                    rec["judged"] = rep.level_judged   # the bound rule's bound that passed
             elif rep.level_confirmed is not None:  # re-evaluated at the level, refused on the level's own trials
                 rec["unconfirmed"] = rec.get("unconfirmed", 0) + 1
             rec["generations"] = ev.generation
@@ -288,7 +303,7 @@ def _prestage(job) -> str:
     the ``grouped.json`` record the report reads). Each stage has its stored stage's
     experiment (a faded step, not among the stored stages, TASK's: ``_stage_again``). All
     one worst of 4 a generation, ``paired`` as asked; ``tag`` is ``[paired-]NAME[-eyes]``."""
-    src, pres, pre_budget, task_name, budget, level_trials, eyes, paired, name = job
+    src, pres, pre_budget, task_name, budget, level_trials, level_rule, eyes, paired, name = job
     from evolution.curriculum import Curriculum
 
     seed = src.name.rsplit("-s", 1)[1]
@@ -304,9 +319,9 @@ def _prestage(job) -> str:
             {"trial_groups": 1, "generations": budget if stage == task_name else pre_budget,
              "receptor_elevation": True, "paired_swaps": paired},
             given_eyes if eyes and k == 0 else None,
-            {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials}, seed_run=seed_run,
-            like=None if stage in names else task_name)
-        ev.level, ev.level_trials = task.level, level_trials
+            {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials, "level_rule": level_rule},
+            seed_run=seed_run, like=None if stage in names else task_name)
+        _set_level(ev, task, rec, level_trials)
         _climb(ev, task.level, rec, rec_path)
         lines.append(f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, "
                      f"{rec['unconfirmed']} refused")
@@ -331,8 +346,8 @@ def _source_runs(args) -> list[Path]:
 
 
 def prestage(args) -> None:
-    jobs = [(d, args.pre.split(","), args.pre_generations, args.task, args.generations, args.level_trials, args.eyes,
-             args.paired, args.name) for d in _source_runs(args)]
+    jobs = [(d, args.pre.split(","), args.pre_generations, args.task, args.generations, args.level_trials,
+             args.level_rule, args.eyes, args.paired, args.name) for d in _source_runs(args)]
     _in_pool(_prestage, jobs, args.workers)
 
 
@@ -367,13 +382,13 @@ def _regroup(job) -> str:
     ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty."""
     from evolution.rundir import RunDir
 
-    src, task_name, budget, groups, level_trials, elevation, eyes, paired, scratch, hold = job
+    src, task_name, budget, groups, level_trials, level_rule, elevation, eyes, paired, scratch, hold = job
     seed = int(src.name.rsplit('-s', 1)[1])
     eye_tag, adapt = GIVEN_EYES.get(eyes, ("", None))
     tag = ("-scratch-eyes" if scratch else eye_tag or ("-elevated" if elevation else "")
            ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
-    rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials}
+    rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials, "level_rule": level_rule}
     if scratch:
         adapt = random_networks(seed)
     elif eyes == "travel" and not RunDir(dst / "run").checkpoint.exists():   # a resumed run keeps its record's
@@ -385,7 +400,7 @@ def _regroup(job) -> str:
         {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
          "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics"},
         adapt, rec0)
-    ev.level, ev.level_trials = task.level, level_trials
+    _set_level(ev, task, rec, level_trials)
     _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
 
@@ -393,8 +408,8 @@ def _regroup(job) -> str:
 def regroup(args) -> None:
     eyes = ("travel" if args.side_eyes_facing_travel else "behind" if args.side_eyes_behind
             else "side" if args.side_eyes else "front" if args.eyes else None)
-    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.elevation, eyes, args.paired,
-             args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "")
+    jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.level_rule, args.elevation, eyes,
+             args.paired, args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "")
             for d in _source_runs(args)]
     _in_pool(_regroup, jobs, args.workers)
 
@@ -435,11 +450,12 @@ def run(args) -> None:
             if len(budget) != len(known[tag]):
                 sys.exit(f"--budgets gives {len(budget)} budgets for the {len(known[tag])} tasks of {tag}")
         if not args.no_incremental:
-            jobs += [("inc", tag, s, known[tag], budget, args.population, args.steps, args.name, args.level_trials)
-                     for s in seeds]
+            jobs += [("inc", tag, s, known[tag], budget, args.population, args.steps, args.name, args.level_trials,
+                      args.level_rule) for s in seeds]
         # a succession's first stage starts from a random population: its scratch run is that stage
         per_task = budget if isinstance(budget, list) else [budget] * len(known[tag])
-        jobs += [("scratch", tag, s, [t], per_task[i], args.population, args.steps, args.name, args.level_trials)
+        jobs += [("scratch", tag, s, [t], per_task[i], args.population, args.steps, args.name, args.level_trials,
+                  args.level_rule)
                  for i, t in enumerate(known[tag]) if i and t in scratch for s in seeds]
     # the longest first, so no long run is left alone at the end
     jobs.sort(key=lambda j: -(sum(j[4]) if isinstance(j[4], list) else len(j[3]) * j[4]))
@@ -463,6 +479,7 @@ def main(argv=None) -> None:
     r.add_argument("--level-trials", type=int, default=0,
                    help="fresh trials a level is confirmed on (evolution.curriculum; 0, as every committed run "
                         "but the confirmed arm was judged: on the re-evaluation alone) [0]")
+    r.add_argument("--level-rule", choices=("point", "bound"), default="point", help=LEVEL_RULE_HELP)
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)
     r.add_argument("--successions", default="gantry,paper", help="which SUCCESSIONS (or VARIANTS) to run, in order")
@@ -494,6 +511,7 @@ def main(argv=None) -> None:
     g.add_argument("generations", type=int)
     g.add_argument("--groups", type=int, default=4)
     g.add_argument("--level-trials", type=int, default=32)
+    g.add_argument("--level-rule", choices=("point", "bound"), default="point", help=LEVEL_RULE_HELP)
     g.add_argument("--elevation", action="store_true",
                    help="each receptor's elevation under genetic control too (each starts horizontal)")
     g.add_argument("--eyes", action="store_true",
@@ -531,6 +549,7 @@ def main(argv=None) -> None:
     q.add_argument("task")
     q.add_argument("generations", type=int)
     q.add_argument("--level-trials", type=int, default=32)
+    q.add_argument("--level-rule", choices=("point", "bound"), default="point", help=LEVEL_RULE_HELP)
     q.add_argument("--eyes", action="store_true",
                    help="every robot given the eyes of seeing_rule.py (elevations genetic) before PRE")
     q.add_argument("--paired", action="store_true", help="a swap task's trials paired (Experiment.paired_swaps)")

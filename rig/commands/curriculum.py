@@ -42,10 +42,13 @@ import click
               help="Fitness cost per network link.")
 @click.option("--level-trials", type=click.IntRange(min=0), default=None,
               help="Fresh trials a level is confirmed on before a task moves on, drawn for that alone "
-                   "(0: judged on the champions' re-evaluation alone) [32].")
+                   "(0: judged on the champions' re-evaluation alone) [128].")
+@click.option("--level-rule", type=click.Choice(["bound", "point"]), default=None,
+              help="How the confirmation is judged: bound, its lower confidence bound at an error spent over the "
+                   "stage's tries (5 % in all), or point, the fitness itself, as plans before 2026-12-24 [bound].")
 def command(task_list, levels, budget, backend, blind, population, trials, trial_groups, steps, seed, record, out, resume, executor,
             workers, ray_address, port, camera, calibration, touch_port, genetic_receptors, receptor_elevation,
-            receptor_acceptance, link_cost, level_trials):
+            receptor_acceptance, link_cost, level_trials, level_rule):
     """Evolve task after task, each task's population seeded from the last one's."""
     from evolution.curriculum import Curriculum
     from evolution.rundir import RunDir
@@ -57,6 +60,8 @@ def command(task_list, levels, budget, backend, blind, population, trials, trial
         Curriculum.load(resume)  # not a curriculum: refused before anything is written into it
         if level_trials is not None:
             raise click.UsageError("--level-trials is part of the plan: a resumed curriculum keeps its own")
+        if level_rule is not None:
+            raise click.UsageError("--level-rule is part of the plan: a resumed curriculum keeps its own")
         if trial_groups is not None:
             raise click.UsageError("--trial-groups is part of the plan: a resumed curriculum keeps its own")
     elif task_list:
@@ -64,8 +69,11 @@ def command(task_list, levels, budget, backend, blind, population, trials, trial
         for t in task_list.split(","):  # an unknown task: refused before anything is written
             if t.strip():
                 get_task(t.strip())
-        _levels(levels)  # so are bad levels and budgets
+        _levels(levels)  # so are bad levels and budgets, and a level rule without the trials it needs
         _budgets(budget, len([t for t in task_list.split(",") if t.strip()]))
+        from evolution.curriculum import LEVEL_RULE, LEVEL_TRIALS, check_level_rule
+        check_level_rule(level_rule or LEVEL_RULE, LEVEL_TRIALS if level_trials is None else level_trials, trials,
+                         click.BadParameter)
     root_dir.lock()  # one writer: a second rig on this curriculum (or --out on it) is refused, naming the first
     try:
         if resume is None and any(p.name != "rig.lock" for p in root_dir.root.iterdir()):
@@ -74,7 +82,7 @@ def command(task_list, levels, budget, backend, blind, population, trials, trial
         _curriculum(root_dir.root, resume, task_list, levels, budget, backend, blind, population, trials, steps,
                     seed, record, executor, workers, ray_address, port, camera, calibration, touch_port,
                     genetic_receptors, receptor_elevation, receptor_acceptance, link_cost, level_trials,
-                    trial_groups=trial_groups)
+                    trial_groups=trial_groups, level_rule=level_rule)
     finally:
         root_dir.unlock()
         if resume is None and root_dir.root.is_dir() and not any(root_dir.root.iterdir()):
@@ -110,9 +118,9 @@ def _budgets(text: str, n: int) -> list[int]:
 
 def _curriculum(root, resume, task_list, levels, budget, backend, blind, population, trials, steps, seed, record,
                 executor, workers, ray_address, port, camera, calibration, touch_port, genetic_receptors,
-                receptor_elevation, receptor_acceptance, link_cost, level_trials=None, trial_groups=1):
+                receptor_elevation, receptor_acceptance, link_cost, level_trials=None, trial_groups=1, level_rule=None):
     from evolution.config import Experiment
-    from evolution.curriculum import LEVEL_TRIALS, Curriculum
+    from evolution.curriculum import LEVEL_RULE, LEVEL_TRIALS, Curriculum
     from evolution.executors import make_executor
 
     from rig.commands.evolve import _open_gantry
@@ -133,7 +141,8 @@ def _curriculum(root, resume, task_list, levels, budget, backend, blind, populat
         from evolution.resources import check_experiment_fits
         check_experiment_fits(base)  # before the directory is made
         cur = Curriculum.plan(root, tasks, base, budget=bud, levels=lv,
-                              level_trials=LEVEL_TRIALS if level_trials is None else level_trials)
+                              level_trials=LEVEL_TRIALS if level_trials is None else level_trials,
+                              level_rule=level_rule or LEVEL_RULE)
     if cur.base.backend == "gantry" and executor != "local":
         raise click.UsageError("the gantry drives one robot: use --executor local")
     from evolution.resources import check_experiment_fits, check_workers_fit
@@ -151,6 +160,8 @@ def _curriculum(root, resume, task_list, levels, budget, backend, blind, populat
         fresh = "" if rep.champion_fitness is None else f"  champion on fresh trials {rep.champion_fitness:9.4g}"
         if rep.level_confirmed is not None:
             fresh += f"  on the level's own trials {rep.level_confirmed:9.4g}"
+            if rep.level_judged is not None and rep.level_judged != rep.level_confirmed:
+                fresh += f" (lower bound {rep.level_judged:.4g})"
         click.echo(f"[{cur.stages[i].task}] gen {rep.generation:4d}  best {rep.best:9.4g}  median {rep.median:9.4g}  "
                    f"worst {rep.worst:9.4g}{fresh}  ({rep.wall_time:.2f} s)")
 

@@ -39,7 +39,10 @@ def test_best_json_states_its_reevaluated_score_and_everything_needed_to_score_i
     assert info["config"]["experiment"] == EXP.to_dict() and info["config"]["scene"]["name"] == "cylinder"
     with open(ev.run.fitness_csv) as f:
         col = [float(r["reevaluated"]) for r in csv.DictReader(f)]
-    assert len(col) == 4 and max(col) == pytest.approx(info["selection"]["reevaluated_mean"], rel=1e-5)
+    # the best's picked mean is one generation's; it is the best only if it beat the best before it on
+    # common trials (test_a_lucky_champion_…), so not necessarily the column's largest
+    assert len(col) == 4 and col[info["generation"]] == pytest.approx(info["selection"]["reevaluated_mean"], rel=1e-5)
+    assert info["selection"]["standing"] is not None
 
 
 def test_without_reevaluation_the_best_is_the_best_noisy_fitness_and_the_column_is_empty(tmp_path):
@@ -104,3 +107,85 @@ def test_the_reevaluated_best_scores_within_its_stated_interval_when_rig_run_sco
     mean = float(re.search(r"mean: (\S+)", r.output).group(1))
     assert "80 steps" in r.output and "this mean is inside it" in r.output
     assert stated["ci95"][0] <= mean <= stated["ci95"][1]
+
+
+class Scripted:
+    """An executor whose scores are set by the test: ``quality[genotype JSON]`` plus a
+    small spread by trial, except that ``lucky`` scores ``luck`` on the re-evaluation's
+    jobs (``reevaluate × reevaluate_trials`` episodes). It keeps every job's specs."""
+
+    name = "local"
+
+    def __init__(self, quality, reevaluation, lucky=None, luck=1000.0):
+        self.quality, self.reevaluation, self.lucky, self.luck = quality, reevaluation, lucky, luck
+        self.jobs = []
+
+    def evaluate(self, job, progress=None):
+        import numpy as np
+        self.jobs.append(job)
+        out = []
+        for i, t, s in job.specs:
+            g = job.genotypes[i]
+            lucky = g == self.lucky and len(job.specs) == self.reevaluation
+            out.append(self.luck if lucky else self.quality.get(g, 0.0) + (t % 4))
+        return np.asarray(out, float), []
+
+
+def _scripted_run(tmp_path):
+    import numpy as np
+    from evolution.genotype import genotype_to_json
+    exp = EXP.replace(population=6)
+    ev = Evolution(exp, RunDir(tmp_path / "run"), cylinder())
+    ev.start()
+    pop = [genotype_to_json(g) for g in ev.population]
+    return ev, pop, np.zeros(exp.population)
+
+
+def test_a_lucky_champion_does_not_replace_a_best_that_beats_it_on_common_trials(tmp_path):
+    ev, pop, fitness = _scripted_run(tmp_path)
+    strong, weak, better = pop[0], pop[1], pop[2]
+    ex = Scripted({strong: 50.0, weak: 10.0, better: 80.0}, 3 * EXP.reevaluate_trials, lucky=weak)
+    fitness[:] = [5, 0, 0, 4, 4, 0]                              # generation 0: strong is the champion
+    ev._update_best(ex, fitness, 0, 0)
+    assert ev.best["genotype"] == strong and ev.best["standing"] == pytest.approx(51.5)
+    fitness[:] = [0, 5, 0, 4, 4, 0]                              # generation 1: weak, picked on a lucky 1000
+    mean, *_ = ev._update_best(ex, fitness, 1, 1)
+    assert mean == 1000.0
+    challenge = ex.jobs[-1]
+    assert len(challenge.specs) == 2 * 2 * EXP.reevaluate_trials and challenge.genotypes[-1] == strong
+    assert [s for _, _, s in challenge.specs[:12]] == [s for _, _, s in challenge.specs[12:]]   # common trials
+    info = json.loads(ev.run.best.read_text())["info"]
+    assert ev.best["genotype"] == strong and info["generation"] == 0     # it lost on them: the best stands
+    assert info["selection"]["standing"] == pytest.approx(51.5) and "beat" not in info["selection"]
+    fitness[:] = [0, 0, 5, 4, 4, 0]                              # generation 2: better beats it on them
+    ev._update_best(ex, fitness, 2, 2)
+    info = json.loads(ev.run.best.read_text())["info"]
+    assert ev.best["genotype"] == better and info["generation"] == 2
+    assert info["selection"]["beat"] == {"mean": 81.5, "best_mean": 51.5, "trials": 12}
+    statement = ex.jobs[-1]                                      # stated on trials of its own, not the challenge's
+    assert len(statement.specs) == 12 and info["score"]["trials"] == 12 and info["score"]["mean"] == 81.5
+    assert not {s for *_, s in statement.specs} & {s for *_, s in ex.jobs[-2].specs}
+
+
+def test_the_bound_rule_refuses_what_the_point_rule_passes_and_its_bar_rises_with_the_tries(tmp_path):
+    import math
+
+    import numpy as np
+
+    from evolution.champions import confirm_level, level_alpha
+    from evolution.stats import t_upper
+    ev, pop, _ = _scripted_run(tmp_path)
+    ex = Scripted({pop[0]: 100.0}, 0)
+    point = confirm_level(ev, ex, 0, 5, 16, rule="point")
+    worsts = np.array([100.0, 102.0] * 4)                        # trials of 2: scores 100 + t % 4
+    assert point["fitness"] == point["judged"] == 101.0 and point["alpha"] is None
+    first = confirm_level(ev, ex, 0, 5, 16, rule="bound")
+    bar = t_upper(level_alpha(1), 7) * worsts.std(ddof=1) / math.sqrt(8)
+    assert first["judged"] == pytest.approx(101.0 - bar) and first["try"] == 1
+    assert first["alpha"] == pytest.approx(0.05 * 6 / math.pi ** 2)
+    late = confirm_level(ev, ex, 0, 5, 16, rule="bound", tries_before=49)
+    assert late["try"] == 50 and late["alpha"] == pytest.approx(first["alpha"] / 2500)
+    assert late["judged"] < first["judged"] < 100.5 < point["judged"]       # a level of 100.5: only point passes
+    assert sum(level_alpha(k) for k in range(1, 100000)) < 0.05
+    with pytest.raises(ValueError, match="at least 2 groups"):
+        confirm_level(ev, ex, 0, 5, 3, rule="bound")

@@ -142,7 +142,7 @@ def _gen0(tmp_path, level_trials):
     """Generation 0's champion: its re-evaluated fitness and its score on the level's own trials."""
     seen = []
     Curriculum.plan(tmp_path / f"probe{level_trials}", ["wander"], CONFIRM, budget=1, levels=[-1e9],
-                    level_trials=level_trials).run(
+                    level_trials=level_trials, level_rule="point").run(
         LocalExecutor(), on_generation=lambda i, r: seen.append((r.champion_fitness, r.level_confirmed)))
     return seen[0]
 
@@ -153,8 +153,8 @@ def test_a_level_the_reevaluation_reaches_but_the_levels_own_trials_do_not_is_no
     # own it scores far less (about 2.5 against 0.08): the winner's curse the level's own trials remove
     assert confirmed is not None and confirmed < fresh
     level = (fresh + confirmed) / 2
-    st = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=1, levels=[level], level_trials=8).run(
-        LocalExecutor())[0]
+    st = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=1, levels=[level], level_trials=8,
+                         level_rule="point").run(LocalExecutor())[0]
     assert st.reached_at is None and st.unconfirmed == 1 and st.confirmed is None
     assert st.best_fresh == fresh                                  # the re-evaluation is still recorded
     # the same plan judged on the re-evaluation alone reaches it at once
@@ -168,7 +168,7 @@ def test_a_level_the_reevaluation_reaches_but_the_levels_own_trials_do_not_is_no
 def test_a_confirmed_level_records_the_score_that_confirmed_it(tmp_path):
     fresh, confirmed = _gen0(tmp_path, 8)
     st = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=3, levels=[confirmed - 1.0],
-                         level_trials=8).run(LocalExecutor())[0]
+                         level_trials=8, level_rule="point").run(LocalExecutor())[0]
     assert st.reached_at == 0 and st.confirmed == confirmed and st.unconfirmed == 0
     assert Curriculum.load(tmp_path / "c").stages[0].confirmed == confirmed
     assert _gen0(tmp_path / "no", 0)[1] is None                    # level_trials 0: never put to them
@@ -178,7 +178,8 @@ def test_the_levels_own_trials_leave_the_run_exactly_as_it_would_be_without_them
     fresh, confirmed = _gen0(tmp_path, 8)
     level = (fresh + confirmed) / 2                                # tried, and refused, in generation 0
     tasks = ["wander", "face-moving"]
-    a = Curriculum.plan(tmp_path / "a", tasks, CONFIRM, budget=3, levels=[level, 1e9], level_trials=8)
+    a = Curriculum.plan(tmp_path / "a", tasks, CONFIRM, budget=3, levels=[level, 1e9], level_trials=8,
+                        level_rule="point")
     b = Curriculum.plan(tmp_path / "b", tasks, CONFIRM, budget=3, levels=[1e9, 1e9], level_trials=0)
     sa, _ = a.run(LocalExecutor()), b.run(LocalExecutor())
     assert sa[0].unconfirmed >= 1 and sa[0].reached_at is None
@@ -212,15 +213,66 @@ def test_the_champion_a_stage_moves_on_with_is_the_one_its_levels_trials_confirm
     import evolution.loop
     # seed 8's generation-0 champion is picked on a higher re-evaluated mean (4.2) than generation 1's (2.1):
     # without confirmation it stays the run's best. Let the level's trials refuse the first and accept the second.
-    monkeypatch.setattr(evolution.loop, "confirm_level", lambda ev, ex, i, g, n: 1e9 if g == 1 else -1e9)
-    st = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=4, levels=[-1e6], level_trials=8).run(
-        LocalExecutor())[0]
+    def scored(ev, ex, i, g, n, *, rule, tries_before):
+        f = 1e9 if g == 1 else -1e9
+        return {"fitness": f, "judged": f, "rule": rule, "try": tries_before + 1, "alpha": None, "trials": n}
+    monkeypatch.setattr(evolution.loop, "confirm_level", scored)
+    st = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=4, levels=[-1e6], level_trials=8,
+                         level_rule="point").run(LocalExecutor())[0]
     assert (st.reached_at, st.unconfirmed, st.confirmed) == (1, 1, 1e9)
     info = json.loads((tmp_path / "c" / "01-wander" / "best.json").read_text())["info"]
     assert info["generation"] == 1
-    assert info["selection"]["level_confirmed"] == {"fitness": 1e9, "trials": 8, "level": -1e6}
+    assert info["selection"]["level_confirmed"] == {"fitness": 1e9, "judged": 1e9, "rule": "point", "try": 2,
+                                                    "alpha": None, "trials": 8, "level": -1e6}
     assert info["score"]["trials"] == 2 * CONFIRM.reevaluate_trials   # stated on trials of its own, as any best
-    held = Curriculum.plan(tmp_path / "h", ["wander"], CONFIRM, budget=2, levels=[1e9], level_trials=8).run(
-        LocalExecutor())[0]                                             # the same run, never confirmed
+    held = Curriculum.plan(tmp_path / "h", ["wander"], CONFIRM, budget=2, levels=[1e9], level_trials=8,
+                           level_rule="point").run(LocalExecutor())[0]  # the same run, never confirmed
     assert held.reached_at is None
     assert json.loads((tmp_path / "h" / "01-wander" / "best.json").read_text())["info"]["generation"] == 0
+
+
+def test_a_new_plan_judges_by_the_bound_on_128_trials_and_an_old_record_on_the_fitness(tmp_path):
+    Curriculum.plan(tmp_path / "c", ["wander"], BASE, budget=1)
+    path = tmp_path / "c" / "curriculum.json"
+    d = json.loads(path.read_text())
+    assert (d["stages"][0]["level_rule"], d["stages"][0]["level_trials"]) == ("bound", 128)
+    del d["stages"][0]["level_rule"]                               # as a record made before the rule
+    path.write_text(json.dumps(d))
+    assert Curriculum.load(tmp_path / "c").stages[0].level_rule == "point"
+    d["stages"][0]["level_rule"] = "lucky"
+    path.write_text(json.dumps(d))
+    with pytest.raises(RunError, match=r"stages\[0\]: level_rule must be one of point, bound"):
+        Curriculum.load(tmp_path / "c")
+    with pytest.raises(RunError, match="level_rule must be one of"):
+        Curriculum.plan(tmp_path / "bad", ["wander"], BASE, budget=1, level_rule="lucky")
+    with pytest.raises(RunError, match=r"the bound rule needs level_trials >= 4 \(two groups of 2\), got 2"):
+        Curriculum.plan(tmp_path / "bad", ["wander"], CONFIRM, budget=1, level_trials=2)
+    assert not (tmp_path / "bad").exists()
+
+
+def test_a_bound_stage_records_the_bound_that_passed_and_counts_its_tries_across_a_resume(tmp_path, monkeypatch):
+    import evolution.loop
+    from evolution.champions import confirm_level
+    tries = []
+
+    def counted(ev, ex, i, g, n, *, rule, tries_before):
+        tries.append(tries_before)
+        out = confirm_level(ev, ex, i, g, n, rule=rule, tries_before=tries_before)
+        return out if g == 3 else {**out, "judged": -1e12}         # refused until generation 3
+
+    monkeypatch.setattr(evolution.loop, "confirm_level", counted)
+
+    def stop_after_1(i, rep):
+        if rep.generation == 1:
+            raise KeyboardInterrupt
+
+    cur = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=6, levels=[-1e6], level_trials=8)
+    with pytest.raises(KeyboardInterrupt):
+        cur.run(LocalExecutor(), on_generation=stop_after_1)
+    st = Curriculum.load(tmp_path / "c").run(LocalExecutor())[0]
+    assert tries == [0, 1, 2, 3]                                   # the resumed stage goes on counting
+    assert (st.reached_at, st.unconfirmed, st.level_rule) == (3, 3, "bound")
+    assert st.judged < st.confirmed                                # a lower bound, below the fitness it bounds
+    info = json.loads((tmp_path / "c" / "01-wander" / "best.json").read_text())["info"]
+    lc = info["selection"]["level_confirmed"]
+    assert (lc["rule"], lc["try"], lc["trials"], lc["judged"]) == ("bound", 4, 8, st.judged)

@@ -49,3 +49,18 @@ def test_the_rank_test_is_exact_and_ignores_the_scale():
     # the same values in both groups: no evidence at all; ties share their mean rank
     assert rank_test([5, 5, 7], [5, 5, 7]) == pytest.approx(1.0)
     assert rank_test([1, 2, 3], [3, 4, 5]) > rank_test([1, 2, 3], [4, 5, 6])
+
+
+def test_t_upper_gives_the_tabulated_and_textbook_quantiles_and_inverts_its_tail():
+    from evolution.stats import _T975, t_tail, t_upper
+    assert all(abs(t_upper(0.025, df) - t) < 1e-3 for df, t in _T975.items())
+    assert abs(t_upper(0.25, 1) - 1.0) < 1e-8                     # Cauchy: tan(π/4)
+    assert abs(t_upper(0.001, 7) - 4.785) < 1e-3 and abs(t_upper(0.001, 30) - 3.385) < 1e-3
+    assert abs(t_upper(0.0005, 30) - 3.646) < 1e-3 and abs(t_upper(0.05, 2) - 2.920) < 1e-3
+    for df in (1, 2, 7, 31, 127):
+        for a in (0.3, 1e-3, 1e-6, 1e-9):
+            assert t_tail(t_upper(a, df), df) == pytest.approx(a, rel=1e-5)
+    assert t_tail(0.0, 5) == pytest.approx(0.5)
+    for bad in ((0.0, 5), (0.6, 5), (0.01, 0), (0.01, 2.5)):
+        with pytest.raises(ValueError):
+            t_upper(*bad)

@@ -47,7 +47,7 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
 
     src, seed_stage = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
 
-    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, True, False, paired, False, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, "point", True, False, paired, False, False))
     dst = tmp_path / f"{'paired-' if paired else ''}grouped3-elevated-triangle-not-square-s3"
     assert line.startswith(dst.name) and "2 generations" in line
     rec = json.loads((dst / "grouped.json").read_text())
@@ -74,7 +74,7 @@ def test_a_stage_from_random_networks_starts_from_new_networks_with_the_rules_ey
     from seeing_rule import GENOTYPE_OPTICS
 
     src, seed_stage = _source(tmp_path, monkeypatch, 2, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, False, True, True, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "point", False, False, True, True, False))
     dst = tmp_path / "paired-grouped1-scratch-eyes-triangle-not-square-s2"
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
@@ -101,7 +101,7 @@ def test_a_prestage_starts_from_the_tasks_first_population_with_the_rules_eyes_a
 
     src, follow = _source(tmp_path, monkeypatch, 5, ["approach-target", "follow-target", "triangle-not-square"])
 
-    line = curriculum_report._prestage((src, ["approach-target"], 2, "triangle-not-square", 3, 8, True, True,
+    line = curriculum_report._prestage((src, ["approach-target"], 2, "triangle-not-square", 3, 8, "point", True, True,
                                         "prestage"))
     pre_dir, task_dir = tmp_path / "paired-prestage-eyes-approach-target-s5", tmp_path / "paired-prestage-eyes-triangle-not-square-s5"
     assert pre_dir.name in line and task_dir.name in line
@@ -134,7 +134,7 @@ def test_faded_steps_run_in_order_each_in_its_own_room_with_the_shape_stages_exp
 
     src, follow = _source(tmp_path, monkeypatch, 4, ["approach-target", "follow-target", "triangle-not-square"])
     steps = ["triangle-not-square-50", "triangle-not-square-75"]
-    line = curriculum_report._prestage((src, steps, 1, "triangle-not-square", 2, 8, True, True, "fade"))
+    line = curriculum_report._prestage((src, steps, 1, "triangle-not-square", 2, 8, "point", True, True, "fade"))
     dirs = [tmp_path / f"paired-fade-eyes-{s}-s4" for s in [*steps, "triangle-not-square"]]
     assert [line.index(d.name) for d in dirs] == sorted(line.index(d.name) for d in dirs)
     runs = []
@@ -163,7 +163,7 @@ def test_a_stage_with_the_side_eyes_gives_every_robot_the_side_eyed_rules_six_re
     from seeing_rule import SIDE_GENOTYPE_OPTICS
 
     src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, False, "side", True, False, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "point", False, "side", True, False, False))
     dst = tmp_path / "paired-grouped1-side-eyes-triangle-not-square-s6"
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
@@ -186,7 +186,7 @@ def _regrouped(tmp_path, monkeypatch, gens: int, eyes: str, hold: str, name: str
     from evolution.tasks import get_task
 
     src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", gens, 1, 8, False, eyes, True, False, hold))
+    line = curriculum_report._regroup((src, "triangle-not-square", gens, 1, 8, "point", False, eyes, True, False, hold))
     dst = tmp_path / name
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
@@ -267,9 +267,9 @@ def test_a_regrouped_stage_given_a_longer_budget_continues_from_where_it_stopped
     ev, _ = _regrouped(tmp_path, monkeypatch, 2, "side", "count", name)
     first = (tmp_path / name / "run" / "fitness.csv").read_text().splitlines()
     src = tmp_path / "tolevel-wander-gantry-s6"
-    line = curriculum_report._regroup((src, "triangle-not-square", 2, 1, 8, False, "side", True, False, "count"))
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 1, 8, "point", False, "side", True, False, "count"))
     assert line.endswith("2 generations, 0 refused")                      # the same budget: nothing more to run
-    line = curriculum_report._regroup((src, "triangle-not-square", 4, 1, 8, False, "side", True, False, "count"))
+    line = curriculum_report._regroup((src, "triangle-not-square", 4, 1, 8, "point", False, "side", True, False, "count"))
     assert "4 generations" in line
     rows = (tmp_path / name / "run" / "fitness.csv").read_text().splitlines()
     assert rows[:len(first)] == first and len(rows) == len(first) + 2    # continued, not begun again
