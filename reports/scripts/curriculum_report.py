@@ -379,14 +379,16 @@ def _regroup(job) -> str:
     (mutation holds the receptor count, ``Experiment.hold_receptor_count``;
     ``...-side-eyes-held-...``, so that given eyes stay),
     ``"optics"`` (it holds the whole optics chromosome, ``Experiment.hold_optics``;
-    ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty."""
+    ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty.
+    ``level_rule`` is how the level's confirmation is judged (``_set_level``); ``"bound"``
+    tags the folder ``...-bound-...``, so an arm judged so is a folder of its own."""
     from evolution.rundir import RunDir
 
     src, task_name, budget, groups, level_trials, level_rule, elevation, eyes, paired, scratch, hold = job
     seed = int(src.name.rsplit('-s', 1)[1])
     eye_tag, adapt = GIVEN_EYES.get(eyes, ("", None))
     tag = ("-scratch-eyes" if scratch else eye_tag or ("-elevated" if elevation else "")
-           ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "")
+           ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "") + ("-bound" if level_rule == "bound" else "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials, "level_rule": level_rule}
     if scratch:

@@ -277,3 +277,19 @@ def test_a_regrouped_stage_given_a_longer_budget_continues_from_where_it_stopped
     again.close()
     assert again.exp.generations == 4 and again.exp.hold_receptor_count
     assert json.loads((tmp_path / name / "grouped.json").read_text())["generations"] == 4
+
+
+def test_a_stage_judged_by_the_bound_rule_has_its_own_folder_and_an_old_record_keeps_the_point_rule(
+        tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    src, _ = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "bound", True, False, True, False, False))
+    dst = tmp_path / "paired-grouped1-elevated-bound-triangle-not-square-s3"
+    assert line.startswith(dst.name)
+    assert json.loads((dst / "grouped.json").read_text())["level_rule"] == "bound"
+    task, ev = SimpleNamespace(level=175.0), SimpleNamespace()
+    curriculum_report._set_level(ev, task, {"unconfirmed": 5, "level_trials": 32}, 32)   # a record from before
+    assert (ev.level, ev.level_trials, ev.level_rule, ev.level_tries) == (175.0, 32, "point", 5)
+    curriculum_report._set_level(ev, task, {"unconfirmed": 2, "level_rule": "bound"}, 128)
+    assert (ev.level_trials, ev.level_rule, ev.level_tries) == (128, "bound", 2)
