@@ -6,19 +6,23 @@ with the highest mean trial score is the generation's champion.
 
 The champion's mean is the best of several on few trials, so it is lucky, and a run's best
 must not be the luckiest champion of a thousand generations. So the run's best holds a
-*standing*: its mean trial score on the latest fresh trials it was scored on, none of them
-used to pick it. A champion whose picked mean beats the best's standing challenges it
-(``challenge``): both are scored on the same ``2 × reevaluate_trials`` fresh trials
-(paired: one start and one noise for both), the best's standing becomes its mean there,
-and the champion replaces it only if it scored higher on them. A new best is then scored
-once more on ``2 × reevaluate_trials`` further trials of its own (``BEST_STREAM``), and
-that score — independent of every choice, so free of their winner's curse — is what
-``best.json`` states and its first standing. (Before 2026-12-24 a champion replaced the
-best when its picked mean beat the mean the best had been picked on; a best picked early on
-a lucky 8 trials then stood for the whole run: in the 2026-12-23 shape runs, best means
-picked on 188–216 were stated at 122–202.) The run's first best is stated on the
-challenge's trials, which no choice used. Every seed comes from the run's RNG
-(``evolution.loop``) but the statement's and the level's, which have streams of their own.
+*standing*: its mean trial score on the latest fresh trials it was scored on for a decision.
+A champion whose picked mean beats the best's standing challenges it (``challenge``): both
+are scored on the same ``2 × reevaluate_trials`` fresh trials (paired: one start and one
+noise for both), the best's standing becomes its mean there, and the champion replaces it
+only if it scored higher on them, taking its mean there as its standing. (The run's first
+best takes as its standing its mean on those trials, scored alone.) A new best is then
+scored once more on ``2 × reevaluate_trials`` trials of its own (``BEST_STREAM``), and that
+score is what ``best.json`` states. No decision uses it — not the challenges, which are
+decided on the standing — so it is free of every selection's winner's curse, the survival
+of a best included: a best whose statement were its standing would stay the best longer
+the luckier its statement, and the surviving best's statement would be high (measured so on
+the default run, seed 1: stated 428.6 [373.8, 483.3], 335.5 [320.7, 350.4] on 400 new
+trials). (Before 2026-12-24 a champion replaced the best when its picked mean beat the mean
+the best had been picked on; a best picked early on a lucky 8 trials then stood for the
+whole run: in the 2026-12-23 shape runs, best means picked on 188–216 were stated at
+122–202.) Every seed comes from the run's RNG (``evolution.loop``) but the statement's and
+the level's, which have streams of their own.
 
 ``best.json`` is a genotype file whose ``info`` object says what it is::
 

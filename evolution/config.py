@@ -15,7 +15,8 @@ or "bit"), ``wall_response`` ("reflect": a fast near-normal hit reflects the mot
 or "mirror": the heading is mirrored about the normal), ``distance_point`` (D(t) of
 the body "centre" or the "axle" midpoint) and ``initial_genes``. ``reevaluate``
 champions (the best by noisy fitness) are scored again each generation on
-``reevaluate_trials`` fresh trials, and ``best.json`` is the best re-evaluated one — on the
+``reevaluate_trials`` fresh trials, and ``best.json`` is the champion that beat every
+challenger on common fresh trials (``evolution.champions``) — on the
 sim; on the gantry, where that would be 40 real episodes a generation, only with
 ``reevaluate_on_gantry``. ``pose_grid`` puts the simulated robots' poses on a lattice of
 2^-16 m and 2π·2^-14 rad (``sim.lattice``), far below the noise, so that every episode is

@@ -453,25 +453,27 @@ class Evolution:
         picked = reevaluate(self, executor, fitness, seeds)
         i = picked["individual"]
 
-        def make_best(stated_on: np.ndarray, beat: dict | None = None) -> None:
-            # this generation's champion becomes the run's best, stated on trials no choice used
-            stated = confirm(self, executor, i, stated_on)
+        def make_best(standing: float, beat: dict | None = None) -> None:
+            # this generation's champion becomes the run's best, stated on trials of its own that no
+            # choice uses (BEST_STREAM): its ``standing``, on which challenges are decided, comes from
+            # other trials, so a lucky statement cannot keep it the best
+            stated = confirm(self, executor, i, stream_seeds(self, g, BEST_STREAM, 2 * n))
             self.best = {"fitness": float(fitness[i]), "generation": g, "individual": i,
                          "genotype": genotype_to_json(self.population[i]), "selected_on": picked["selected_on"],
-                         "selection_trials": n, "reevaluated": stated, "standing": stated["mean"],
+                         "selection_trials": n, "reevaluated": stated, "standing": standing,
                          **({"beat": beat} if beat else {})}
 
         # a best from before 2026-12-24 has no standing: its stated mean is one
         standing = None if self.best is None else self.best.get(
             "standing", (self.best.get("reevaluated") or {}).get("mean"))
         if standing is None or standing != standing:  # no best, or none with a score to defend (NaN: damaged)
-            make_best(confirm_seeds)
+            make_best(confirm(self, executor, i, confirm_seeds)["mean"])
             self._write_best()
         elif not standing >= picked["selected_on"]:  # the champion challenges the best (champions.challenge)
             mine, theirs = challenge(self, executor, i, self.best["genotype"], confirm_seeds)
             self.best["standing"] = theirs
             if mine > theirs:
-                make_best(stream_seeds(self, g, BEST_STREAM, 2 * n), {"mean": mine, "best_mean": theirs, "trials": 2 * n})
+                make_best(mine, {"mean": mine, "best_mean": theirs, "trials": 2 * n})
             self._write_best()
         confirmed = None
         if self.level is not None and self.level_trials and picked["fitness"] >= self.level:
@@ -482,7 +484,7 @@ class Evolution:
                 # the champion a stage moves on with is the one its level's own trials confirmed:
                 # it becomes the run's best even where the best it holds scored higher
                 if self.best.get("generation") != g or self.best.get("individual") != i:
-                    make_best(stream_seeds(self, g, BEST_STREAM, 2 * n))
+                    make_best(picked["selected_on"])
                 self.best["level_confirmed"] = {**confirmed, "level": self.level}
                 self._write_best()
         return picked["selected_on"], picked["fitness"], confirmed
