@@ -158,11 +158,16 @@ def confirm_level(ev, executor, individual: int, generation: int, trials: int, *
         worsts = group_worsts(scores, ev.exp.trials)
         if len(worsts) < 2:
             raise ValueError(f"the bound rule needs at least 2 groups of {ev.exp.trials} trials, got {trials}")
-        a = level_alpha(k)
-        sd = float(np.std(worsts, ddof=1))
-        out["judged"] = fitness - t_upper(a, len(worsts) - 1) * sd / math.sqrt(len(worsts))
-        out["alpha"] = a
+        out["judged"], out["alpha"] = level_bound(worsts, k)
     return out
+
+
+def level_bound(worsts, k: int) -> tuple[float, float]:
+    """The ``bound`` rule's value for a stage's ``k``-th try from its groups' worsts (≥ 2):
+    (mean − t(1 − α_k; g − 1) · sd / √g, α_k = ``level_alpha(k)``)."""
+    w = np.asarray(worsts, float)
+    a = level_alpha(k)
+    return float(w.mean() - t_upper(a, len(w) - 1) * w.std(ddof=1) / math.sqrt(len(w))), a
 
 
 BEST_STREAM = 0x62657374
