@@ -43,6 +43,11 @@ def kept(run: Path, trials: int, seed: int) -> dict:
             "new": float(np.mean(trial_scores(run / "best.json", trials, seed)))}
 
 
+def _name(run: Path) -> str:
+    """A run's folder name (its parent's too, for a ``…/NAME/run`` folder)."""
+    return f"{run.parent.name}/{run.name}" if run.name == "run" else run.name
+
+
 def compare(pairs: list[tuple[Path, Path]], trials: int = 200, seed: int = 11) -> dict:
     """Per pair the two bests (``kept``) and whether the runs bred alike; over the pairs the
     rules' gaps (stated − new, each an ``Interval``) and the paired difference B − A."""
@@ -50,7 +55,7 @@ def compare(pairs: list[tuple[Path, Path]], trials: int = 200, seed: int = 11) -
 
     from evolution.stats import bootstrap_interval, mean_interval, paired_permutation_test
     rows = [{"a": kept(a, trials, seed), "b": kept(b, trials, seed), "same": same_generations(a, b),
-             "names": (a.name, b.name)} for a, b in pairs]
+             "names": (_name(a), _name(b))} for a, b in pairs]
     new_a = np.array([r["a"]["new"] for r in rows])
     new_b = np.array([r["b"]["new"] for r in rows])
     out = {"rows": rows}

@@ -846,9 +846,15 @@ GROUPED_ARMS = (
     ("paired-grouped1-side-eyes-travel", "a test: the side eyes facing each lineage's way of travel as in the held "
      "arm, but the receptor count genetic too (nothing held)", 1000,
      "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --paired", "paired",
-     "paired-grouped1-side-eyes-travel-held-at1000"))
+     "paired-grouped1-side-eyes-travel-held-at1000"),
+    ("paired-grouped1-side-eyes-travel-held-bound", "the held travel-facing arm judged as a plan made now judges "
+     "it: the level confirmed by the bound rule on 128 trials (`champions.confirm_level`), the run's best kept by "
+     "challenges on common trials (`evolution.champions`); the populations are the held arm's, generation for "
+     "generation, until a stage stops", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --hold-count --paired --level-rule bound "
+     "--level-trials 128", "paired", "paired-grouped1-side-eyes-travel-held-at1000"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials (``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last arm: on 128 by the bound rule; ``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
