@@ -28,12 +28,16 @@ the level's, which have streams of their own.
 
     info.what          "best re-evaluated individual" (or "best noisy fitness" without re-evaluation)
     info.score         {"measure": "mean trial score", "mean", "ci95": [lo, hi] (Student t), "sd",
-                        "worst", "trials", "fitness"}: the stated score, on trials not used to pick it
+                        "worst", "trials", "fitness", and from 2026-12-24 "worst_of_trials" (the
+                        noisy fitness's scale, ``fresh_fitness``)}: the stated score, on trials
+                        not used to pick it
     info.selection     {"noisy_fitness": worst of the generation's trials it was bred on,
                         "reevaluated_mean": the mean it was picked on, "reevaluated_trials",
                         "beat": {"mean", "best_mean", "trials"} — its mean and the best it
                         replaced on the challenge's common trials (absent for a run's first best),
-                        "standing": its mean on the latest trials it was scored on,
+                        "standing": its mean on the latest trials it was scored on (or, with
+                        "standing_on": "worst_of_trials", under the ``best`` level rule, its
+                        ``fresh_fitness`` there, the scale it was chosen and challenged on),
                         and, for the champion a curriculum stage moved on with, "level_confirmed":
                         {"fitness" on the level's own trials, "trials", "level", and from
                         2026-12-24 "rule", "judged", "try", "alpha" (``confirm_level``)}}
@@ -60,8 +64,9 @@ def _job(ev, specs):
     return dataclasses.replace(base, specs=ev.paired(specs), record=False)
 
 
-def reevaluate(ev, executor, fitness: np.ndarray, seeds: np.ndarray) -> dict:
-    """Score the ``len(seeds)`` best by ``fitness`` on ``seeds`` (k, n); the champion:
+def reevaluate(ev, executor, fitness: np.ndarray, seeds: np.ndarray, by: str = "mean") -> dict:
+    """Score the ``len(seeds)`` best by ``fitness`` on ``seeds`` (k, n); the champion, the
+    highest by ``by`` ("mean": mean trial score; "fitness": ``fresh_fitness``):
     {"individual", "selected_on" (its mean), "means" (all k), "candidates", "fitness" (its
     ``fresh_fitness``: worst-of-trials on the fresh trials, the noisy fitness's scale)}."""
     f = np.nan_to_num(np.asarray(fitness, dtype=float), nan=-np.inf)
@@ -72,7 +77,11 @@ def reevaluate(ev, executor, fitness: np.ndarray, seeds: np.ndarray) -> dict:
     per = np.asarray(scores, float).reshape(k, n)
     means = per.mean(axis=1)
     means = np.where(np.isfinite(means), means, -np.inf)
-    c = int(np.argmax(means))
+    if by == "fitness":
+        fits = np.array([fresh_fitness(row, ev.exp.trials) for row in per])
+        c = int(np.argmax(np.where(np.isfinite(fits), fits, -np.inf)))
+    else:
+        c = int(np.argmax(means))
     return {"individual": cand[c], "selected_on": float(means[c]), "means": means.tolist(), "candidates": cand,
             "fitness": fresh_fitness(per[c], ev.exp.trials)}
 
@@ -97,12 +106,13 @@ def fresh_fitness(scores, trials: int) -> float:
 
 
 def confirm(ev, executor, individual: int, seeds: np.ndarray) -> dict:
-    """The stated score of a new best: its mean, 95 % interval, sd and worst over ``seeds``."""
+    """The stated score of a new best: its mean, 95 % interval, sd and worst over ``seeds``,
+    and its ``worst_of_trials`` (``fresh_fitness``: the noisy fitness's and a level's scale)."""
     specs = [(individual, t, int(s)) for t, s in enumerate(seeds)]
     scores, _ = executor.evaluate(_job(ev, specs))
     iv = mean_interval(scores)
     return {"measure": "mean trial score", "mean": iv.mean, "ci95": [iv.lo, iv.hi], "sd": iv.sd,
-            "worst": float(np.min(scores)), "trials": iv.n}
+            "worst": float(np.min(scores)), "trials": iv.n, "worst_of_trials": fresh_fitness(scores, ev.exp.trials)}
 
 
 LEVEL_STREAM = 0x6C6576656C
@@ -111,8 +121,9 @@ LEVEL_STREAM = 0x6C6576656C
 the same episodes, and breeds the same populations, as one that does not."""
 
 
-LEVEL_RULES = ("point", "bound")
-"""How a champion put to its level's own trials is judged (``confirm_level``)."""
+LEVEL_RULES = ("point", "bound", "best")
+"""How a champion put to its level's own trials is judged (``confirm_level``), and which
+champions are put to them (``evolution.loop.Evolution._update_best``)."""
 LEVEL_ALPHA = 0.05
 """The ``bound`` rule's error, over all the tries of a stage together."""
 
@@ -145,7 +156,17 @@ def confirm_level(ev, executor, individual: int, generation: int, trials: int, *
       moves on with a champion whose fitness lies below its level with probability at most
       ``LEVEL_ALPHA`` over all its tries (the union bound; t treats the groups' worsts as
       normal), at the price that a champion must clear the level by more the more often
-      the stage has been refused. It needs at least two groups of ``ev.exp.trials``."""
+      the stage has been refused. It needs at least two groups of ``ev.exp.trials``.
+    - ``rule="best"`` (new plans from 2026-12-24, second session): judged as ``bound``, but
+      the run chooses, challenges and keeps its best on the level's scale (``fresh_fitness``,
+      not the mean trial score), and only a new best whose standing (its fitness on the
+      challenge's trials) reaches the level is put to it — once, when it becomes the best.
+      Under ``bound`` every champion whose 8-trial fitness reached the level was tried
+      (278 tries in one seed of the 2026-12-24 arm), and by then the bar stood six standard
+      errors below the mean; a stage now spends its error on as many tries as it has new
+      bests at the level. The guarantee is the same (each try's trials are its own; the
+      union bound does not care which champions were tried). The price: a best that is
+      above its level but refused holds the stage until a champion beats it."""
     if rule not in LEVEL_RULES:
         raise ValueError(f"level rule must be one of {', '.join(LEVEL_RULES)}, got {rule!r}")
     seeds = stream_seeds(ev, generation, LEVEL_STREAM, trials)
@@ -154,7 +175,7 @@ def confirm_level(ev, executor, individual: int, generation: int, trials: int, *
     fitness = fresh_fitness(scores, ev.exp.trials)
     k = int(tries_before) + 1
     out = {"fitness": fitness, "judged": fitness, "rule": rule, "try": k, "alpha": None, "trials": int(trials)}
-    if rule == "bound":
+    if rule in ("bound", "best"):
         worsts = group_worsts(scores, ev.exp.trials)
         if len(worsts) < 2:
             raise ValueError(f"the bound rule needs at least 2 groups of {ev.exp.trials} trials, got {trials}")
@@ -176,9 +197,11 @@ run's best is stated on (``challenge``), so they are its own and the run's RNG, 
 populations, do not depend on the challenges."""
 
 
-def challenge(ev, executor, individual: int, incumbent: str, seeds: np.ndarray) -> tuple[float, float]:
+def challenge(ev, executor, individual: int, incumbent: str, seeds: np.ndarray,
+              by: str = "mean") -> tuple[float, float]:
     """This generation's champion (population index ``individual``) and the run's best
-    (``incumbent``, genotype JSON) on the same fresh ``seeds``, paired: their mean trial scores."""
+    (``incumbent``, genotype JSON) on the same fresh ``seeds``, paired: their mean trial scores
+    (``by="mean"``) or their ``fresh_fitness`` on them (``by="fitness"``, the level's scale)."""
     n = len(seeds)
     out = len(ev.population)
     specs = [(individual, t, int(s)) for t, s in enumerate(seeds)] + [(out, t, int(s)) for t, s in enumerate(seeds)]
@@ -186,7 +209,8 @@ def challenge(ev, executor, individual: int, incumbent: str, seeds: np.ndarray) 
     job = dataclasses.replace(job, genotypes=(*job.genotypes, incumbent))
     scores, _ = executor.evaluate(job)
     s = np.asarray(scores, float)
-    a, b = float(np.mean(s[:n])), float(np.mean(s[n:]))
+    score = (lambda x: fresh_fitness(x, ev.exp.trials)) if by == "fitness" else np.mean
+    a, b = float(score(s[:n])), float(score(s[n:]))
     return (a if math.isfinite(a) else -math.inf), (b if math.isfinite(b) else -math.inf)
 
 
@@ -206,6 +230,7 @@ def best_file_info(best: dict, exp, scene, robot, network) -> dict:
                       "reevaluated_trials": best.get("selection_trials"),
                       **({"beat": best["beat"]} if "beat" in best else {}),
                       **({"standing": best["standing"]} if "standing" in best else {}),
+                      **({"standing_on": best["standing_on"]} if "standing_on" in best else {}),
                       **({"level_confirmed": best["level_confirmed"]} if "level_confirmed" in best else {})},
         "generation": best["generation"], "individual": best["individual"], "run_seed": exp.seed,
         "fitness": exp.fitness, "task": exp.task, "scene": scene.name,

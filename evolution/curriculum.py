@@ -96,12 +96,12 @@ class Stage:
 
 def check_level_rule(rule, trials: int, group: int, error, where: str = "") -> None:
     """Raises ``error`` unless ``rule`` is one the loop knows, with the groups of ``group``
-    trials the ``bound`` rule needs among ``trials``."""
+    trials the ``bound`` and ``best`` rules need among ``trials``."""
     from evolution.champions import LEVEL_RULES
     if rule not in LEVEL_RULES:
         raise error(f"{where}level_rule must be one of {', '.join(LEVEL_RULES)}, got {rule!r}")
-    if rule == "bound" and trials and trials < 2 * group:
-        raise error(f"{where}the bound rule needs level_trials >= {2 * group} (two groups of {group}), got {trials}")
+    if rule in ("bound", "best") and trials and trials < 2 * group:
+        raise error(f"{where}the {rule} rule needs level_trials >= {2 * group} (two groups of {group}), got {trials}")
 
 
 class Curriculum:

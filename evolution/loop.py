@@ -430,7 +430,9 @@ class Evolution:
         returns the champion's re-evaluated mean trial score, its fitness on the same
         fresh trials (``champions.fresh_fitness``) and, when that reaches ``self.level``,
         its fitness on the level's own trials (``champions.confirm_level``; else None), or
-        None without re-evaluation.
+        None without re-evaluation. Under the ``"best"`` level rule the champion is the
+        highest on that fitness, the challenge is decided on it, and the level is tried only
+        when a new best's standing reaches it.
 
         A champion replaces the run's best only by beating it on common fresh trials
         (``champions`` module docstring). The seeds of the re-evaluation and of the
@@ -450,8 +452,13 @@ class Evolution:
         n = self.exp.reevaluate_trials
         seeds = self.rng.integers(0, 2**63 - 1, size=(k, n), dtype=np.int64)
         confirm_seeds = self.rng.integers(0, 2**63 - 1, size=2 * n, dtype=np.int64)
-        picked = reevaluate(self, executor, fitness, seeds)
+        # under the "best" level rule the best is chosen, challenged and kept on the level's scale
+        # (worst-of-trials), and only a new best is put to the level (champions.confirm_level)
+        on_best = self.level is not None and bool(self.level_trials) and self.level_rule == "best"
+        by = "fitness" if on_best else "mean"
+        picked = reevaluate(self, executor, fitness, seeds, by=by)
         i = picked["individual"]
+        score = picked["fitness"] if on_best else picked["selected_on"]
 
         def make_best(standing: float, beat: dict | None = None) -> None:
             # this generation's champion becomes the run's best, stated on trials of its own that no
@@ -461,22 +468,34 @@ class Evolution:
             self.best = {"fitness": float(fitness[i]), "generation": g, "individual": i,
                          "genotype": genotype_to_json(self.population[i]), "selected_on": picked["selected_on"],
                          "selection_trials": n, "reevaluated": stated, "standing": standing,
+                         **({"standing_on": "worst_of_trials"} if on_best else {}),
                          **({"beat": beat} if beat else {})}
 
         # a best from before 2026-12-24 has no standing: its stated mean is one
         standing = None if self.best is None else self.best.get(
             "standing", (self.best.get("reevaluated") or {}).get("mean"))
+        held = self.best
         if standing is None or standing != standing:  # no best, or none with a score to defend (NaN: damaged)
-            make_best(confirm(self, executor, i, confirm_seeds)["mean"])
+            first = confirm(self, executor, i, confirm_seeds)
+            make_best(first["worst_of_trials"] if on_best else first["mean"])
             self._write_best()
-        elif not standing >= picked["selected_on"]:  # the champion challenges the best (champions.challenge)
-            mine, theirs = challenge(self, executor, i, self.best["genotype"], confirm_seeds)
+        elif not standing >= score:  # the champion challenges the best (champions.challenge)
+            mine, theirs = challenge(self, executor, i, self.best["genotype"], confirm_seeds, by=by)
             self.best["standing"] = theirs
             if mine > theirs:
-                make_best(mine, {"mean": mine, "best_mean": theirs, "trials": 2 * n})
+                make_best(mine, {"mean": mine, "best_mean": theirs, "trials": 2 * n} if by == "mean" else
+                          {"worst_of_trials": mine, "best_worst_of_trials": theirs, "trials": 2 * n})
             self._write_best()
         confirmed = None
-        if self.level is not None and self.level_trials and picked["fitness"] >= self.level:
+        if on_best:
+            if self.best is not held and self.best["standing"] >= self.level:
+                confirmed = confirm_level(self, executor, i, g, self.level_trials, rule=self.level_rule,
+                                          tries_before=self.level_tries)
+                self.level_tries += 1
+                if confirmed["judged"] >= self.level:
+                    self.best["level_confirmed"] = {**confirmed, "level": self.level}
+                    self._write_best()
+        elif self.level is not None and self.level_trials and picked["fitness"] >= self.level:
             confirmed = confirm_level(self, executor, i, g, self.level_trials, rule=self.level_rule,
                                       tries_before=self.level_tries)
             self.level_tries += 1

@@ -81,8 +81,11 @@ def _one(job) -> str:
 
 
 LEVEL_RULE_HELP = ("how a level's confirmation is judged (evolution.champions.confirm_level): point, as every "
-                   "committed arm was, or bound, the lower confidence bound with its error spent over the "
-                   "tries (give it --level-trials 128) [point]")
+                   "committed arm was; bound, the lower confidence bound with its error spent over the "
+                   "tries; or best, that bound tried only on a new best chosen on the level's scale "
+                   "(give either --level-trials 128) [point]")
+RULE_TAGS = {"bound": "-bound", "best": "-onbest"}
+"""A regrouped arm's folder tag by its level rule (``_regroup_one``): one folder per rule."""
 
 
 def _set_level(ev, task, rec: dict, level_trials: int) -> None:
@@ -381,14 +384,15 @@ def _regroup(job) -> str:
     ``"optics"`` (it holds the whole optics chromosome, ``Experiment.hold_optics``;
     ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty.
     ``level_rule`` is how the level's confirmation is judged (``_set_level``); ``"bound"``
-    tags the folder ``...-bound-...``, so an arm judged so is a folder of its own."""
+    tags the folder ``...-bound-...`` and ``"best"`` ``...-onbest-...`` (``RULE_TAGS``),
+    so an arm judged so is a folder of its own."""
     from evolution.rundir import RunDir
 
     src, task_name, budget, groups, level_trials, level_rule, elevation, eyes, paired, scratch, hold = job
     seed = int(src.name.rsplit('-s', 1)[1])
     eye_tag, adapt = GIVEN_EYES.get(eyes, ("", None))
     tag = ("-scratch-eyes" if scratch else eye_tag or ("-elevated" if elevation else "")
-           ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "") + ("-bound" if level_rule == "bound" else "")
+           ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "") + RULE_TAGS.get(level_rule, "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials, "level_rule": level_rule}
     if scratch:
@@ -466,6 +470,7 @@ def run(args) -> None:
 
 
 def main(argv=None) -> None:
+    from evolution.champions import LEVEL_RULES
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="what", required=True)
     r = sub.add_parser("run")
@@ -481,7 +486,7 @@ def main(argv=None) -> None:
     r.add_argument("--level-trials", type=int, default=0,
                    help="fresh trials a level is confirmed on (evolution.curriculum; 0, as every committed run "
                         "but the confirmed arm was judged: on the re-evaluation alone) [0]")
-    r.add_argument("--level-rule", choices=("point", "bound"), default="point", help=LEVEL_RULE_HELP)
+    r.add_argument("--level-rule", choices=LEVEL_RULES, default="point", help=LEVEL_RULE_HELP)
     r.add_argument("--steps", type=int, default=300)
     r.add_argument("--workers", type=int, default=2)
     r.add_argument("--successions", default="gantry,paper", help="which SUCCESSIONS (or VARIANTS) to run, in order")
@@ -513,7 +518,7 @@ def main(argv=None) -> None:
     g.add_argument("generations", type=int)
     g.add_argument("--groups", type=int, default=4)
     g.add_argument("--level-trials", type=int, default=32)
-    g.add_argument("--level-rule", choices=("point", "bound"), default="point", help=LEVEL_RULE_HELP)
+    g.add_argument("--level-rule", choices=LEVEL_RULES, default="point", help=LEVEL_RULE_HELP)
     g.add_argument("--elevation", action="store_true",
                    help="each receptor's elevation under genetic control too (each starts horizontal)")
     g.add_argument("--eyes", action="store_true",
@@ -551,7 +556,7 @@ def main(argv=None) -> None:
     q.add_argument("task")
     q.add_argument("generations", type=int)
     q.add_argument("--level-trials", type=int, default=32)
-    q.add_argument("--level-rule", choices=("point", "bound"), default="point", help=LEVEL_RULE_HELP)
+    q.add_argument("--level-rule", choices=LEVEL_RULES, default="point", help=LEVEL_RULE_HELP)
     q.add_argument("--eyes", action="store_true",
                    help="every robot given the eyes of seeing_rule.py (elevations genetic) before PRE")
     q.add_argument("--paired", action="store_true", help="a swap task's trials paired (Experiment.paired_swaps)")

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import click
 
+from evolution.champions import LEVEL_RULES
+
 
 @click.command("curriculum")
 @click.option("--tasks", "task_list", default=None, help="Comma-separated task names (see `rig tasks`).")
@@ -43,9 +45,10 @@ import click
 @click.option("--level-trials", type=click.IntRange(min=0), default=None,
               help="Fresh trials a level is confirmed on before a task moves on, drawn for that alone "
                    "(0: judged on the champions' re-evaluation alone) [128].")
-@click.option("--level-rule", type=click.Choice(["bound", "point"]), default=None,
+@click.option("--level-rule", type=click.Choice(list(LEVEL_RULES)), default=None,
               help="How the confirmation is judged: bound, its lower confidence bound at an error spent over the "
-                   "stage's tries (5 % in all), or point, the fitness itself, as plans before 2026-12-24 [bound].")
+                   "stage's tries (5 % in all); best, the same bound, tried only on a new best chosen on the "
+                   "level's scale; or point, the fitness itself, as plans before 2026-12-24 [bound].")
 def command(task_list, levels, budget, backend, blind, population, trials, trial_groups, steps, seed, record, out, resume, executor,
             workers, ray_address, port, camera, calibration, touch_port, genetic_receptors, receptor_elevation,
             receptor_acceptance, link_cost, level_trials, level_rule):

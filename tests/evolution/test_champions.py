@@ -189,3 +189,42 @@ def test_the_bound_rule_refuses_what_the_point_rule_passes_and_its_bar_rises_wit
     assert sum(level_alpha(k) for k in range(1, 100000)) < 0.05
     with pytest.raises(ValueError, match="at least 2 groups"):
         confirm_level(ev, ex, 0, 5, 3, rule="bound")
+
+
+class Patterned:
+    """An executor scoring each genotype by trial index: ``score[genotype JSON](t)``."""
+
+    name = "local"
+
+    def __init__(self, score):
+        self.score, self.jobs = score, []
+
+    def evaluate(self, job, progress=None):
+        import numpy as np
+        self.jobs.append(job)
+        return np.asarray([self.score.get(job.genotypes[i], lambda t: 0.0)(t) for i, t, _ in job.specs], float), []
+
+
+@pytest.mark.parametrize("rule", ["bound", "best"])
+def test_the_best_rule_keeps_the_best_on_the_levels_scale_and_tries_the_level_only_on_a_new_best(tmp_path, rule):
+    ev, pop, fitness = _scripted_run(tmp_path)
+    steady, spiky = pop[0], pop[1]                    # trials of 2: the level's scale is the mean worst of each 2
+    ex = Patterned({steady: lambda t: 40.0, spiky: lambda t: 70.0 if t % 2 == 0 else 35.0})
+    ev.level, ev.level_trials, ev.level_rule = 30.0, 16, rule
+    fitness[:] = [5, 5, 0, 4, 0, 0]
+    for g in range(3):                                          # the same champions three generations running
+        ev._update_best(ex, fitness, 0, g)
+    info = json.loads(ev.run.best.read_text())["info"]
+    level_jobs = [j for j in ex.jobs if len(j.specs) == 16]
+    assert len(level_jobs) == ev.level_tries
+    if rule == "best":
+        # chosen on the worst of each pair (40 against 35), not the mean (40 against 52.5), and put
+        # to the level once, when it became the best
+        assert ev.best["genotype"] == steady and ev.best["standing"] == 40.0 and ev.level_tries == 1
+        assert info["selection"]["level_confirmed"]["rule"] == "best"
+        assert info["selection"]["standing_on"] == "worst_of_trials"
+        assert info["selection"]["level_confirmed"]["judged"] == 40.0 and info["score"]["worst_of_trials"] == 40.0
+    else:
+        # the mean picks the spiky one, and every generation it is put to the level again
+        assert ev.best["genotype"] == spiky and ev.level_tries == 3
+        assert info["selection"]["level_confirmed"]["try"] == 3 and info["score"]["worst_of_trials"] == 35.0
