@@ -31,6 +31,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import math
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -72,6 +73,7 @@ class GenerationReport:
     champion_fitness: float | None = None  # its worst-of-trials on the fresh trials (evolution.champions.fresh_fitness)
     level_confirmed: float | None = None  # its fitness on the level's own trials, when it was put to them
     level_judged: float | None = None     # what its level was compared with (champions.confirm_level's rule)
+    confirms_level: bool = False          # the run puts champions to a level's own trials (Evolution.level_trials)
 
     @property
     def level_fitness(self) -> float:
@@ -79,11 +81,15 @@ class GenerationReport:
         to the level's own fresh trials (``Evolution.level``), the value its rule compares
         (``champions.confirm_level``: the fitness there, or its lower bound), else its
         fitness on the re-evaluation's fresh trials, or the best noisy fitness when the run
-        re-evaluates no champions."""
+        re-evaluates no champions. A run that confirms its level and did not put this
+        generation's champion to it (under the ``best`` rule, a champion that is not a new
+        best at the level) does not reach it: -inf."""
         if self.level_judged is not None:
             return self.level_judged
         if self.level_confirmed is not None:
             return self.level_confirmed
+        if self.confirms_level:
+            return -math.inf
         return self.best if self.champion_fitness is None else self.champion_fitness
 
 
@@ -404,6 +410,7 @@ class Evolution:
         champion = self._update_best(executor, fitness, best_i, g)
         if champion is not None:
             report.champion_mean, report.champion_fitness, trial = champion
+            report.confirms_level = self.level is not None and bool(self.level_trials)
             if trial is not None:
                 report.level_confirmed, report.level_judged = trial["fitness"], trial["judged"]
         improved = self.best is not held  # a new best was kept (rig.record.retention keeps its generation)

@@ -852,9 +852,15 @@ GROUPED_ARMS = (
      "challenges on common trials (`evolution.champions`); the populations are the held arm's, generation for "
      "generation, until a stage stops", 1000,
      "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --hold-count --paired --level-rule bound "
-     "--level-trials 128", "paired", "paired-grouped1-side-eyes-travel-held-at1000"))
+     "--level-trials 128", "paired", "paired-grouped1-side-eyes-travel-held-at1000"),
+    ("paired-grouped1-side-eyes-travel-held-onbest", "the held travel-facing arm judged by the best rule: the run's "
+     "best chosen, challenged and kept on the level's scale (worst of 4), and only a new best at the level put to "
+     "it, judged by the bound on 128 trials (`champions.confirm_level`); the populations are the held arm's, "
+     "generation for generation, until a stage stops", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --hold-count --paired --level-rule best "
+     "--level-trials 128", "paired", "paired-grouped1-side-eyes-travel-held-bound"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last arm: on 128 by the bound rule; ``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last two arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""

@@ -196,13 +196,14 @@ class Patterned:
 
     name = "local"
 
-    def __init__(self, score):
-        self.score, self.jobs = score, []
+    def __init__(self, score, default=lambda t: 0.0):
+        self.score, self.default, self.jobs = score, default, []
 
     def evaluate(self, job, progress=None):
         import numpy as np
         self.jobs.append(job)
-        return np.asarray([self.score.get(job.genotypes[i], lambda t: 0.0)(t) for i, t, _ in job.specs], float), []
+        s = [self.score.get(job.genotypes[i], self.default)(t) for i, t, _ in job.specs]
+        return np.asarray(s, float), ([] if job.record else None)
 
 
 @pytest.mark.parametrize("rule", ["bound", "best"])
@@ -228,3 +229,15 @@ def test_the_best_rule_keeps_the_best_on_the_levels_scale_and_tries_the_level_on
         # the mean picks the spiky one, and every generation it is put to the level again
         assert ev.best["genotype"] == spiky and ev.level_tries == 3
         assert info["selection"]["level_confirmed"]["try"] == 3 and info["score"]["worst_of_trials"] == 35.0
+
+
+def test_under_the_best_rule_a_champion_at_the_level_that_is_not_put_to_it_does_not_reach_it(tmp_path):
+    import math
+    ev, pop, _ = _scripted_run(tmp_path)
+    ex = Patterned({}, default=lambda t: 40.0)                   # every robot alike: one best, then no new one
+    ev.level, ev.level_trials, ev.level_rule = 30.0, 16, "best"
+    first = ev.step(ex)
+    assert first.level_confirmed == 40.0 and first.level_fitness == 40.0   # the first best, put to the level
+    second = ev.step(ex)
+    assert second.champion_fitness == 40.0 and second.level_confirmed is None   # at the level, but not a new best
+    assert second.level_fitness == -math.inf and ev.level_tries == 1
