@@ -45,6 +45,15 @@ level, so a stage moves on with a champion below its level with probability at m
 ``Stage.judged`` keeps the bound that passed, beside ``Stage.confirmed``, the fitness. A
 record without ``level_rule`` (every plan before) is judged on the fitness (``"point"``),
 as it was made, so it resumes as it would have run.
+
+Under ``"bound"`` a champion is tried whenever its 8-trial re-evaluated fitness reaches the
+level, which a champion near the level does often (278 tries in one seed of the
+2026-12-24 shape arm, by when the bar stood six standard errors below the mean).
+``Stage.level_rule = "best"`` judges by the same bound but tries only a new best: the stage's
+run chooses, challenges and keeps its best on the level's scale (the worst of each
+``trials``, not the mean trial score), and a champion that has just beaten the best on the
+challenge's trials, its fitness there at the level, is put to the level's own trials once.
+The guarantee is the same; a stage spends its error over its new bests, not its champions.
 """
 
 from __future__ import annotations

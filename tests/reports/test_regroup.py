@@ -288,6 +288,9 @@ def test_a_stage_judged_by_the_bound_rule_has_its_own_folder_and_an_old_record_k
     dst = tmp_path / "paired-grouped1-elevated-bound-triangle-not-square-s3"
     assert line.startswith(dst.name)
     assert json.loads((dst / "grouped.json").read_text())["level_rule"] == "bound"
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", True, False, True, False, False))
+    assert line.startswith("paired-grouped1-elevated-onbest-triangle-not-square-s3")
+    assert json.loads((tmp_path / line.split(":")[0] / "grouped.json").read_text())["level_rule"] == "best"
     task, ev = SimpleNamespace(level=175.0), SimpleNamespace()
     curriculum_report._set_level(ev, task, {"unconfirmed": 5, "level_trials": 32}, 32)   # a record from before
     assert (ev.level, ev.level_trials, ev.level_rule, ev.level_tries) == (175.0, 32, "point", 5)

@@ -52,7 +52,8 @@ def test_rig_curriculum_confirms_levels_by_the_bound_on_128_trials_unless_told_a
         tmp_path):
     common = ["--tasks", "wander", "--budget", "1", "--population", "4", "--trials", "1", "--steps", "20"]
     for extra, want, rule in (([], 128, "bound"), (["--level-trials", "0"], 0, "bound"),
-                              (["--level-trials", "12", "--level-rule", "point"], 12, "point")):
+                              (["--level-trials", "12", "--level-rule", "point"], 12, "point"),
+                              (["--level-trials", "8", "--level-rule", "best"], 8, "best")):
         out = tmp_path / f"c{want}"
         r = subprocess.run(RIG + ["curriculum", *common, *extra, "--out", str(out)],
                            capture_output=True, text=True, timeout=120)
