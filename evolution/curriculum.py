@@ -73,8 +73,11 @@ PLAN_FORMAT = "toytown-curriculum/1"
 LEVEL_TRIALS = 128
 """A new plan's trials to confirm a level on: 32 groups of the default 4, enough groups for
 the ``bound`` rule's t to stay near the normal's (module docstring; 32 before 2026-12-24)."""
-LEVEL_RULE = "bound"
-"""A new plan's rule for judging a confirmation (``evolution.champions.confirm_level``)."""
+LEVEL_RULE = "best"
+"""A new plan's rule for judging a confirmation (``evolution.champions.confirm_level``):
+``"best"`` from the second session of 2026-12-24 (``"bound"`` from its first). On the held
+travel-facing shape arm's populations, the same in both, it tried 36 times where ``"bound"``
+tried 534, and neither passed (module docstring)."""
 
 
 @dataclass

@@ -48,7 +48,7 @@ from evolution.champions import LEVEL_RULES
 @click.option("--level-rule", type=click.Choice(list(LEVEL_RULES)), default=None,
               help="How the confirmation is judged: bound, its lower confidence bound at an error spent over the "
                    "stage's tries (5 % in all); best, the same bound, tried only on a new best chosen on the "
-                   "level's scale; or point, the fitness itself, as plans before 2026-12-24 [bound].")
+                   "level's scale (the default); or point, the fitness itself, as plans before 2026-12-24 [best].")
 def command(task_list, levels, budget, backend, blind, population, trials, trial_groups, steps, seed, record, out, resume, executor,
             workers, ray_address, port, camera, calibration, touch_port, genetic_receptors, receptor_elevation,
             receptor_acceptance, link_cost, level_trials, level_rule):

@@ -231,11 +231,11 @@ def test_the_champion_a_stage_moves_on_with_is_the_one_its_levels_trials_confirm
     assert json.loads((tmp_path / "h" / "01-wander" / "best.json").read_text())["info"]["generation"] == 0
 
 
-def test_a_new_plan_judges_by_the_bound_on_128_trials_and_an_old_record_on_the_fitness(tmp_path):
+def test_a_new_plan_judges_by_the_best_rule_on_128_trials_and_an_old_record_on_the_fitness(tmp_path):
     Curriculum.plan(tmp_path / "c", ["wander"], BASE, budget=1)
     path = tmp_path / "c" / "curriculum.json"
     d = json.loads(path.read_text())
-    assert (d["stages"][0]["level_rule"], d["stages"][0]["level_trials"]) == ("bound", 128)
+    assert (d["stages"][0]["level_rule"], d["stages"][0]["level_trials"]) == ("best", 128)
     del d["stages"][0]["level_rule"]                               # as a record made before the rule
     path.write_text(json.dumps(d))
     assert Curriculum.load(tmp_path / "c").stages[0].level_rule == "point"
@@ -245,7 +245,7 @@ def test_a_new_plan_judges_by_the_bound_on_128_trials_and_an_old_record_on_the_f
         Curriculum.load(tmp_path / "c")
     with pytest.raises(RunError, match="level_rule must be one of"):
         Curriculum.plan(tmp_path / "bad", ["wander"], BASE, budget=1, level_rule="lucky")
-    with pytest.raises(RunError, match=r"the bound rule needs level_trials >= 4 \(two groups of 2\), got 2"):
+    with pytest.raises(RunError, match=r"the best rule needs level_trials >= 4 \(two groups of 2\), got 2"):
         Curriculum.plan(tmp_path / "bad", ["wander"], CONFIRM, budget=1, level_trials=2)
     assert not (tmp_path / "bad").exists()
 
@@ -266,7 +266,8 @@ def test_a_bound_stage_records_the_bound_that_passed_and_counts_its_tries_across
         if rep.generation == 1:
             raise KeyboardInterrupt
 
-    cur = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=6, levels=[-1e6], level_trials=8)
+    cur = Curriculum.plan(tmp_path / "c", ["wander"], CONFIRM, budget=6, levels=[-1e6], level_trials=8,
+                          level_rule="bound")
     with pytest.raises(KeyboardInterrupt):
         cur.run(LocalExecutor(), on_generation=stop_after_1)
     st = Curriculum.load(tmp_path / "c").run(LocalExecutor())[0]

@@ -48,10 +48,11 @@ def test_rig_curriculum_takes_one_budget_per_task_and_refuses_a_wrong_count_in_o
         assert not (tmp_path / "bad").exists()
 
 
-def test_rig_curriculum_confirms_levels_by_the_bound_on_128_trials_unless_told_and_a_resume_keeps_its_plans(
+def test_rig_curriculum_confirms_levels_by_the_best_rule_on_128_trials_unless_told_and_a_resume_keeps_its_plans(
         tmp_path):
     common = ["--tasks", "wander", "--budget", "1", "--population", "4", "--trials", "1", "--steps", "20"]
-    for extra, want, rule in (([], 128, "bound"), (["--level-trials", "0"], 0, "bound"),
+    for extra, want, rule in (([], 128, "best"), (["--level-trials", "0"], 0, "best"),
+                              (["--level-trials", "16", "--level-rule", "bound"], 16, "bound"),
                               (["--level-trials", "12", "--level-rule", "point"], 12, "point"),
                               (["--level-trials", "8", "--level-rule", "best"], 8, "best")):
         out = tmp_path / f"c{want}"
@@ -65,7 +66,7 @@ def test_rig_curriculum_confirms_levels_by_the_bound_on_128_trials_unless_told_a
     assert r.returncode == 2 and "--level-rule" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     r = subprocess.run(RIG + ["curriculum", *common, "--level-trials", "1", "--out", str(tmp_path / "bad")],
                        capture_output=True, text=True, timeout=60)
-    assert r.returncode != 0 and "the bound rule needs level_trials >= 2" in r.stderr, r.stderr
+    assert r.returncode != 0 and "the best rule needs level_trials >= 2" in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "bad").exists()
     r = subprocess.run(RIG + ["curriculum", "--resume", str(tmp_path / "c0"), "--level-trials", "8"],
                        capture_output=True, text=True, timeout=60)
