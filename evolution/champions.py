@@ -150,7 +150,7 @@ def confirm_level(ev, executor, individual: int, generation: int, trials: int, *
       fitness itself. A champion whose fitness lies a little below the level passes one try
       in several, by luck: the three shape stages of the 2026-12-23 report that passed after
       20, 33 and 79 refusals scored 158.9, 172.5 and 158.1 on 256 new trials, against 175.
-    - ``rule="bound"`` (new plans): judged on the one-sided lower confidence bound of that
+    - ``rule="bound"`` (new plans in the first session of 2026-12-24): judged on the one-sided lower confidence bound of that
       fitness, mean − t(1 − α_k; g − 1) · sd / √g over the g groups' worsts, with
       α_k = ``level_alpha(k)`` for the stage's k-th try (``tries_before`` + 1). A stage then
       moves on with a champion whose fitness lies below its level with probability at most

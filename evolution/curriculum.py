@@ -49,7 +49,8 @@ as it was made, so it resumes as it would have run.
 Under ``"bound"`` a champion is tried whenever its 8-trial re-evaluated fitness reaches the
 level, which a champion near the level does often (278 tries in one seed of the
 2026-12-24 shape arm, by when the bar stood six standard errors below the mean).
-``Stage.level_rule = "best"`` judges by the same bound but tries only a new best: the stage's
+``Stage.level_rule = "best"`` (``LEVEL_RULE`` since the second session of 2026-12-24) judges
+by the same bound but tries only a new best: the stage's
 run chooses, challenges and keeps its best on the level's scale (the worst of each
 ``trials``, not the mean trial score), and a champion that has just beaten the best on the
 challenge's trials, its fitness there at the level, is put to the level's own trials once.
