@@ -26,5 +26,10 @@ def test_rig_mock_gantry_prints_a_pty_a_grbl_client_can_use():
         c.close()
     finally:
         proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=30)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:  # it did not stop: killed, so no mock outlives the test
+            proc.kill()
+            proc.wait()
+            raise
     assert proc.returncode == 0
