@@ -124,6 +124,8 @@ the same episodes, and breeds the same populations, as one that does not."""
 LEVEL_RULES = ("point", "bound", "best")
 """How a champion put to its level's own trials is judged (``confirm_level``), and which
 champions are put to them (``evolution.loop.Evolution._update_best``)."""
+BOUND_RULES = ("bound", "best")
+"""The rules that judge by the lower bound (``level_bound``), needing two groups of trials."""
 LEVEL_ALPHA = 0.05
 """The ``bound`` rule's error, over all the tries of a stage together."""
 
@@ -175,10 +177,10 @@ def confirm_level(ev, executor, individual: int, generation: int, trials: int, *
     fitness = fresh_fitness(scores, ev.exp.trials)
     k = int(tries_before) + 1
     out = {"fitness": fitness, "judged": fitness, "rule": rule, "try": k, "alpha": None, "trials": int(trials)}
-    if rule in ("bound", "best"):
+    if rule in BOUND_RULES:
         worsts = group_worsts(scores, ev.exp.trials)
         if len(worsts) < 2:
-            raise ValueError(f"the bound rule needs at least 2 groups of {ev.exp.trials} trials, got {trials}")
+            raise ValueError(f"the {rule} rule needs at least 2 groups of {ev.exp.trials} trials, got {trials}")
         out["judged"], out["alpha"] = level_bound(worsts, k)
     return out
 

@@ -110,10 +110,10 @@ class Stage:
 def check_level_rule(rule, trials: int, group: int, error, where: str = "") -> None:
     """Raises ``error`` unless ``rule`` is one the loop knows, with the groups of ``group``
     trials the ``bound`` and ``best`` rules need among ``trials``."""
-    from evolution.champions import LEVEL_RULES
+    from evolution.champions import BOUND_RULES, LEVEL_RULES
     if rule not in LEVEL_RULES:
         raise error(f"{where}level_rule must be one of {', '.join(LEVEL_RULES)}, got {rule!r}")
-    if rule in ("bound", "best") and trials and trials < 2 * group:
+    if rule in BOUND_RULES and trials and trials < 2 * group:
         raise error(f"{where}the {rule} rule needs level_trials >= {2 * group} (two groups of {group}), got {trials}")
 
 

@@ -493,22 +493,19 @@ class Evolution:
                 make_best(mine, {"mean": mine, "best_mean": theirs, "trials": 2 * n} if by == "mean" else
                           {"worst_of_trials": mine, "best_worst_of_trials": theirs, "trials": 2 * n})
             self._write_best()
+        if on_best:  # only a new best, its standing at the level
+            put = self.best is not held and self.best["standing"] >= self.level
+        else:        # every champion whose re-evaluated fitness reaches the level
+            put = self.level is not None and bool(self.level_trials) and picked["fitness"] >= self.level
         confirmed = None
-        if on_best:
-            if self.best is not held and self.best["standing"] >= self.level:
-                confirmed = confirm_level(self, executor, i, g, self.level_trials, rule=self.level_rule,
-                                          tries_before=self.level_tries)
-                self.level_tries += 1
-                if confirmed["judged"] >= self.level:
-                    self.best["level_confirmed"] = {**confirmed, "level": self.level}
-                    self._write_best()
-        elif self.level is not None and self.level_trials and picked["fitness"] >= self.level:
+        if put:
             confirmed = confirm_level(self, executor, i, g, self.level_trials, rule=self.level_rule,
                                       tries_before=self.level_tries)
             self.level_tries += 1
             if confirmed["judged"] >= self.level:
                 # the champion a stage moves on with is the one its level's own trials confirmed:
-                # it becomes the run's best even where the best it holds scored higher
+                # it becomes the run's best even where the best it holds scored higher (under the
+                # best rule it is the best already)
                 if self.best.get("generation") != g or self.best.get("individual") != i:
                     make_best(picked["selected_on"])
                 self.best["level_confirmed"] = {**confirmed, "level": self.level}
