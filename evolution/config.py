@@ -45,6 +45,15 @@ and widths still evolve. A population given eyes (a test: ``reports/scripts/curr
 regroup --side-eyes --hold-count``) then keeps all of them, where with the count genetic the
 lineages can shed receptors before the networks find a use for them.
 
+``common_trials`` (not in the paper, off by default): every individual of a generation is
+scored on the same trials, the generation's ``trials_per_individual`` seeds drawn once (the
+starts, the swaps and the noise streams; common random numbers). The starts are still random
+and new every generation, as the paper's are, but rank selection then compares individuals on
+the same starts, so a difference in their fitness is theirs and not their starts': under the
+worst of four a hard start (facing away from the target, the square nearer) decides most of an
+individual's fitness, and with starts of their own two individuals' ranks differ mostly by
+which starts each drew. Runs made before it (no such key) drew each individual's own.
+
 ``hold_optics`` (not in the paper, off by default; a test): mutation never flips any optics bit,
 so the eyes are the ones generation 0 was given (crossover still takes a parent's, which changes
 nothing where every genotype has the same) and only the networks evolve. It asks whether
@@ -126,6 +135,7 @@ class Experiment:
     paired_swaps: bool = True       # a swap task's odd trial: its even partner's start, half turned (Task.pair_trials)
     hold_receptor_count: bool = False  # genetic receptors: mutation leaves the count bits (directions still evolve)
     hold_optics: bool = False       # mutation leaves the whole optics chromosome: the eyes generation 0 had (a test)
+    common_trials: bool = False     # every individual of a generation scored on the same trials (common random numbers)
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:

@@ -369,8 +369,11 @@ class Evolution:
         """Evaluate, record and breed one generation; returns its report."""
         t0 = time.perf_counter()
         g = self.generation
-        seeds = self.rng.integers(0, 2**63 - 1, size=(self.exp.population, self.exp.trials_per_individual),
-                                  dtype=np.int64)
+        n = self.exp.trials_per_individual
+        if self.exp.common_trials:  # one draw of the generation's trials, for every individual
+            seeds = np.repeat(self.rng.integers(0, 2**63 - 1, size=(1, n), dtype=np.int64), self.exp.population, axis=0)
+        else:
+            seeds = self.rng.integers(0, 2**63 - 1, size=(self.exp.population, n), dtype=np.int64)
         job = self.make_job(seeds)
         if job.record and getattr(executor, "name", "local") != "local":
             job = dataclasses.replace(job, pack=True)  # workers encode their episodes

@@ -383,16 +383,19 @@ def _regroup(job) -> str:
     ``...-side-eyes-held-...``, so that given eyes stay),
     ``"optics"`` (it holds the whole optics chromosome, ``Experiment.hold_optics``;
     ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty.
+    ``common`` scores every individual of a generation on the same trials
+    (``Experiment.common_trials``; ``...-common-...``).
     ``level_rule`` is how the level's confirmation is judged (``_set_level``); ``"bound"``
     tags the folder ``...-bound-...`` and ``"best"`` ``...-onbest-...`` (``RULE_TAGS``),
     so an arm judged so is a folder of its own."""
     from evolution.rundir import RunDir
 
-    src, task_name, budget, groups, level_trials, level_rule, elevation, eyes, paired, scratch, hold = job
+    src, task_name, budget, groups, level_trials, level_rule, elevation, eyes, paired, scratch, hold, common = job
     seed = int(src.name.rsplit('-s', 1)[1])
     eye_tag, adapt = GIVEN_EYES.get(eyes, ("", None))
     tag = ("-scratch-eyes" if scratch else eye_tag or ("-elevated" if elevation else "")
-           ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "") + RULE_TAGS.get(level_rule, "")
+           ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "") + ("-common" if common else "") \
+        + RULE_TAGS.get(level_rule, "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials, "level_rule": level_rule}
     if scratch:
@@ -404,7 +407,8 @@ def _regroup(job) -> str:
     ev, task, rec, rec_path = _stage_again(
         src, task_name, dst, "grouped.json",
         {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
-         "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics"},
+         "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics",
+         "common_trials": bool(common)},
         adapt, rec0)
     _set_level(ev, task, rec, level_trials)
     _climb(ev, task.level, rec, rec_path)
@@ -415,7 +419,8 @@ def regroup(args) -> None:
     eyes = ("travel" if args.side_eyes_facing_travel else "behind" if args.side_eyes_behind
             else "side" if args.side_eyes else "front" if args.eyes else None)
     jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.level_rule, args.elevation, eyes,
-             args.paired, args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "")
+             args.paired, args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "",
+             args.common_trials)
             for d in _source_runs(args)]
     _in_pool(_regroup, jobs, args.workers)
 
@@ -539,6 +544,9 @@ def main(argv=None) -> None:
     g.add_argument("--hold-optics", action="store_true",
                    help="a test: mutation leaves the whole optics chromosome (Experiment.hold_optics), so the given "
                         "eyes stay exactly and only the networks evolve (...-fixed-...)")
+    g.add_argument("--common-trials", action="store_true",
+                   help="every individual of a generation on the same trials (Experiment.common_trials, common "
+                        "random numbers; ...-common-...)")
     g.add_argument("--paired", action="store_true",
                    help="a swap task's trials paired (Experiment.paired_swaps: the odd trial its partner's start "
                         "half turned; paired-groupedK-...); the stored stage ran without")

@@ -11,7 +11,7 @@ import click
 OPTION_FIELDS = ("backend", "fitness", "blind", "population", "generations", "trials", "trial_groups", "steps", "seed", "record",
                  "elitism", "scene", "task", "link_cost", "genetic_receptors", "crossover_framing", "wall_response",
                  "distance_point", "initial_genes", "reevaluate", "reevaluate_trials", "pose_grid", "receptor_elevation",
-                 "receptor_acceptance", "hold_receptor_count", "hold_optics")
+                 "receptor_acceptance", "hold_receptor_count", "hold_optics", "common_trials")
 
 
 def default_run_dir(fitness: str, blind: bool) -> Path:
@@ -51,6 +51,8 @@ def default_run_dir(fitness: str, blind: bool) -> Path:
               help="With --genetic-receptors: mutation leaves the receptor count as it is; directions still evolve.")
 @click.option("--hold-optics", is_flag=True, default=None,
               help="A test: mutation leaves the optics chromosome as it is; only the networks evolve.")
+@click.option("--common-trials", is_flag=True, default=None,
+              help="Every individual of a generation on the same trials (common random numbers; not in the paper).")
 @click.option("--robust", type=click.FloatRange(min=0, max=5), default=None,
               help="Evolve in a widened sim whose uncertain parameters vary per trial (sim.robust): strength [0 = off].")
 @click.option("--crossover-framing", type=click.Choice(["gene", "bit"]), default=None,
@@ -172,7 +174,7 @@ def _evolve(run, exp, resume, requested, allow_config_change, executor, workers,
             click.echo(f"run {run.root}: {what} {'blind' if exp.blind else 'sighted'}, "
                        f"population {exp.population}, "
                        f"{exp.trials if exp.trial_groups == 1 else f'{exp.trial_groups} groups of {exp.trials}'} "
-                       f"trials x {exp.steps} steps, "
+                       f"trials{' (common to each generation)' if exp.common_trials else ''} x {exp.steps} steps, "
                        f"{exp.generations} generations, seed {exp.seed}, backend {exp.backend}, executor {ex.name}")
         from rig.commands.progress import GenerationProgress
         shown = GenerationProgress(ev.generation, ev.exp.generations, quiet=quiet)

@@ -301,3 +301,37 @@ def test_trial_groups_score_each_individual_on_that_many_groups_and_take_the_mea
     from evolution.config import stored_experiment
     old = {k: v for k, v in SMALL.to_dict().items() if k != "trial_groups"}
     assert stored_experiment(old, "old run").trial_groups == 1  # runs made before it ran with one group
+
+
+def test_common_trials_score_every_individual_of_a_generation_on_the_same_trials(tmp_path):
+    from evolution.config import stored_experiment
+
+    class Recording(LocalExecutor):
+        def __init__(self):
+            super().__init__()
+            self.calls = []
+
+        def evaluate(self, job, progress=None, on_chunk=None):
+            out = super().evaluate(job, progress, on_chunk)
+            self.calls.append((job, np.asarray(out[0])))
+            return out
+
+    def first_generation(exp, name):
+        ev = Evolution(exp, RunDir(tmp_path / name), cylinder())
+        ev.start()
+        ev.population = [ev.population[0]] * exp.population   # clones: only their trials can tell them apart
+        ex = Recording()
+        ev.step(ex)
+        ev.close()
+        job, got = ex.calls[0]
+        seeds = np.array([s for _, _, s in job.specs]).reshape(exp.population, exp.trials)
+        return seeds, got.reshape(exp.population, exp.trials)
+
+    exp = SMALL.replace(generations=1, reevaluate=0, record="none")
+    seeds, got = first_generation(exp.replace(common_trials=True), "common")
+    assert (seeds == seeds[0]).all() and len(set(seeds[0])) == exp.trials   # one draw, a seed per trial
+    assert (got == got[0]).all()                  # the same trials, so the clones score alike, trial by trial
+    own_seeds, own = first_generation(exp, "own")
+    assert len(set(own_seeds.ravel())) == exp.population * exp.trials and not (own == own[0]).all()
+    old = {k: v for k, v in SMALL.to_dict().items() if k != "common_trials"}
+    assert stored_experiment(old, "old run").common_trials is False   # runs made before it drew their own

@@ -47,7 +47,7 @@ def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_
 
     src, seed_stage = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
 
-    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, "point", True, False, paired, False, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 3, 8, "point", True, False, paired, False, False, False))
     dst = tmp_path / f"{'paired-' if paired else ''}grouped3-elevated-triangle-not-square-s3"
     assert line.startswith(dst.name) and "2 generations" in line
     rec = json.loads((dst / "grouped.json").read_text())
@@ -74,7 +74,7 @@ def test_a_stage_from_random_networks_starts_from_new_networks_with_the_rules_ey
     from seeing_rule import GENOTYPE_OPTICS
 
     src, seed_stage = _source(tmp_path, monkeypatch, 2, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "point", False, False, True, True, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "point", False, False, True, True, False, False))
     dst = tmp_path / "paired-grouped1-scratch-eyes-triangle-not-square-s2"
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
@@ -163,7 +163,7 @@ def test_a_stage_with_the_side_eyes_gives_every_robot_the_side_eyed_rules_six_re
     from seeing_rule import SIDE_GENOTYPE_OPTICS
 
     src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "point", False, "side", True, False, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "point", False, "side", True, False, False, False))
     dst = tmp_path / "paired-grouped1-side-eyes-triangle-not-square-s6"
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
@@ -186,7 +186,7 @@ def _regrouped(tmp_path, monkeypatch, gens: int, eyes: str, hold: str, name: str
     from evolution.tasks import get_task
 
     src, seed_stage = _source(tmp_path, monkeypatch, 6, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", gens, 1, 8, "point", False, eyes, True, False, hold))
+    line = curriculum_report._regroup((src, "triangle-not-square", gens, 1, 8, "point", False, eyes, True, False, hold, False))
     dst = tmp_path / name
     assert line.startswith(dst.name)
     ev = Evolution.resume(RunDir(dst / "run"), get_task("triangle-not-square").scene)
@@ -267,9 +267,9 @@ def test_a_regrouped_stage_given_a_longer_budget_continues_from_where_it_stopped
     ev, _ = _regrouped(tmp_path, monkeypatch, 2, "side", "count", name)
     first = (tmp_path / name / "run" / "fitness.csv").read_text().splitlines()
     src = tmp_path / "tolevel-wander-gantry-s6"
-    line = curriculum_report._regroup((src, "triangle-not-square", 2, 1, 8, "point", False, "side", True, False, "count"))
+    line = curriculum_report._regroup((src, "triangle-not-square", 2, 1, 8, "point", False, "side", True, False, "count", False))
     assert line.endswith("2 generations, 0 refused")                      # the same budget: nothing more to run
-    line = curriculum_report._regroup((src, "triangle-not-square", 4, 1, 8, "point", False, "side", True, False, "count"))
+    line = curriculum_report._regroup((src, "triangle-not-square", 4, 1, 8, "point", False, "side", True, False, "count", False))
     assert "4 generations" in line
     rows = (tmp_path / name / "run" / "fitness.csv").read_text().splitlines()
     assert rows[:len(first)] == first and len(rows) == len(first) + 2    # continued, not begun again
@@ -284,11 +284,11 @@ def test_a_stage_judged_by_the_bound_rule_has_its_own_folder_and_an_old_record_k
     from types import SimpleNamespace
 
     src, _ = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
-    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "bound", True, False, True, False, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "bound", True, False, True, False, False, False))
     dst = tmp_path / "paired-grouped1-elevated-bound-triangle-not-square-s3"
     assert line.startswith(dst.name)
     assert json.loads((dst / "grouped.json").read_text())["level_rule"] == "bound"
-    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", True, False, True, False, False))
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", True, False, True, False, False, False))
     assert line.startswith("paired-grouped1-elevated-onbest-triangle-not-square-s3")
     assert json.loads((tmp_path / line.split(":")[0] / "grouped.json").read_text())["level_rule"] == "best"
     task, ev = SimpleNamespace(level=175.0), SimpleNamespace()
@@ -296,3 +296,21 @@ def test_a_stage_judged_by_the_bound_rule_has_its_own_folder_and_an_old_record_k
     assert (ev.level, ev.level_trials, ev.level_rule, ev.level_tries) == (175.0, 32, "point", 5)
     curriculum_report._set_level(ev, task, {"unconfirmed": 2, "level_rule": "bound"}, 128)
     assert (ev.level_trials, ev.level_rule, ev.level_tries) == (128, "bound", 2)
+
+
+def test_a_stage_on_common_trials_has_its_own_folder_and_scores_its_generation_on_one_draw(tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    src, _ = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
+                                       True))
+    name = "paired-grouped1-side-eyes-held-common-onbest-triangle-not-square-s3"
+    assert line.startswith(name)
+    ev = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert ev.exp.common_trials and ev.exp.hold_receptor_count and ev.exp.paired_swaps
+    with open(tmp_path / name / "run" / "population.csv") as f:
+        rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]
+    assert len(rows) == ev.exp.population

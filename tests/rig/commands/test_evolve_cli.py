@@ -45,6 +45,19 @@ def test_evolve_with_trial_groups_scores_each_individual_on_that_many_groups(tmp
     assert trials == set(range(6))
 
 
+def test_evolve_with_common_trials_starts_every_individual_of_a_generation_alike(tmp_path):
+    r = rig("evolve", *QUICK, "--common-trials", "--generations", "1", "--record", "all", "--out", tmp_path / "run",
+            "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "trials (common to each generation)" in r.stdout
+    assert "common_trials = true" in (tmp_path / "run" / "config.toml").read_text()
+    from rig.record import read_episodes
+    starts = {}
+    for e in read_episodes(tmp_path / "run" / "episodes" / "gen-0000.mcap"):
+        starts.setdefault(e.meta.trial, set()).add(tuple(np.round(e.poses[0], 9)))
+    assert sorted(starts) == [0, 1] and all(len(s) == 1 for s in starts.values()) and len(set.union(*starts.values())) == 2
+
+
 @pytest.mark.parametrize("args, message", [
     (["--population", "1"], "population"),
     (["--trial-groups", "0"], "--trial-groups"),
