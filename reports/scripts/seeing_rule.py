@@ -139,10 +139,23 @@ def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_
     the side-eyed rule."""
     import numpy as np
 
+    from evolution.visual_tasks import first_shape
+
+    task, poses = trajectories(discriminate, seeds, steps, paired, short_way, side_eyes)
+    scene = task.scene
+    scores = np.asarray(task.score(poses, np.zeros((len(poses), steps + 1, 0)), scene), float)
+    return scores, [first_shape(p, scene) for p in poses]
+
+
+def trajectories(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_way: bool = False,
+                 side_eyes: bool = False):
+    """(the task, the poses (trials, steps + 1, 3)) of the rule's trials as ``run`` runs them."""
+    import numpy as np
+
     import evolution.tasks  # noqa: F401  (the visual tasks register with it)
     from evolution.panel import ROBOT
     from evolution.tasks import get_task
-    from evolution.visual_tasks import first_shape, goal_points
+    from evolution.visual_tasks import goal_points
     from sim import SimRig
 
     task = get_task("triangle-not-square")
@@ -158,9 +171,7 @@ def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_
         obs = rig.step(side_rule(obs.eyes, state, discriminate) if side_eyes else rule(obs.eyes, state, discriminate, turn))
         traj.append(rig.poses())
     rig.close()
-    poses = np.stack(traj, axis=1)
-    scores = np.asarray(task.score(poses, np.zeros((len(seeds), steps + 1, 0)), scene), float)
-    return scores, [first_shape(p, scene) for p in poses]
+    return task, np.stack(traj, axis=1)
 
 
 def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paired: bool = True,

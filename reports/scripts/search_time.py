@@ -1,0 +1,141 @@
+"""Where a triangle-not-square robot loses its time: finding the triangle, or driving to it.
+
+For each new trial, two times in steps (0.1 s): when the robot first faces the triangle (its way
+of travel, the heading or, for a robot that drives in reverse, the heading turned half round,
+within ``FACING`` of the bearing to the triangle's front point, the point the score measures
+progress to) and when it first reaches it (its centre within ``REACH``, 0.3 m, of that point,
+as ``visual_tasks.first_shape`` counts a shape reached). A trial that never faces or never
+reaches the triangle counts as ``steps + 1`` (after its end), and is counted apart. The
+score sums progress step by step and a fitness is the worst of four trials, so a robot's slow
+trials, the upper tail of its reach times, are what cost it the level.
+
+The champions (``rig run BEST.json --trials N --seed S --record``, as ``shape_choice.py`` runs
+them) are compared with ``seeing_rule.py``'s two hand-written vision-only rules (the rule with
+its eyes ahead, and the side-eyed rule) on trials of their own seeds, so unpaired: for each, the
+median and 90th percentile of the reach times and the median facing time, with percentile-
+bootstrap 95 % intervals, and against the front rule the difference of the medians (bootstrap
+95 %) and the Mann–Whitney p (``evolution.stats.rank_test``).
+
+Usage (from the repository root)::
+
+    python reports/scripts/search_time.py [--trials 64] [--seed 11] [--rule-seed 9100] BEST.json [...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+FACING = math.radians(20.0)
+
+
+def times(poses, scene, reverse: bool = False, steps: int | None = None) -> tuple[int, int]:
+    """(first step facing the triangle, first step at it) of one trial's poses (T + 1, 3), each
+    ``steps + 1`` (by default T + 1) where it never happens; ``reverse``: the robot drives
+    backwards, so it faces its way of travel with its back."""
+    import evolution.tasks  # noqa: F401  (before visual_tasks, which registers with it)
+    from evolution.visual_tasks import REACH, _front
+
+    p = np.asarray(poses, float)
+    end = len(p) if steps is None else steps + 1
+    goal = _front(scene, "triangle")
+    at = np.flatnonzero(np.hypot(*(p[:, :2] - goal).T) < REACH)
+    bearing = np.arctan2(goal[1] - p[:, 1], goal[0] - p[:, 0])
+    way = p[:, 2] + (math.pi if reverse else 0.0)
+    off = np.abs((bearing - way + math.pi) % (2 * math.pi) - math.pi)
+    face = np.flatnonzero(off < FACING)
+    return (int(face[0]) if face.size else end), (int(at[0]) if at.size else end)
+
+
+def median_interval(xs, rounds: int = 4000, seed: int = 0) -> tuple[float, float, float]:
+    """(median, percentile-bootstrap 95 % interval) of ``xs``."""
+    x = np.asarray(list(xs), float)
+    rng = np.random.default_rng(seed)
+    meds = np.median(x[rng.integers(0, len(x), size=(rounds, len(x)))], axis=1)
+    lo, hi = np.quantile(meds, [0.025, 0.975])
+    return float(np.median(x)), float(lo), float(hi)
+
+
+def quantile_interval(xs, q: float, rounds: int = 4000, seed: int = 0) -> tuple[float, float, float]:
+    """(the ``q`` quantile, percentile-bootstrap 95 % interval) of ``xs``."""
+    x = np.asarray(list(xs), float)
+    rng = np.random.default_rng(seed)
+    qs = np.quantile(x[rng.integers(0, len(x), size=(rounds, len(x)))], q, axis=1)
+    lo, hi = np.quantile(qs, [0.025, 0.975])
+    return float(np.quantile(x, q)), float(lo), float(hi)
+
+
+def median_difference(a, b, rounds: int = 4000, seed: int = 0) -> tuple[float, float, float]:
+    """(median of ``a`` − median of ``b``, percentile-bootstrap 95 % interval), unpaired."""
+    a, b = np.asarray(list(a), float), np.asarray(list(b), float)
+    rng = np.random.default_rng(seed)
+    d = (np.median(a[rng.integers(0, len(a), size=(rounds, len(a)))], axis=1)
+         - np.median(b[rng.integers(0, len(b), size=(rounds, len(b)))], axis=1))
+    lo, hi = np.quantile(d, [0.025, 0.975])
+    return float(np.median(a) - np.median(b)), float(lo), float(hi)
+
+
+def rule_times(side_eyes: bool, trials: int = 64, seed: int = 9100, steps: int = 300) -> np.ndarray:
+    """(trials, 2) facing and reach steps of a ``seeing_rule.py`` rule on seeds seed .. seed + trials − 1."""
+    from seeing_rule import trajectories
+
+    task, poses = trajectories(True, range(seed, seed + trials), steps, side_eyes=side_eyes)
+    return np.array([times(p, task.scene, steps=steps) for p in poses])
+
+
+def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np.ndarray, float]:
+    """(trials, 2) facing and reach steps of a champion on new trials, and the share of its
+    distance covered in reverse (``travel.reverse_share``), which says which way it faces."""
+    from shape_choice import recorded_trials
+    from travel import reverse_share
+
+    from evolution.tasks import get_task
+    scene = get_task("triangle-not-square").scene
+    eps = recorded_trials(genotype, trials, seed)
+    back, total = np.sum([reverse_share(e.poses) for e in eps], axis=0)
+    share = back / total if total > 0 else 0.0
+    steps = len(eps[0].poses) - 1
+    return np.array([times(e.poses, scene, share > 0.5, steps) for e in eps]), float(share)
+
+
+def line(name: str, t: np.ndarray, steps: int = 300) -> str:
+    face, reach = t[:, 0], t[:, 1]
+    m, q, f = median_interval(reach), quantile_interval(reach, 0.9), median_interval(face)
+    never = int((reach > steps).sum())
+    return (f"{name}: at the triangle by step {m[0]:.0f} [{m[1]:.0f}, {m[2]:.0f}] (median), "
+            f"{q[0]:.0f} [{q[1]:.0f}, {q[2]:.0f}] (90th percentile), facing it first at {f[0]:.0f} "
+            f"[{f[1]:.0f}, {f[2]:.0f}] (median); never at it in {never} of {len(t)}")
+
+
+def p_text(p: float, rounds: int = 20000) -> str:
+    """A permutation p-value as printed: ``< 1/rounds`` where no permutation reached the observed one."""
+    return f"< {1 / rounds:.1g}" if p <= 0 else f"= {p:.3g}"
+
+
+def main(argv=None) -> None:
+    from evolution.stats import rank_test
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--trials", type=int, default=64)
+    ap.add_argument("--seed", type=int, default=11, help="the champions' trials (rig run --seed)")
+    ap.add_argument("--rule-seed", type=int, default=9100, help="the rules' first trial seed")
+    ap.add_argument("genotypes", nargs="*", type=Path)
+    a = ap.parse_args(argv)
+    front = rule_times(False, a.trials, a.rule_seed)
+    print(line("the rule, eyes ahead", front))
+    print(line("the side-eyed rule", rule_times(True, a.trials, a.rule_seed)))
+    for g in a.genotypes:
+        t, share = champion_times(g, a.trials, a.seed)
+        d = median_difference(t[:, 1], front[:, 1])
+        print(line(f"{g} ({100 * share:.0f} % in reverse)", t))
+        print(f"  reach against the rule with eyes ahead: {d[0]:+.0f} steps [{d[1]:+.0f}, {d[2]:+.0f}] (median, "
+              f"bootstrap 95 %), Mann-Whitney p {p_text(rank_test(t[:, 1], front[:, 1]))}")
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).parent))
+    main()

@@ -1,0 +1,61 @@
+"""``reports/scripts/search_time.py``: when a robot first faces the triangle, and when it reaches it."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "reports" / "scripts"))
+
+import search_time  # noqa: E402
+
+RUNS = ROOT / "reports" / "curriculum" / "runs"
+
+
+def _scene():
+    from evolution.tasks import get_task
+    return get_task("triangle-not-square").scene
+
+
+def test_a_robot_that_turns_to_the_triangle_and_drives_at_it_faces_it_then_reaches_it():
+    scene = _scene()
+    from evolution.visual_tasks import REACH, _front
+    goal = _front(scene, "triangle")
+    start = goal + np.array([0.0, -1.0])                 # 1 m from the triangle's front point, facing away (−y)
+    turn = [(start[0], start[1], -math.pi / 2 + k * math.pi / 10) for k in range(11)]    # half a turn, to face +y
+    drive = [(start[0], start[1] + d, math.pi / 2) for d in np.linspace(0.05, 0.9, 18)]
+    face, reach = search_time.times(np.array(turn + drive), scene)
+    assert 0 < face < 11                                  # within 20° of the bearing before the turn ends
+    first_near = 11 + int(np.argmax([1.0 - y < REACH for _, y, _ in [(0, d, 0) for d in np.linspace(0.05, 0.9, 18)]]))
+    assert reach == first_near
+    backwards = np.array([(x, y, h + math.pi) for x, y, h in turn + drive])   # the same path, driven in reverse
+    assert search_time.times(backwards, scene, reverse=True) == (face, reach)
+    assert search_time.times(backwards, scene)[0] != face                    # its heading points away
+    still = np.array([turn[0]] * 31)
+    assert search_time.times(still, scene, steps=30) == (31, 31)             # never: after the trial's end
+
+
+def test_the_intervals_hold_their_statistic_and_the_difference_has_its_sign():
+    rng = np.random.default_rng(3)
+    a, b = rng.normal(100, 10, 64), rng.normal(60, 10, 64)
+    m, lo, hi = search_time.median_interval(a)
+    assert lo <= m <= hi and m == np.median(a)
+    q, qlo, qhi = search_time.quantile_interval(a, 0.9)
+    assert qlo <= q <= qhi and q > m
+    d, dlo, dhi = search_time.median_difference(a, b)
+    assert 0 < dlo <= d <= dhi and math.isclose(d, np.median(a) - np.median(b))
+    assert search_time.p_text(0.0) == "< 5e-05" and search_time.p_text(0.0524) == "= 0.0524"
+
+
+def test_a_committed_champion_is_timed_on_new_trials_beside_the_rule():
+    best = RUNS / "paired-grouped1-side-eyes-travel-held-triangle-not-square-s5" / "run" / "best.json"
+    t, share = search_time.champion_times(best, trials=4, seed=11)
+    assert t.shape == (4, 2) and share > 0.9              # this lineage drives in reverse
+    assert ((0 <= t) & (t <= 301)).all() and (t[:, 1] <= 300).any()   # steps of the trial, or 301: never
+    rule = search_time.rule_times(False, trials=4, seed=9300)
+    assert rule.shape == (4, 2) and (rule[:, 1] <= 300).all()
+    assert "never at it in 0 of 4" in search_time.line("rule", rule)
