@@ -10,7 +10,10 @@ must not be the luckiest champion of a thousand generations. So the run's best h
 A champion whose picked mean beats the best's standing challenges it (``challenge``): both
 are scored on the same ``2 × reevaluate_trials`` fresh trials (paired: one start and one
 noise for both), the best's standing becomes its mean there, and the champion replaces it
-only if it scored higher on them, taking its mean there as its standing. (The run's first
+only if it scored higher on them, taking its mean there as its standing. From 2026-12-24
+(``Experiment.challenge_trials``, 64 by default) a champion that wins that first round is
+scored with the best on more common trials (``CHALLENGE_STREAM``), up to ``challenge_trials``
+in all, and the challenge is decided, and both standings taken, on all of them. (The run's first
 best takes as its standing its mean on those trials, scored alone.) A new best is then
 scored once more on ``2 × reevaluate_trials`` trials of its own (``BEST_STREAM``), and that
 score is what ``best.json`` states. No decision uses it — not the challenges, which are
@@ -199,21 +202,41 @@ run's best is stated on (``challenge``), so they are its own and the run's RNG, 
 populations, do not depend on the challenges."""
 
 
-def challenge(ev, executor, individual: int, incumbent: str, seeds: np.ndarray,
-              by: str = "mean") -> tuple[float, float]:
-    """This generation's champion (population index ``individual``) and the run's best
-    (``incumbent``, genotype JSON) on the same fresh ``seeds``, paired: their mean trial scores
-    (``by="mean"``) or their ``fresh_fitness`` on them (``by="fitness"``, the level's scale)."""
-    n = len(seeds)
+CHALLENGE_STREAM = 0x636861
+"""Mixed with the run's seed and the generation into the trials of a challenge's second round
+(``challenge``'s ``more``), so the run's RNG, and so its populations, do not depend on it."""
+
+
+def _paired_scores(ev, executor, individual: int, incumbent: str, seeds) -> np.ndarray:
+    """(2, len(seeds)) trial scores of the champion and the best on the same ``seeds``."""
     out = len(ev.population)
     specs = [(individual, t, int(s)) for t, s in enumerate(seeds)] + [(out, t, int(s)) for t, s in enumerate(seeds)]
     job = _job(ev, specs)
     job = dataclasses.replace(job, genotypes=(*job.genotypes, incumbent))
     scores, _ = executor.evaluate(job)
-    s = np.asarray(scores, float)
-    score = (lambda x: fresh_fitness(x, ev.exp.trials)) if by == "fitness" else np.mean
-    a, b = float(score(s[:n])), float(score(s[n:]))
-    return (a if math.isfinite(a) else -math.inf), (b if math.isfinite(b) else -math.inf)
+    return np.asarray(scores, float).reshape(2, len(seeds))
+
+
+def challenge(ev, executor, individual: int, incumbent: str, seeds: np.ndarray,
+              by: str = "mean", more=None) -> tuple[float, float, int]:
+    """This generation's champion (population index ``individual``) and the run's best
+    (``incumbent``, genotype JSON) on the same fresh ``seeds``, paired: their mean trial scores
+    (``by="mean"``) or their ``fresh_fitness`` on them (``by="fitness"``, the level's scale), and
+    the trials each was scored on. With ``more`` (seeds; ``Experiment.challenge_trials``) a
+    champion that scores higher on ``seeds`` is scored with the best on ``more`` too, and both
+    scores are then over all the trials: a second round, so that one lucky round of few trials
+    does not unseat a better best."""
+    s = _paired_scores(ev, executor, individual, incumbent, seeds)
+
+    def scored(x):
+        v = float(fresh_fitness(x, ev.exp.trials) if by == "fitness" else np.mean(x))
+        return v if math.isfinite(v) else -math.inf
+
+    a, b = scored(s[0]), scored(s[1])
+    if more is not None and len(more) and a > b:
+        s = np.concatenate([s, _paired_scores(ev, executor, individual, incumbent, more)], axis=1)
+        a, b = scored(s[0]), scored(s[1])
+    return a, b, s.shape[1]
 
 
 def stream_seeds(ev, generation: int, stream: int, n: int) -> np.ndarray:

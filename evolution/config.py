@@ -45,6 +45,16 @@ and widths still evolve. A population given eyes (a test: ``reports/scripts/curr
 regroup --side-eyes --hold-count``) then keeps all of them, where with the count genetic the
 lineages can shed receptors before the networks find a use for them.
 
+``challenge_trials`` (64 by default; 0 in runs made before it, no such key): a champion that
+beats the run's best on the challenge's ``2 × reevaluate_trials`` common trials is scored
+with it on more common trials of their own, up to ``challenge_trials`` in all, and replaces it
+only if it is still the higher on all of them (``evolution.champions.challenge``). The first
+round alone is a race between two scores of 16 trials, and a run challenges its best in many
+generations: a best that loses one lucky round to a worse champion is gone, so the best a
+long run keeps drifts down to the luck of its last challenge. The second round is run only for
+a challenger that won the first, so its cost is in the generations that could change the best;
+0 (or no more than the first round) decides on the first round alone.
+
 ``common_trials`` (not in the paper, off by default): every individual of a generation is
 scored on the same trials, the generation's ``trials_per_individual`` seeds drawn once (the
 starts, the swaps and the noise streams; common random numbers). The starts are still random
@@ -93,7 +103,7 @@ OPEN_CHOICES: dict[str, tuple] = {
 }
 """The paper's open choices: each setting's values, the default first (``rig reproduce --ablate``)."""
 LEGACY_SETTINGS: dict[str, Any] = {"crossover_framing": "bit", "wall_response": "mirror", "distance_point": "centre",
-                                   "reevaluate": 0, "pose_grid": False, "paired_swaps": False}
+                                   "reevaluate": 0, "pose_grid": False, "paired_swaps": False, "challenge_trials": 0}
 """What a stored experiment without these keys ran with (runs made before they existed)."""
 
 
@@ -136,6 +146,7 @@ class Experiment:
     hold_receptor_count: bool = False  # genetic receptors: mutation leaves the count bits (directions still evolve)
     hold_optics: bool = False       # mutation leaves the whole optics chromosome: the eyes generation 0 had (a test)
     common_trials: bool = False     # every individual of a generation scored on the same trials (common random numbers)
+    challenge_trials: int = 64      # a challenger that wins on 2 × reevaluate_trials is decided on this many (0: on those)
 
     def __post_init__(self) -> None:
         def need(cond: bool, msg: str) -> None:
@@ -179,6 +190,8 @@ class Experiment:
              "hold_receptor_count holds the genetic receptor count: it needs genetic_receptors = true")
         need(self.reevaluate >= 0, f"reevaluate must be >= 0 (0 = no re-evaluation), got {self.reevaluate}")
         need(self.reevaluate_trials >= 2, f"reevaluate_trials must be at least 2, got {self.reevaluate_trials}")
+        need(self.challenge_trials >= 0, f"challenge_trials must be >= 0 (0 = decided on the first round), "
+                                         f"got {self.challenge_trials}")
         _check_round_trip(self)
 
     @property

@@ -190,7 +190,10 @@ class Curriculum:
             safeio.integer(st.unconfirmed, f"{w}.unconfirmed", lo=0, error=RunError)
             if st.judged is not None:
                 safeio.number(st.judged, f"{w}.judged", error=RunError)
-        base = experiment_from_dict(d.get("experiment"), f"{path} experiment")
+        made = d.get("experiment")
+        if isinstance(made, dict) and "challenge_trials" not in made:   # a plan from before: its challenges had one round
+            made = {**made, "challenge_trials": 0}
+        base = experiment_from_dict(made, f"{path} experiment")
         for i, st in enumerate(plan):
             check_level_rule(st.level_rule, st.level_trials, base.trials, RunError, f"{path}: stages[{i}]: ")
         return cls(root, plan, base)

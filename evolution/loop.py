@@ -41,8 +41,8 @@ import numpy as np
 
 from controller import NetworkParams
 from evolution.breeding import next_generation
-from evolution.champions import (BEST_STREAM, best_file_info, challenge, confirm, confirm_level, reevaluate,
-                                 stream_seeds)
+from evolution.champions import (BEST_STREAM, CHALLENGE_STREAM, best_file_info, challenge, confirm, confirm_level,
+                                 reevaluate, stream_seeds)
 from evolution.config import ConfigError, Experiment, dump_toml, stored_experiment
 from evolution.episode import genotype_summary
 from evolution.executors import Job
@@ -490,11 +490,13 @@ class Evolution:
             make_best(first["worst_of_trials"] if on_best else first["mean"])
             self._write_best()
         elif not standing >= score:  # the champion challenges the best (champions.challenge)
-            mine, theirs = challenge(self, executor, i, self.best["genotype"], confirm_seeds, by=by)
+            extra = max(0, self.exp.challenge_trials - 2 * n)   # a second round for a first-round winner
+            more = stream_seeds(self, g, CHALLENGE_STREAM, extra) if extra else None
+            mine, theirs, used = challenge(self, executor, i, self.best["genotype"], confirm_seeds, by=by, more=more)
             self.best["standing"] = theirs
             if mine > theirs:
-                make_best(mine, {"mean": mine, "best_mean": theirs, "trials": 2 * n} if by == "mean" else
-                          {"worst_of_trials": mine, "best_worst_of_trials": theirs, "trials": 2 * n})
+                make_best(mine, {"mean": mine, "best_mean": theirs, "trials": used} if by == "mean" else
+                          {"worst_of_trials": mine, "best_worst_of_trials": theirs, "trials": used})
             self._write_best()
         if on_best:  # only a new best, its standing at the level
             put = self.best is not held and self.best["standing"] >= self.level

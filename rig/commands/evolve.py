@@ -11,7 +11,8 @@ import click
 OPTION_FIELDS = ("backend", "fitness", "blind", "population", "generations", "trials", "trial_groups", "steps", "seed", "record",
                  "elitism", "scene", "task", "link_cost", "genetic_receptors", "crossover_framing", "wall_response",
                  "distance_point", "initial_genes", "reevaluate", "reevaluate_trials", "pose_grid", "receptor_elevation",
-                 "receptor_acceptance", "hold_receptor_count", "hold_optics", "common_trials")
+                 "receptor_acceptance", "hold_receptor_count", "hold_optics", "common_trials",
+                 "challenge_trials")
 
 
 def default_run_dir(fitness: str, blind: bool) -> Path:
@@ -65,6 +66,9 @@ def default_run_dir(fitness: str, blind: bool) -> Path:
 @click.option("--reevaluate", type=click.IntRange(min=0), default=None,
               help="Champions re-evaluated on fresh trials per generation (0 = none) [3].")
 @click.option("--reevaluate-trials", type=click.IntRange(min=2), default=None, help="Fresh trials per champion [8].")
+@click.option("--challenge-trials", type=click.IntRange(min=0), default=None,
+              help="Common trials a champion that beats the best on the first 2 x --reevaluate-trials is decided "
+                   "on, in a second round (0 = the first round alone) [64].")
 @click.option("--pose-grid/--no-pose-grid", default=None,
               help="The sim's poses on a 15 um / 0.022 deg lattice, exact in a few bytes a step (sim.lattice) [on].")
 @click.option("--record", type=click.Choice(["all", "best", "none"]), default=None, help="Episodes written to MCAP [all].")

@@ -116,8 +116,9 @@ class Scripted:
 
     name = "local"
 
-    def __init__(self, quality, reevaluation, lucky=None, luck=1000.0):
+    def __init__(self, quality, reevaluation, lucky=None, luck=1000.0, lucky_jobs=()):
         self.quality, self.reevaluation, self.lucky, self.luck = quality, reevaluation, lucky, luck
+        self.lucky_jobs = {reevaluation, *lucky_jobs}     # the job sizes (episodes) ``lucky`` is lucky in
         self.jobs = []
 
     def evaluate(self, job, progress=None):
@@ -126,15 +127,15 @@ class Scripted:
         out = []
         for i, t, s in job.specs:
             g = job.genotypes[i]
-            lucky = g == self.lucky and len(job.specs) == self.reevaluation
+            lucky = g == self.lucky and len(job.specs) in self.lucky_jobs
             out.append(self.luck if lucky else self.quality.get(g, 0.0) + (t % 4))
         return np.asarray(out, float), []
 
 
-def _scripted_run(tmp_path):
+def _scripted_run(tmp_path, **changes):
     import numpy as np
     from evolution.genotype import genotype_to_json
-    exp = EXP.replace(population=6)
+    exp = EXP.replace(population=6, **changes)
     ev = Evolution(exp, RunDir(tmp_path / "run"), cylinder())
     ev.start()
     pop = [genotype_to_json(g) for g in ev.population]
@@ -161,10 +162,38 @@ def test_a_lucky_champion_does_not_replace_a_best_that_beats_it_on_common_trials
     ev._update_best(ex, fitness, 2, 2)
     info = json.loads(ev.run.best.read_text())["info"]
     assert ev.best["genotype"] == better and info["generation"] == 2
-    assert info["selection"]["beat"] == {"mean": 81.5, "best_mean": 51.5, "trials": 12}
-    statement = ex.jobs[-1]                                      # stated on trials of its own, not the challenge's
+    assert info["selection"]["beat"] == {"mean": 81.5, "best_mean": 51.5, "trials": EXP.challenge_trials}
+    first, second, statement = ex.jobs[-3:]                      # stated on trials of its own, not the challenge's
+    extra = EXP.challenge_trials - 12                            # the second round, for the first round's winner
+    assert len(second.specs) == 2 * extra and second.genotypes[-1] == strong
+    assert [s for _, _, s in second.specs[:extra]] == [s for _, _, s in second.specs[extra:]]   # common trials
+    assert not {s for *_, s in second.specs} & {s for *_, s in first.specs}
     assert len(statement.specs) == 12 and info["score"]["trials"] == 12 and info["score"]["mean"] == 81.5
-    assert not {s for *_, s in statement.specs} & {s for *_, s in ex.jobs[-2].specs}
+    assert not {s for *_, s in statement.specs} & {s for *_, s in first.specs + second.specs}
+
+
+def test_a_champion_that_wins_the_challenges_first_round_by_luck_loses_the_second(tmp_path):
+    for rounds, kept in ((EXP.challenge_trials, "strong"), (0, "weak")):   # 0: one round, as runs before it
+        ev, pop, fitness = _scripted_run(tmp_path / str(rounds), challenge_trials=rounds)
+        strong, weak = pop[0], pop[1]
+        # weak scores 60 where it is lucky: its re-evaluation and the first round (2 × 12 episodes), not the second
+        ex = Scripted({strong: 50.0, weak: 10.0}, 3 * EXP.reevaluate_trials, lucky=weak, luck=60.0,
+                      lucky_jobs=(2 * 2 * EXP.reevaluate_trials,))
+        fitness[:] = [5, 0, 0, 4, 4, 0]
+        ev._update_best(ex, fitness, 0, 0)
+        fitness[:] = [0, 5, 0, 4, 4, 0]
+        ev._update_best(ex, fitness, 1, 1)
+        assert ev.best["genotype"] == {"strong": strong, "weak": weak}[kept], rounds
+        if rounds:   # the best's standing is its score on all 64 common trials, the champion's too
+            assert ev.best["standing"] == pytest.approx(51.5)
+            assert len(ex.jobs[-1].specs) == 2 * (rounds - 12)
+        else:
+            assert ev.best["beat"] == {"mean": 60.0, "best_mean": 51.5, "trials": 12}
+    from evolution.config import ConfigError, stored_experiment
+    with pytest.raises(ConfigError, match="challenge_trials must be >= 0"):
+        EXP.replace(challenge_trials=-1)
+    old = {k: v for k, v in EXP.to_dict().items() if k != "challenge_trials"}
+    assert stored_experiment(old, "old run").challenge_trials == 0   # runs made before it decided on one round
 
 
 def test_the_bound_rule_refuses_what_the_point_rule_passes_and_its_bar_rises_with_the_tries(tmp_path):

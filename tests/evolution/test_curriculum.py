@@ -277,3 +277,14 @@ def test_a_bound_stage_records_the_bound_that_passed_and_counts_its_tries_across
     info = json.loads((tmp_path / "c" / "01-wander" / "best.json").read_text())["info"]
     lc = info["selection"]["level_confirmed"]
     assert (lc["rule"], lc["try"], lc["trials"], lc["judged"]) == ("bound", 4, 8, st.judged)
+
+
+def test_a_new_plan_gives_challenges_a_second_round_and_an_old_plan_keeps_one(tmp_path):
+    Curriculum.plan(tmp_path / "c", ["wander"], BASE, budget=1)
+    path = tmp_path / "c" / "curriculum.json"
+    d = json.loads(path.read_text())
+    assert d["experiment"]["challenge_trials"] == BASE.challenge_trials == 64
+    assert Curriculum.load(tmp_path / "c").base.challenge_trials == 64
+    del d["experiment"]["challenge_trials"]                        # as a plan made before it
+    path.write_text(json.dumps(d))
+    assert Curriculum.load(tmp_path / "c").base.challenge_trials == 0

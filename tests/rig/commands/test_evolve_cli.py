@@ -51,6 +51,7 @@ def test_evolve_with_common_trials_starts_every_individual_of_a_generation_alike
     assert r.returncode == 0, r.stderr
     assert "trials (common to each generation)" in r.stdout
     assert "common_trials = true" in (tmp_path / "run" / "config.toml").read_text()
+    assert "challenge_trials = 64" in (tmp_path / "run" / "config.toml").read_text()   # the default: two rounds
     from rig.record import read_episodes
     starts = {}
     for e in read_episodes(tmp_path / "run" / "episodes" / "gen-0000.mcap"):
@@ -61,6 +62,7 @@ def test_evolve_with_common_trials_starts_every_individual_of_a_generation_alike
 @pytest.mark.parametrize("args, message", [
     (["--population", "1"], "population"),
     (["--trial-groups", "0"], "--trial-groups"),
+    (["--challenge-trials", "-1"], "--challenge-trials"),
     (["--fitness", "e7"], "fitness"),
     (["--blind", "--fitness", "e2"], "cannot evolve blind"),
     (["--scene", "no-such-room"], "no such scene"),
