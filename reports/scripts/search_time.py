@@ -14,7 +14,10 @@ them) are compared with ``seeing_rule.py``'s two hand-written vision-only rules 
 its eyes ahead, and the side-eyed rule) on trials of their own seeds, so unpaired: for each, the
 median and 90th percentile of the reach times and the median facing time, with percentile-
 bootstrap 95 % intervals, and against the front rule the difference of the medians (bootstrap
-95 %) and the Mann–Whitney p (``evolution.stats.rank_test``).
+95 %) and the Mann–Whitney p (``evolution.stats.rank_test``). For each champion, too, how it
+used its wheels before it first faced the triangle (``search_wheels``): the rules search by
+spinning on the spot at the full rate, both wheels full and opposite (14° a step), which no
+other use of the five rates turns as fast.
 
 Usage (from the repository root)::
 
@@ -79,6 +82,34 @@ def median_difference(a, b, rounds: int = 4000, seed: int = 0) -> tuple[float, f
     return float(np.median(a) - np.median(b)), float(lo), float(hi)
 
 
+KINDS = ("on the spot", "one wheel", "arc", "straight", "still")
+
+
+def wheel_kind(rates) -> str:
+    """How a pair of wheel rates (the five, ``rig.interface.quantise_motors``) moves the robot:
+    "on the spot" (equal and opposite: the fastest turn), "one wheel" (one stopped: a pivot
+    about it, half that rate), "arc" (both turning one way, unequal), "straight" or "still"."""
+    left, right = float(rates[0]), float(rates[1])
+    if left == right:
+        return "still" if left == 0 else "straight"
+    if left == -right:
+        return "on the spot"
+    return "one wheel" if left == 0 or right == 0 else "arc"
+
+
+def search_wheels(episodes, facing) -> dict:
+    """The share of the steps before each trial first faced the triangle (``facing``, per
+    episode) spent in each ``KINDS`` of wheel use."""
+    from rig.interface import quantise_motors
+
+    counts = dict.fromkeys(KINDS, 0)
+    for e, f in zip(episodes, facing):
+        for pair in quantise_motors(np.asarray(e.motors, float)[:int(f)]):
+            counts[wheel_kind(pair)] += 1
+    total = sum(counts.values())
+    return {k: (v / total if total else float("nan")) for k, v in counts.items()}
+
+
 def rule_times(side_eyes: bool, trials: int = 64, seed: int = 9100, steps: int = 300) -> np.ndarray:
     """(trials, 2) facing and reach steps of a ``seeing_rule.py`` rule on seeds seed .. seed + trials − 1."""
     from seeing_rule import trajectories
@@ -87,9 +118,10 @@ def rule_times(side_eyes: bool, trials: int = 64, seed: int = 9100, steps: int =
     return np.array([times(p, task.scene, steps=steps) for p in poses])
 
 
-def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np.ndarray, float]:
-    """(trials, 2) facing and reach steps of a champion on new trials, and the share of its
-    distance covered in reverse (``travel.reverse_share``), which says which way it faces."""
+def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np.ndarray, float, dict]:
+    """(trials, 2) facing and reach steps of a champion on new trials, the share of its
+    distance covered in reverse (``travel.reverse_share``), which says which way it faces, and
+    how it used its wheels while it searched (``search_wheels``)."""
     from shape_choice import recorded_trials
     from travel import reverse_share
 
@@ -99,7 +131,8 @@ def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np
     back, total = np.sum([reverse_share(e.poses) for e in eps], axis=0)
     share = back / total if total > 0 else 0.0
     steps = len(eps[0].poses) - 1
-    return np.array([times(e.poses, scene, share > 0.5, steps) for e in eps]), float(share)
+    t = np.array([times(e.poses, scene, share > 0.5, steps) for e in eps])
+    return t, float(share), search_wheels(eps, t[:, 0])
 
 
 def line(name: str, t: np.ndarray, steps: int = 300) -> str:
@@ -129,9 +162,11 @@ def main(argv=None) -> None:
     print(line("the rule, eyes ahead", front))
     print(line("the side-eyed rule", rule_times(True, a.trials, a.rule_seed)))
     for g in a.genotypes:
-        t, share = champion_times(g, a.trials, a.seed)
+        t, share, wheels = champion_times(g, a.trials, a.seed)
         d = median_difference(t[:, 1], front[:, 1])
         print(line(f"{g} ({100 * share:.0f} % in reverse)", t))
+        print("  its wheels before it first faced the triangle: "
+              + ", ".join(f"{k} {100 * v:.0f} %" for k, v in wheels.items()))
         print(f"  reach against the rule with eyes ahead: {d[0]:+.0f} steps [{d[1]:+.0f}, {d[2]:+.0f}] (median, "
               f"bootstrap 95 %), Mann-Whitney p {p_text(rank_test(t[:, 1], front[:, 1]))}")
 

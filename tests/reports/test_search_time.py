@@ -53,9 +53,21 @@ def test_the_intervals_hold_their_statistic_and_the_difference_has_its_sign():
 
 def test_a_committed_champion_is_timed_on_new_trials_beside_the_rule():
     best = RUNS / "paired-grouped1-side-eyes-travel-held-triangle-not-square-s5" / "run" / "best.json"
-    t, share = search_time.champion_times(best, trials=4, seed=11)
+    t, share, wheels = search_time.champion_times(best, trials=4, seed=11)
+    assert set(wheels) == set(search_time.KINDS) and math.isclose(sum(wheels.values()), 1.0)
     assert t.shape == (4, 2) and share > 0.9              # this lineage drives in reverse
     assert ((0 <= t) & (t <= 301)).all() and (t[:, 1] <= 300).any()   # steps of the trial, or 301: never
     rule = search_time.rule_times(False, trials=4, seed=9300)
     assert rule.shape == (4, 2) and (rule[:, 1] <= 300).all()
     assert "never at it in 0 of 4" in search_time.line("rule", rule)
+
+
+def test_the_wheel_rates_are_named_by_how_they_turn_the_robot():
+    kinds = {(1.0, -1.0): "on the spot", (-0.5, 0.5): "on the spot", (0.0, -1.0): "one wheel", (0.5, 0.0): "one wheel",
+             (1.0, 0.5): "arc", (-1.0, 0.5): "arc", (-1.0, -1.0): "straight", (0.0, 0.0): "still"}
+    assert {k: search_time.wheel_kind(k) for k in kinds} == kinds
+
+    class Ep:
+        motors = np.array([[1.0, -1.0]] * 3 + [[0.0, -0.9]] + [[1.0, 1.0]] * 6)   # signals: -0.9 is full reverse
+    shares = search_time.search_wheels([Ep(), Ep()], [4, 0])     # the second faced it at once: no search steps
+    assert shares == {"on the spot": 0.75, "one wheel": 0.25, "arc": 0.0, "straight": 0.0, "still": 0.0}
