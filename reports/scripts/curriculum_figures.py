@@ -858,9 +858,14 @@ GROUPED_ARMS = (
      "it, judged by the bound on 128 trials (`champions.confirm_level`); the populations are the held arm's, "
      "generation for generation, until a stage stops", 1000,
      "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --hold-count --paired --level-rule best "
-     "--level-trials 128", "paired", "paired-grouped1-side-eyes-travel-held-bound"))
+     "--level-trials 128", "paired", "paired-grouped1-side-eyes-travel-held-bound"),
+    ("paired-grouped1-side-eyes-travel-held-common-onbest", "the best-rule arm with every individual of a generation "
+     "scored on the same trials (`Experiment.common_trials`: the generation's starts, swaps and noise drawn once, "
+     "common random numbers), so that rank selection compares robots on the same starts", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --hold-count --paired --level-rule best "
+     "--level-trials 128 --common-trials", "paired", "paired-grouped1-side-eyes-travel-held-onbest"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last two arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last three arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
