@@ -384,18 +384,21 @@ def _regroup(job) -> str:
     ``"optics"`` (it holds the whole optics chromosome, ``Experiment.hold_optics``;
     ``...-side-eyes-fixed-...``: the given eyes exactly, only the networks evolve) or empty.
     ``common`` scores every individual of a generation on the same trials
-    (``Experiment.common_trials``; ``...-common-...``).
+    (``Experiment.common_trials``; ``...-common-...``); a 13th item, ``rounds`` > 0, decides a
+    challenge won in its first round on that many common trials (``Experiment.challenge_trials``;
+    ``...-tworound-...``; the stored stages ran with one round).
     ``level_rule`` is how the level's confirmation is judged (``_set_level``); ``"bound"``
     tags the folder ``...-bound-...`` and ``"best"`` ``...-onbest-...`` (``RULE_TAGS``),
     so an arm judged so is a folder of its own."""
     from evolution.rundir import RunDir
 
-    src, task_name, budget, groups, level_trials, level_rule, elevation, eyes, paired, scratch, hold, common = job
+    src, task_name, budget, groups, level_trials, level_rule, elevation, eyes, paired, scratch, hold, common, *rest = job
+    rounds = rest[0] if rest else 0
     seed = int(src.name.rsplit('-s', 1)[1])
     eye_tag, adapt = GIVEN_EYES.get(eyes, ("", None))
     tag = ("-scratch-eyes" if scratch else eye_tag or ("-elevated" if elevation else "")
            ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "") + ("-common" if common else "") \
-        + RULE_TAGS.get(level_rule, "")
+        + ("-tworound" if rounds else "") + RULE_TAGS.get(level_rule, "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials, "level_rule": level_rule}
     if scratch:
@@ -408,7 +411,7 @@ def _regroup(job) -> str:
         src, task_name, dst, "grouped.json",
         {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
          "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics",
-         "common_trials": bool(common)},
+         "common_trials": bool(common), **({"challenge_trials": rounds} if rounds else {})},
         adapt, rec0)
     _set_level(ev, task, rec, level_trials)
     _climb(ev, task.level, rec, rec_path)
@@ -420,7 +423,7 @@ def regroup(args) -> None:
             else "side" if args.side_eyes else "front" if args.eyes else None)
     jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.level_rule, args.elevation, eyes,
              args.paired, args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "",
-             args.common_trials)
+             args.common_trials, args.challenge_trials)
             for d in _source_runs(args)]
     _in_pool(_regroup, jobs, args.workers)
 
@@ -544,6 +547,9 @@ def main(argv=None) -> None:
     g.add_argument("--hold-optics", action="store_true",
                    help="a test: mutation leaves the whole optics chromosome (Experiment.hold_optics), so the given "
                         "eyes stay exactly and only the networks evolve (...-fixed-...)")
+    g.add_argument("--challenge-trials", type=int, default=0,
+                   help="a champion that wins a challenge's first round decided on this many common trials "
+                        "(Experiment.challenge_trials; ...-tworound-...); 0: the stored stage's, one round")
     g.add_argument("--common-trials", action="store_true",
                    help="every individual of a generation on the same trials (Experiment.common_trials, common "
                         "random numbers; ...-common-...)")

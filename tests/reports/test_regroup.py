@@ -314,3 +314,18 @@ def test_a_stage_on_common_trials_has_its_own_folder_and_scores_its_generation_o
     with open(tmp_path / name / "run" / "population.csv") as f:
         rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]
     assert len(rows) == ev.exp.population
+
+
+def test_a_stage_with_a_second_challenge_round_has_its_own_folder_and_the_setting(tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    src, _ = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
+                                       False, 40))
+    name = "paired-grouped1-side-eyes-held-tworound-onbest-triangle-not-square-s3"
+    assert line.startswith(name)
+    ev = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert ev.exp.challenge_trials == 40 and not ev.exp.common_trials   # not the stored stage's (its default, 64)
