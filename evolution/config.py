@@ -60,9 +60,10 @@ scored on the same trials, the generation's ``trials_per_individual`` seeds draw
 starts, the swaps and the noise streams; common random numbers). The starts are still random
 and new every generation, as the paper's are, but rank selection then compares individuals on
 the same starts, so a difference in their fitness is theirs and not their starts': under the
-worst of four a hard start (facing away from the target, the square nearer) decides most of an
-individual's fitness, and with starts of their own two individuals' ranks differ mostly by
-which starts each drew. Runs made before it (no such key) drew each individual's own.
+worst of four a hard start (facing away from the target, the square nearer) weighs heavily in a
+fitness, so with starts of their own two individuals' ranks differ partly by which starts each
+drew. (On the shape task it did not help: ``reports/scripts/curriculum_notes.md``.) Runs made
+before it (no such key) drew each individual's own.
 
 ``hold_optics`` (not in the paper, off by default; a test): mutation never flips any optics bit,
 so the eyes are the ones generation 0 was given (crossover still takes a parent's, which changes

@@ -56,11 +56,7 @@ def times(poses, scene, reverse: bool = False, steps: int | None = None) -> tupl
 
 def median_interval(xs, rounds: int = 4000, seed: int = 0) -> tuple[float, float, float]:
     """(median, percentile-bootstrap 95 % interval) of ``xs``."""
-    x = np.asarray(list(xs), float)
-    rng = np.random.default_rng(seed)
-    meds = np.median(x[rng.integers(0, len(x), size=(rounds, len(x)))], axis=1)
-    lo, hi = np.quantile(meds, [0.025, 0.975])
-    return float(np.median(x)), float(lo), float(hi)
+    return quantile_interval(xs, 0.5, rounds, seed)
 
 
 def quantile_interval(xs, q: float, rounds: int = 4000, seed: int = 0) -> tuple[float, float, float]:

@@ -27,6 +27,19 @@ def scores(path):
     return [{k: v for k, v in r.items() if k != "wall_time"} for r in rows(path)]
 
 
+class Recording(LocalExecutor):
+    """The local executor, keeping each job with the trial scores it gave."""
+
+    def __init__(self):
+        super().__init__()
+        self.calls = []
+
+    def evaluate(self, job, progress=None, on_chunk=None):
+        out = super().evaluate(job, progress, on_chunk)
+        self.calls.append((job, np.asarray(out[0])))
+        return out
+
+
 def evolve(root, exp=SMALL, executor=None, generations=None):
     ev = Evolution(exp, RunDir(root), cylinder())
     ev.start()
@@ -277,16 +290,6 @@ def test_a_held_receptor_count_stays_what_the_population_started_with_while_the_
 def test_trial_groups_score_each_individual_on_that_many_groups_and_take_the_mean_of_their_worsts(tmp_path):
     from evolution.fitness import grouped_worst
 
-    class Recording(LocalExecutor):
-        def __init__(self):
-            super().__init__()
-            self.calls = []
-
-        def evaluate(self, job, progress=None, on_chunk=None):
-            out = super().evaluate(job, progress, on_chunk)
-            self.calls.append((job, np.asarray(out[0])))
-            return out
-
     exp = SMALL.replace(generations=1, trials=2, trial_groups=3, reevaluate=0)
     ex = Recording()
     evolve(tmp_path / "g", exp, ex)
@@ -305,16 +308,6 @@ def test_trial_groups_score_each_individual_on_that_many_groups_and_take_the_mea
 
 def test_common_trials_score_every_individual_of_a_generation_on_the_same_trials(tmp_path):
     from evolution.config import stored_experiment
-
-    class Recording(LocalExecutor):
-        def __init__(self):
-            super().__init__()
-            self.calls = []
-
-        def evaluate(self, job, progress=None, on_chunk=None):
-            out = super().evaluate(job, progress, on_chunk)
-            self.calls.append((job, np.asarray(out[0])))
-            return out
 
     def first_generation(exp, name):
         ev = Evolution(exp, RunDir(tmp_path / name), cylinder())
