@@ -22,6 +22,8 @@ population TASK's to-level stage started from (``--eyes``: with the seeing rule'
 TASK from PRE's last population (``[paired-]prestage[-eyes]-PRE-sN/``, ``...-TASK-sN/``); PRE may be
 several stages, comma-separated, each seeded from the last (``--name fade`` with the faded steps
 ``triangle-not-square-50,triangle-not-square-75``: ``paired-fade-eyes-...``).
+``continue SRC DST TASK G`` copies each seed's run of the regrouped arm SRC (with its
+checkpoint) to DST and continues it to G generations, nothing else changed (``DST-TASK-sN/``).
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -153,6 +155,45 @@ def _extend(job) -> str:
                           allow_changes=bool(elitism))
     _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations"
+
+
+def _continue(job) -> str:
+    """Continue a copy of one seed's run of a regrouped arm to ``gens`` generations: ``src`` (a
+    folder ``PREFIX-TASK-sN`` with its ``grouped.json`` and its run's checkpoint) is copied to
+    ``dst`` once, then resumed with only its budget changed, so the populations carry on as the
+    source's would have, generation for generation, and judged by the source's level rule with its
+    tries counted on from the source's refusals (``_set_level``); ``grouped.json`` in the copy
+    keeps the source's record, ``continued_from`` its folder and generation. A seed whose
+    source had reached its level is copied and not run. The source arm as committed has no
+    checkpoints (they are not kept), so its own ``regroup`` command runs first."""
+    import json
+    import shutil
+
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    src, dst, task_name, gens = job
+    run = RunDir(dst / "run")
+    if not run.checkpoint.exists():
+        if not RunDir(src / "run").checkpoint.exists():
+            return f"{dst.name}: not continued: {src.name} has no checkpoint (run its regroup command first)"
+        if dst.exists():
+            shutil.rmtree(dst)   # a copy that did not finish
+        shutil.copytree(src, dst, ignore=shutil.ignore_patterns("rig.lock"))
+        rec = json.loads((dst / "grouped.json").read_text())
+        rec["continued_from"] = {"folder": src.name, "generation": rec["generations"]}
+        (dst / "grouped.json").write_text(json.dumps(rec))
+    task = get_task(task_name)
+    rec_path = dst / "grouped.json"
+    rec = json.loads(rec_path.read_text())
+    ev = Evolution.resume(run, task.scene)
+    if gens > ev.exp.generations:
+        ev.close()
+        ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens))
+    _set_level(ev, task, rec, rec["level_trials"])
+    _climb(ev, task.level, rec, rec_path)
+    return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
 
 
 def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dict, adapt=None, rec0=None,
@@ -428,6 +469,18 @@ def regroup(args) -> None:
     _in_pool(_regroup, jobs, args.workers)
 
 
+def continue_arm(args) -> None:
+    seeds = {str(s) for s in _seeds(args.seeds)}
+    srcs = [d for d in sorted(RUNS.glob(f"{args.src}-{args.task}-s*")) if d.name.rsplit("-s", 1)[1] in seeds]
+    if not srcs:
+        sys.exit(f"no runs {RUNS / args.src}-{args.task}-s* for seeds {args.seeds}")
+    if args.dst == args.src:
+        sys.exit("continue: DST must differ from SRC (the source arm stays as it stood)")
+    jobs = [(d, RUNS / f"{args.dst}-{args.task}-s{d.name.rsplit('-s', 1)[1]}", args.task, args.generations)
+            for d in srcs]
+    _in_pool(_continue, jobs, args.workers)
+
+
 def elevate(args) -> None:
     jobs = [(d, args.task, args.generations, args.fields, args.cap, args.narrow)
             for d in sorted(RUNS.glob("incremental-gantry-s*"))
@@ -579,6 +632,15 @@ def main(argv=None) -> None:
     q.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
     q.add_argument("--seeds", default="1-8")
     q.add_argument("--workers", type=int, default=2)
+    c = sub.add_parser("continue", help="copy each seed's run of the regrouped arm SRC (SRC-TASK-sN, with its "
+                                        "checkpoint) to DST-TASK-sN and continue it to GENERATIONS, nothing else "
+                                        "changed")
+    c.add_argument("src")
+    c.add_argument("dst")
+    c.add_argument("task")
+    c.add_argument("generations", type=int)
+    c.add_argument("--seeds", default="1-8")
+    c.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
@@ -591,6 +653,8 @@ def main(argv=None) -> None:
         regroup(args)
     elif args.what == "prestage":
         prestage(args)
+    elif args.what == "continue":
+        continue_arm(args)
     else:
         from curriculum_figures import report
         report(OUT, RUNS, SUCCESSIONS)
