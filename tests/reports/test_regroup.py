@@ -329,3 +329,46 @@ def test_a_stage_with_a_second_challenge_round_has_its_own_folder_and_the_settin
     ev = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
     ev.close()
     assert ev.exp.challenge_trials == 40 and not ev.exp.common_trials   # not the stored stage's (its default, 64)
+
+
+def _rows_but_time(path: Path) -> list[dict]:
+    with open(path) as f:
+        return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
+
+
+def test_a_continued_arm_is_a_copy_that_goes_on_as_the_source_would_have_and_leaves_the_source_as_it_stood(
+        tmp_path, monkeypatch):
+    name = "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    _regrouped(tmp_path, monkeypatch, 2, "side", "count", name)
+    src = tmp_path / name
+    rec = json.loads((src / "grouped.json").read_text())
+    (src / "grouped.json").write_text(json.dumps(rec | {"unconfirmed": 3}))   # as if it had refused 3 tries
+    before = (src / "run" / "fitness.csv").read_text()
+    dst = tmp_path / "paired-grouped1-side-eyes-held-to4-triangle-not-square-s6"
+    line = curriculum_report._continue((src, dst, "triangle-not-square", 4))
+    assert line.startswith(dst.name) and "4 generations" in line and line.endswith("3 refused")
+    assert (src / "run" / "fitness.csv").read_text() == before                     # the source as it stood
+    assert json.loads((src / "grouped.json").read_text())["generations"] == 2
+    got = json.loads((dst / "grouped.json").read_text())
+    assert got["continued_from"] == {"folder": src.name, "generation": 2} and got["generations"] == 4
+    assert got["unconfirmed"] == 3 and got["level_rule"] == rec["level_rule"]
+    # the copy's rows are what the source itself gives when it is given the longer budget
+    curriculum_report._regroup((tmp_path / "tolevel-wander-gantry-s6", "triangle-not-square", 4, 1, 8, "point", False,
+                                "side", True, False, "count", False))
+    rows, direct = _rows_but_time(dst / "run" / "fitness.csv"), _rows_but_time(src / "run" / "fitness.csv")
+    assert len(rows) == 4 and rows == direct
+
+
+def test_an_arm_without_checkpoints_is_not_continued_and_nothing_is_made(tmp_path, monkeypatch):
+    name = "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    _regrouped(tmp_path, monkeypatch, 1, "side", "count", name)
+    src = tmp_path / name
+    (src / "run" / "checkpoint.json").unlink()           # as committed: checkpoints are not kept
+    dst = tmp_path / "paired-grouped1-side-eyes-held-to4-triangle-not-square-s6"
+    line = curriculum_report._continue((src, dst, "triangle-not-square", 4))
+    assert "not continued" in line and "no checkpoint" in line and not dst.exists()
+    with pytest.raises(SystemExit, match="DST must differ"):
+        curriculum_report.main(["continue", "paired-grouped1-side-eyes-held", "paired-grouped1-side-eyes-held",
+                                "triangle-not-square", "4"])
+    with pytest.raises(SystemExit, match="no runs"):
+        curriculum_report.main(["continue", "no-such-arm", "x", "triangle-not-square", "4"])
