@@ -35,6 +35,7 @@ LEVEL = 175.0
 LEVEL_TRIALS = 128
 GROUP = 4
 TRIES = (1, 5, 25)
+WITHIN = (25, 100)
 
 
 def margin(sd: float, k: int, groups: int = LEVEL_TRIALS // GROUP) -> float:
@@ -69,13 +70,11 @@ def bar(worsts, resamples: int = 4000, draw_seed: int = 1) -> dict:
     sd = float(w.std(ddof=1))
     tries = {k: {"margin": margin(sd, k), "mu50": LEVEL + margin(sd, k), "share": pass_share(w, k, resamples, rng)}
              for k in TRIES}
-    within = {}
-    for n in (25, 100):
-        # shares at every try up to n, from a thinner draw (the share falls slowly with k)
-        miss = 1.0
-        for k in range(1, n + 1):
-            miss *= 1.0 - (tries[k]["share"] if k in tries else pass_share(w, k, max(resamples // 10, 200), rng))
-        within[n] = 1.0 - miss
+    # the shares at every try up to the last, from a thinner draw where not above (they fall slowly with k)
+    shares = [tries[k]["share"] if k in tries else pass_share(w, k, max(resamples // 10, 200), rng)
+              for k in range(1, WITHIN[-1] + 1)]
+    miss = np.cumprod(1.0 - np.asarray(shares))
+    within = {n: float(1.0 - miss[n - 1]) for n in WITHIN}
     return {"level": mean_interval(w), "sd": sd, "tries": tries, "within": within}
 
 
