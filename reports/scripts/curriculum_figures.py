@@ -863,9 +863,15 @@ GROUPED_ARMS = (
      "scored on the same trials (`Experiment.common_trials`: the generation's starts, swaps and noise drawn once, "
      "common random numbers), so that rank selection compares robots on the same starts", 1000,
      "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --hold-count --paired --level-rule best "
-     "--level-trials 128 --common-trials", "paired", "paired-grouped1-side-eyes-travel-held-onbest"))
+     "--level-trials 128 --common-trials", "paired", "paired-grouped1-side-eyes-travel-held-onbest"),
+    ("paired-grouped1-side-eyes-travel-held-common-onbest-to2000", "the common-trials arm's runs continued from "
+     "generation 1000 to 2000, nothing else changed (a copy of each run, `curriculum_report.py continue`; the level's "
+     "tries counted on from the copy's refusals)", 2000,
+     "continue paired-grouped1-side-eyes-travel-held-common-onbest "
+     "paired-grouped1-side-eyes-travel-held-common-onbest-to2000 triangle-not-square 2000", "paired",
+     "paired-grouped1-side-eyes-travel-held-common-onbest"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last three arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last four arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...`` or ``continue ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
