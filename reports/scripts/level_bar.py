@@ -18,7 +18,9 @@ swaps), takes its σ, and gives for tries 1, 5 and 25:
 
 The hand-written seeing rules (``seeing_rule.py``: the rule with its eyes ahead, the
 side-eyed rule) run on the seeds from ``--seed``; a BEST.json runs on ``rig run``'s own
-seeds from ``--seed`` (``sight_gain.trial_scores``), paired swaps unless it says otherwise.
+seeds from ``--seed`` (``sight_gain.trial_scores``), paired swaps unless it says otherwise. With
+``--rules``, each BEST.json's mean is set against the side-eyed rule's, a Welch difference:
+the rule's trials are not the champion's, so the comparison is unpaired.
 
 Usage (from the repository root)::
 
@@ -121,11 +123,20 @@ def main(argv=None) -> None:
     for p in a.best:
         if not p.is_file():
             ap.error(f"{p}: no such file")
+    from evolution.stats import welch_difference
+    side_level = None
     if a.rules:
         for name, side in (("the rule with its eyes ahead", False), ("the side-eyed rule", True)):
-            print(line(name, bar(rule_worsts(side, a.trials, a.seed), a.resamples, a.draw_seed)), flush=True)
+            b = bar(rule_worsts(side, a.trials, a.seed), a.resamples, a.draw_seed)
+            print(line(name, b), flush=True)
+            side_level = b["level"] if side else side_level
     for p in a.best:
-        print(line(str(p), bar(best_worsts(p, a.trials, a.seed), a.resamples, a.draw_seed)), flush=True)
+        b = bar(best_worsts(p, a.trials, a.seed), a.resamples, a.draw_seed)
+        extra = ""
+        if side_level is not None:   # the rule's trials are not the champion's: unpaired
+            d = welch_difference(b["level"], side_level)
+            extra = f"; minus the side-eyed rule {d.mean:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}] (Welch, unpaired)"
+        print(line(str(p), b) + extra, flush=True)
 
 
 if __name__ == "__main__":

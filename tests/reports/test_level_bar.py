@@ -68,3 +68,16 @@ def test_bad_arguments_get_one_line_and_a_non_zero_exit(argv, message, capsys):
     with pytest.raises(SystemExit) as e:
         level_bar.main(argv)
     assert e.value.code != 0 and message in capsys.readouterr().err
+
+
+def test_each_champion_is_set_against_the_side_eyed_rule_unpaired(tmp_path, monkeypatch, capsys):
+    best = tmp_path / "best.json"
+    best.write_text("{}")
+    monkeypatch.setattr(level_bar, "rule_worsts", lambda side, trials, seed: _worsts(190.0 if side else 170.0, 30.0))
+    monkeypatch.setattr(level_bar, "best_worsts", lambda path, trials, seed: _worsts(176.0, 20.0))
+    level_bar.main(["--rules", "--trials", "128", "--resamples", "200", str(best)])
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("the rule with its eyes ahead: 170.0") and out[1].startswith("the side-eyed rule: 190.0")
+    assert out[2].startswith(f"{best}: 176.0") and "minus the side-eyed rule -14.0 [" in out[2]
+    level_bar.main(["--trials", "128", "--resamples", "200", str(best)])      # no rules: nothing to set against
+    assert "side-eyed" not in capsys.readouterr().out
