@@ -428,6 +428,9 @@ def _regroup(job) -> str:
     (``Experiment.common_trials``; ``...-common-...``); a 13th item, ``rounds`` > 0, decides a
     challenge won in its first round on that many common trials (``Experiment.challenge_trials``;
     ``...-tworound-...``; the stored stages ran with one round).
+    A 14th item, ``population`` > 0, a multiple of the seed stage's, runs the stage with that
+    many robots, generation 0 that many copies of each of the seed stage's (``copies``;
+    ``...-popN-...``), so the larger population starts from the same lineages.
     ``level_rule`` is how the level's confirmation is judged (``_set_level``); ``"bound"``
     tags the folder ``...-bound-...`` and ``"best"`` ``...-onbest-...`` (``RULE_TAGS``),
     so an arm judged so is a folder of its own."""
@@ -435,11 +438,13 @@ def _regroup(job) -> str:
 
     src, task_name, budget, groups, level_trials, level_rule, elevation, eyes, paired, scratch, hold, common, *rest = job
     rounds = rest[0] if rest else 0
+    population = rest[1] if len(rest) > 1 else 0
     seed = int(src.name.rsplit('-s', 1)[1])
     eye_tag, adapt = GIVEN_EYES.get(eyes, ("", None))
     tag = ("-scratch-eyes" if scratch else eye_tag or ("-elevated" if elevation else "")
            ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "") + ("-common" if common else "") \
-        + ("-tworound" if rounds else "") + RULE_TAGS.get(level_rule, "")
+        + ("-tworound" if rounds else "") + (f"-pop{population}" if population else "") \
+        + RULE_TAGS.get(level_rule, "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials, "level_rule": level_rule}
     if scratch:
@@ -448,23 +453,53 @@ def _regroup(job) -> str:
         share = source_reverse_share(src, task_name)
         adapt = given_side_eyes_facing(share)
         rec0 |= {"reverse_share": share, "layout": "behind" if adapt is given_side_eyes_behind else "side"}
+    if population:
+        adapt = copies(population, adapt)
     ev, task, rec, rec_path = _stage_again(
         src, task_name, dst, "grouped.json",
         {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
          "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics",
-         "common_trials": bool(common), **({"challenge_trials": rounds} if rounds else {})},
+         "common_trials": bool(common), **({"challenge_trials": rounds} if rounds else {}),
+         **({"population": population} if population else {})},
         adapt, rec0)
     _set_level(ev, task, rec, level_trials)
     _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
 
 
+def copies(population: int, adapt=None):
+    """An ``adapt`` for ``_stage_again``: ``adapt`` (if given) on the seed population, then
+    ``population // len`` copies of the result, in order (the robots of a seed population of
+    30 twice each for 60). A population that is not a multiple of the seed's is refused."""
+    def grow(seed_population: list) -> list:
+        got = adapt(seed_population) if adapt else list(seed_population)
+        if population % len(got):
+            raise ValueError(f"a population of {population} is not a multiple of the seed population's {len(got)}")
+        return [g for g in got for _ in range(population // len(got))]
+    return grow
+
+
+def _seed_population_size(src: Path, task_name: str) -> int:
+    """How many robots the stage before ``task_name`` in curriculum ``src`` ended with."""
+    import tomllib
+
+    from evolution.curriculum import Curriculum
+    cur = Curriculum.load(src)
+    i = [st.task for st in cur.stages].index(task_name)
+    return int(tomllib.loads(cur.run_dir(i - 1).config.read_text())["experiment"]["population"])
+
+
 def regroup(args) -> None:
+    if args.population:
+        for d in _source_runs(args):
+            n = _seed_population_size(d, args.task)
+            if args.population % n:
+                sys.exit(f"--population {args.population} is not a multiple of {d.name}'s seed population of {n}")
     eyes = ("travel" if args.side_eyes_facing_travel else "behind" if args.side_eyes_behind
             else "side" if args.side_eyes else "front" if args.eyes else None)
     jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.level_rule, args.elevation, eyes,
              args.paired, args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "",
-             args.common_trials, args.challenge_trials)
+             args.common_trials, args.challenge_trials, args.population)
             for d in _source_runs(args)]
     _in_pool(_regroup, jobs, args.workers)
 
@@ -606,6 +641,9 @@ def main(argv=None) -> None:
     g.add_argument("--common-trials", action="store_true",
                    help="every individual of a generation on the same trials (Experiment.common_trials, common "
                         "random numbers; ...-common-...)")
+    g.add_argument("--population", type=int, default=0,
+                   help="robots a generation, a multiple of the seed population's, generation 0 that many copies of "
+                        "each seed robot (...-popN-...); 0: the stored stage's [0]")
     g.add_argument("--paired", action="store_true",
                    help="a swap task's trials paired (Experiment.paired_swaps: the odd trial its partner's start "
                         "half turned; paired-groupedK-...); the stored stage ran without")

@@ -372,3 +372,33 @@ def test_an_arm_without_checkpoints_is_not_continued_and_nothing_is_made(tmp_pat
                                 "triangle-not-square", "4"])
     with pytest.raises(SystemExit, match="no runs"):
         curriculum_report.main(["continue", "no-such-arm", "x", "triangle-not-square", "4"])
+
+
+def test_a_stage_with_a_larger_population_starts_from_copies_of_the_seed_stages_robots(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    from evolution.episode import genotype_summary
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    src, seed_stage = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
+                                       True, 0, 8))
+    name = "paired-grouped1-side-eyes-held-common-pop8-onbest-triangle-not-square-s3"
+    assert line.startswith(name)
+    ev = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert ev.exp.population == 8 and ev.exp.common_trials and len(ev.population) == 8
+    with open(tmp_path / name / "run" / "population.csv") as f:
+        rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]
+    given = curriculum_report.given_side_eyes(seed_stage.population)
+    want = [tuple(str(s[k]) for k in ("hidden", "links", "receptors"))
+            for s in (genotype_summary(g, seed_stage.network) for g in given)]
+    assert [(r["hidden"], r["links"], r["receptors"]) for r in rows] == [w for w in want for _ in range(2)]
+    assert curriculum_report.copies(8)(given) == [g for g in given for _ in range(2)]
+    with pytest.raises(ValueError, match="not a multiple"):
+        curriculum_report.copies(6)(given)
+    args = SimpleNamespace(population=6, seeds="3", source="tolevel-wander-gantry", task="triangle-not-square")
+    with pytest.raises(SystemExit, match="not a multiple of tolevel-wander-gantry-s3's seed population of 4"):
+        curriculum_report.regroup(args)
