@@ -869,9 +869,14 @@ GROUPED_ARMS = (
      "tries counted on from the copy's refusals)", 2000,
      "continue paired-grouped1-side-eyes-travel-held-common-onbest "
      "paired-grouped1-side-eyes-travel-held-common-onbest-to2000 triangle-not-square 2000", "paired",
-     "paired-grouped1-side-eyes-travel-held-common-onbest"))
+     "paired-grouped1-side-eyes-travel-held-common-onbest"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest", "the common-trials arm with 60 robots a generation "
+     "for 500 generations in place of 30 for 1000, the same number of evaluations; generation 0 each follow-target "
+     "robot twice (`regroup --population 60`)", 500,
+     "regroup triangle-not-square 500 --groups 1 --side-eyes-facing-travel --hold-count --paired --level-rule best "
+     "--level-trials 128 --common-trials --population 60", "paired", "paired-grouped1-side-eyes-travel-held-common-onbest"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last four arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...`` or ``continue ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last five arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...`` or ``continue ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
