@@ -33,9 +33,11 @@ import argparse
 import math
 from pathlib import Path
 
-LEVEL = 175.0
-LEVEL_TRIALS = 128
-GROUP = 4
+import evolution.tasks  # first: the visual tasks register with it
+from evolution.curriculum import LEVEL_TRIALS  # a new plan's level trials
+from fresh_level import GROUP  # the worst-of group
+
+LEVEL = evolution.tasks.get_task("triangle-not-square").level
 TRIES = (1, 5, 25)
 WITHIN = (25, 100)
 
@@ -70,7 +72,7 @@ def bar(worsts, resamples: int = 4000, draw_seed: int = 1) -> dict:
     rng = np.random.default_rng(draw_seed)
     w = np.asarray(worsts, float)
     sd = float(w.std(ddof=1))
-    tries = {k: {"margin": margin(sd, k), "mu50": LEVEL + margin(sd, k), "share": pass_share(w, k, resamples, rng)}
+    tries = {k: {"margin": (m := margin(sd, k)), "mu50": LEVEL + m, "share": pass_share(w, k, resamples, rng)}
              for k in TRIES}
     # the shares at every try up to the last, from a thinner draw where not above (they fall slowly with k)
     shares = [tries[k]["share"] if k in tries else pass_share(w, k, max(resamples // 10, 200), rng)
@@ -113,7 +115,6 @@ def main(argv=None) -> None:
     ap.add_argument("--draw-seed", type=int, default=1, help="the resampling's generator seed")
     ap.add_argument("--rules", action="store_true", help="the two hand-written seeing rules too")
     a = ap.parse_args(argv)
-    import evolution.tasks  # noqa: F401  (first: the visual tasks register with it)
     if a.trials % GROUP or a.trials < 2 * GROUP:
         ap.error(f"--trials must be a multiple of {GROUP}, at least {2 * GROUP}")
     if a.resamples < 100:
