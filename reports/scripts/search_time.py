@@ -21,7 +21,12 @@ other use of the five rates turns as fast.
 
 Usage (from the repository root)::
 
-    python reports/scripts/search_time.py [--trials 64] [--seed 11] [--rule-seed 9100] BEST.json [...]
+    python reports/scripts/search_time.py [--trials 64] [--seed 11] [--rule-seed 9100] [--pivot] BEST.json [...]
+
+Beside the times, how well each stays at the triangle once there (``holding``: the score's
+progress a step after the first reach), and with ``--pivot`` the side-eyed rule turning about
+its inner wheel, as the champions search (``seeing_rule.turning``): it separates what a slower
+turn costs in finding the triangle from what it costs once there.
 """
 
 from __future__ import annotations
@@ -52,6 +57,24 @@ def times(poses, scene, reverse: bool = False, steps: int | None = None) -> tupl
     off = np.abs((bearing - way + math.pi) % (2 * math.pi) - math.pi)
     face = np.flatnonzero(off < FACING)
     return (int(face[0]) if face.size else end), (int(at[0]) if at.size else end)
+
+
+def holding(poses, scene, reach) -> float:
+    """The score's progress a step (``evolution.tasks.progress``: 1 − d/d(0), clipped to [0, 1],
+    d the centre's distance from the triangle's front point) over the steps after each trial
+    first reached the triangle (``reach``, from ``times``), trials that never did left out:
+    how well a robot stays at the triangle once there. poses (trials, T + 1, 3)."""
+    import evolution.tasks  # noqa: F401  (before visual_tasks, which registers with it)
+    from evolution.visual_tasks import _front
+
+    p = np.asarray(poses, float)
+    goal = _front(scene, "triangle")
+    d = np.hypot(p[..., 0] - goal[0], p[..., 1] - goal[1])
+    prog = np.clip(1.0 - d[:, 1:] / np.maximum(d[:, :1], 1e-9), 0.0, 1.0)
+    # step t of prog is the pose after step t + 1; a robot at it from pose r on scores from prog[r - 1]
+    after = [prog[i, max(int(r) - 1, 0):] for i, r in enumerate(reach) if r < p.shape[1]]
+    total = sum(len(a) for a in after)
+    return float(sum(a.sum() for a in after) / total) if total else float("nan")
 
 
 def median_interval(xs, rounds: int = 4000, seed: int = 0) -> tuple[float, float, float]:
@@ -106,18 +129,21 @@ def search_wheels(episodes, facing) -> dict:
     return {k: (v / total if total else float("nan")) for k, v in counts.items()}
 
 
-def rule_times(side_eyes: bool, trials: int = 64, seed: int = 9100, steps: int = 300) -> np.ndarray:
-    """(trials, 2) facing and reach steps of a ``seeing_rule.py`` rule on seeds seed .. seed + trials − 1."""
+def rule_times(side_eyes: bool, trials: int = 64, seed: int = 9100, steps: int = 300,
+               pivot: bool = False) -> tuple[np.ndarray, float]:
+    """(trials, 2) facing and reach steps of a ``seeing_rule.py`` rule on seeds seed .. seed + trials − 1
+    (``pivot``: turning about the inner wheel, ``seeing_rule.turning``), and its ``holding``."""
     from seeing_rule import trajectories
 
-    task, poses = trajectories(True, range(seed, seed + trials), steps, side_eyes=side_eyes)
-    return np.array([times(p, task.scene, steps=steps) for p in poses])
+    task, poses = trajectories(True, range(seed, seed + trials), steps, side_eyes=side_eyes, pivot=pivot)
+    t = np.array([times(p, task.scene, steps=steps) for p in poses])
+    return t, holding(poses, task.scene, t[:, 1])
 
 
-def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np.ndarray, float, dict]:
+def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np.ndarray, float, dict, float]:
     """(trials, 2) facing and reach steps of a champion on new trials, the share of its
-    distance covered in reverse (``travel.reverse_share``), which says which way it faces, and
-    how it used its wheels while it searched (``search_wheels``)."""
+    distance covered in reverse (``travel.reverse_share``), which says which way it faces,
+    how it used its wheels while it searched (``search_wheels``), and its ``holding``."""
     from shape_choice import recorded_trials
     from travel import reverse_share
 
@@ -128,7 +154,7 @@ def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np
     share = back / total if total > 0 else 0.0
     steps = len(eps[0].poses) - 1
     t = np.array([times(e.poses, scene, share > 0.5, steps) for e in eps])
-    return t, float(share), search_wheels(eps, t[:, 0])
+    return t, float(share), search_wheels(eps, t[:, 0]), holding(np.stack([e.poses for e in eps]), scene, t[:, 1])
 
 
 def line(name: str, t: np.ndarray, steps: int = 300) -> str:
@@ -138,6 +164,10 @@ def line(name: str, t: np.ndarray, steps: int = 300) -> str:
     return (f"{name}: at the triangle by step {m[0]:.0f} [{m[1]:.0f}, {m[2]:.0f}] (median), "
             f"{q[0]:.0f} [{q[1]:.0f}, {q[2]:.0f}] (90th percentile), facing it first at {f[0]:.0f} "
             f"[{f[1]:.0f}, {f[2]:.0f}] (median); never at it in {never} of {len(t)}")
+
+
+def hold_text(hold: float) -> str:
+    return f"; once there, progress {hold:.2f} a step"
 
 
 def p_text(p: float, rounds: int = 20000) -> str:
@@ -152,15 +182,19 @@ def main(argv=None) -> None:
     ap.add_argument("--trials", type=int, default=64)
     ap.add_argument("--seed", type=int, default=11, help="the champions' trials (rig run --seed)")
     ap.add_argument("--rule-seed", type=int, default=9100, help="the rules' first trial seed")
+    ap.add_argument("--pivot", action="store_true",
+                    help="the side-eyed rule turning about the inner wheel too (seeing_rule.py --pivot)")
     ap.add_argument("genotypes", nargs="*", type=Path)
     a = ap.parse_args(argv)
-    front = rule_times(False, a.trials, a.rule_seed)
-    print(line("the rule, eyes ahead", front))
-    print(line("the side-eyed rule", rule_times(True, a.trials, a.rule_seed)))
+    front, hold = rule_times(False, a.trials, a.rule_seed)
+    print(line("the rule, eyes ahead", front) + hold_text(hold))
+    for pivot in (False, True) if a.pivot else (False,):
+        side, hold = rule_times(True, a.trials, a.rule_seed, pivot=pivot)
+        print(line("the side-eyed rule" + (", pivoting" if pivot else ""), side) + hold_text(hold))
     for g in a.genotypes:
-        t, share, wheels = champion_times(g, a.trials, a.seed)
+        t, share, wheels, hold = champion_times(g, a.trials, a.seed)
         d = median_difference(t[:, 1], front[:, 1])
-        print(line(f"{g} ({100 * share:.0f} % in reverse)", t))
+        print(line(f"{g} ({100 * share:.0f} % in reverse)", t) + hold_text(hold))
         print("  its wheels before it first faced the triangle: "
               + ", ".join(f"{k} {100 * v:.0f} %" for k, v in wheels.items()))
         print(f"  reach against the rule with eyes ahead: {d[0]:+.0f} steps [{d[1]:+.0f}, {d[2]:+.0f}] (median, "

@@ -35,7 +35,14 @@ triangle. The side azimuth and tilt were chosen on seeds 9000–9063 (6 layouts:
 Usage (from the repository root)::
 
     python reports/scripts/seeing_rule.py [--trials 64] [--seed 9100] [--steps 300] [--independent]
-                                          [--short-way | --side-eyes]
+                                          [--short-way | --side-eyes] [--pivot]
+
+``--pivot`` makes the rule (either rule) turn as the evolved champions search: about the inner
+wheel, stopped, the outer one at the rule's rate, half the turn a step of the spin on the spot
+(``turning``); everything else is the rule's. It is set against the same rule spinning, on the
+same trials (starts, swaps and noise seeds), a paired difference: what the pivot costs a
+rule that sees as well as it can, where the evolved champions pivot and first face the
+triangle 3 to 6 times later than the rules (``search_time.py``).
 """
 
 from __future__ import annotations
@@ -72,10 +79,24 @@ def optics(side_eyes: bool = False):
     return Optics(r(ALPHA), (r(AZIMUTH), r(-AZIMUTH), r(AZIMUTH), r(-AZIMUTH)), 4, el)
 
 
-def rule(eyes, state: dict, discriminate: bool = True, turn=None):
+def turning(side, rate: float, pivot: bool = False):
+    """Motor signals (n, 2) that turn each robot to its ``side`` (n: +1 left, -1 right) at
+    ``rate``: on the spot (both wheels, opposite), or with ``pivot`` about the inner wheel,
+    stopped (the outer wheel at ``rate``: half the turn a step, as the evolved champions
+    search; ``search_time.py``)."""
+    import numpy as np
+    side = np.asarray(side, float)
+    if pivot:
+        return np.stack([np.where(side < 0, rate, 0.0), np.where(side > 0, rate, 0.0)], axis=1)
+    return np.stack([-rate * side, rate * side], axis=1)
+
+
+def rule(eyes, state: dict, discriminate: bool = True, turn=None, pivot: bool = False):
     """Motor signals (n, 2) from the four receptors' readings (n, 4: left and right below, left
     and right above) and a per-run ``state``; it spins to the left, or to the side ``turn``
-    (n: +1 left, -1 right) names."""
+    (n: +1 left, -1 right) names; with ``pivot`` it turns about the inner wheel instead
+    (``turning``), searching and passing the square alike, for twice the steps past the square
+    (the same angle at half the turn a step)."""
     import numpy as np
     L, R, U = eyes[:, 0], eyes[:, 1], (eyes[:, 2] + eyes[:, 3]) / 2
     D = (L + R) / 2
@@ -87,12 +108,12 @@ def rule(eyes, state: dict, discriminate: bool = True, turn=None):
     triangle = seen & (D - U > TAU) if discriminate else seen
     square = seen & ~triangle & ~on
     on |= triangle & (away == 0)
-    away[:] = np.where(square & (away == 0), SKIP, np.maximum(away - 1, 0))
+    away[:] = np.where(square & (away == 0), 2 * SKIP if pivot else SKIP, np.maximum(away - 1, 0))   # the same angle past it
     lost[:] = np.where(np.maximum(L, R) > TURN_GAP, 0, lost + 1)
     on &= lost < 10
     side = np.ones(n) if turn is None else np.where(np.asarray(turn) < 0, -1.0, 1.0)
-    out = np.stack([-SPIN * side, SPIN * side], axis=1)
-    out[away > 0] = np.stack([-side, side], axis=1)[away > 0]
+    out = turning(side, SPIN, pivot)
+    out[away > 0] = turning(side, 1.0, pivot)[away > 0]
     drive = np.tile([1.0, 1.0], (n, 1))
     drive[L - R > TURN_GAP] = (0.5, 1.0)
     drive[R - L > TURN_GAP] = (1.0, 0.5)
@@ -102,7 +123,7 @@ def rule(eyes, state: dict, discriminate: bool = True, turn=None):
     return out
 
 
-def side_rule(eyes, state: dict, discriminate: bool = True):
+def side_rule(eyes, state: dict, discriminate: bool = True, pivot: bool = False):
     """Motor signals (n, 2) of the side-eyed rule from its six receptors' readings (n, 6: ahead
     left and right, then each side's lower and upper one, left side first): ``rule`` with the
     turn and the triangle test given by the side pairs (without ``discriminate``, every shape a
@@ -120,7 +141,7 @@ def side_rule(eyes, state: dict, discriminate: bool = True):
     # the pair ahead has no upper receptors: its triangle test passes once a side pair has named the triangle
     D = (L + R) / 2
     U = np.where(named | (not discriminate), D - 1.0, D)
-    return rule(np.stack([L, R, U, U], axis=1), state, True, side)
+    return rule(np.stack([L, R, U, U], axis=1), state, True, side, pivot)
 
 
 def bearing_side(poses, point):
@@ -131,24 +152,24 @@ def bearing_side(poses, point):
 
 
 def run(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_way: bool = False,
-        side_eyes: bool = False):
+        side_eyes: bool = False, pivot: bool = False):
     """(trial scores, first shape reached per trial) of the rule on triangle-not-square, one
     trial per seed, trial k of each four swapped as the task swaps it (k odd) and, ``paired``,
     paired as a run pairs it (``Task.trial_starts``); ``short_way``, spinning towards the
     triangle's side as the pose gives it (the bound in the module's docstring); ``side_eyes``,
-    the side-eyed rule."""
+    the side-eyed rule; ``pivot``, turning about the inner wheel (``turning``)."""
     import numpy as np
 
     from evolution.visual_tasks import first_shape
 
-    task, poses = trajectories(discriminate, seeds, steps, paired, short_way, side_eyes)
+    task, poses = trajectories(discriminate, seeds, steps, paired, short_way, side_eyes, pivot)
     scene = task.scene
     scores = np.asarray(task.score(poses, np.zeros((len(poses), steps + 1, 0)), scene), float)
     return scores, [first_shape(p, scene) for p in poses]
 
 
 def trajectories(discriminate: bool, seeds, steps: int = 300, paired: bool = True, short_way: bool = False,
-                 side_eyes: bool = False):
+                 side_eyes: bool = False, pivot: bool = False):
     """(the task, the poses (trials, steps + 1, 3)) of the rule's trials as ``run`` runs them."""
     import numpy as np
 
@@ -168,14 +189,15 @@ def trajectories(discriminate: bool, seeds, steps: int = 300, paired: bool = Tru
     goal = goal_points(task, scene, seeds, 0.0)      # the triangle's front point, where the score measures progress to
     for _ in range(steps):
         turn = bearing_side(traj[-1], goal) if short_way else None
-        obs = rig.step(side_rule(obs.eyes, state, discriminate) if side_eyes else rule(obs.eyes, state, discriminate, turn))
+        obs = rig.step(side_rule(obs.eyes, state, discriminate, pivot) if side_eyes
+                       else rule(obs.eyes, state, discriminate, turn, pivot))
         traj.append(rig.poses())
     rig.close()
     return task, np.stack(traj, axis=1)
 
 
 def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paired: bool = True,
-            steps: int = 300, short_way: bool = False, side_eyes: bool = False) -> dict:
+            steps: int = 300, short_way: bool = False, side_eyes: bool = False, pivot: bool = False) -> dict:
     """The rule's fitness on the level's scale (worst of each 4, their mean, Student-t 95 %),
     the share of trials it went to the triangle first (Wilson 95 %) and the pose-aware scripted
     controller's median fitness on the same trials (``evolution.scripted``: what the level is
@@ -189,7 +211,7 @@ def measure(discriminate: bool = True, trials: int = 64, seed: int = 9100, paire
     if trials % 4 or trials < 8:
         raise ValueError("trials must be a multiple of 4, at least 8")
     seeds = range(seed, seed + trials)
-    scores, first = run(discriminate, seeds, steps, paired, short_way, side_eyes)
+    scores, first = run(discriminate, seeds, steps, paired, short_way, side_eyes, pivot)
     k = first.count("triangle")
     task = get_task("triangle-not-square")
     best = float(np.median(worst_of(run_policy(task, scripted(task), seeds, steps, paired=paired), 4)))
@@ -209,17 +231,23 @@ def main(argv=None) -> None:
     ap.add_argument("--short-way", action="store_true",
                     help="spin towards the triangle's side as the pose gives it (a bound on what eyes to the sides could add)")
     ap.add_argument("--side-eyes", action="store_true", help="the vision-only rule with a receptor pair on each side")
+    ap.add_argument("--pivot", action="store_true",
+                    help="turn about the inner wheel, as the evolved champions search, and set the rule against "
+                         "itself spinning on the spot, on the same trials")
     a = ap.parse_args(argv)
     if a.short_way and a.side_eyes:
         ap.error("--short-way and --side-eyes are two different rules: give one")
+    if a.pivot and a.short_way:
+        ap.error("--pivot is a change to a vision-only rule; --short-way is a bound, not one: give one")
     from shape_choice import loss_line
 
     from evolution.stats import mean_interval, paired_permutation_test
     # the pose names the triangle's side, so without the triangle test --short-way is not a rule that does not discriminate
     for discriminate in (True,) if a.short_way else (True, False):
-        m = measure(discriminate, a.trials, a.seed, not a.independent, a.steps, a.short_way, a.side_eyes)
+        m = measure(discriminate, a.trials, a.seed, not a.independent, a.steps, a.short_way, a.side_eyes, a.pivot)
         lv, (k, n, (lo, hi)) = m["level"], m["triangle"]
         name = "the rule, spinning the short way" if a.short_way else "the side-eyed rule" if a.side_eyes else "the rule"
+        name += ", pivoting" if a.pivot else ""
         name += "" if discriminate else " without the triangle test"
         if discriminate:
             kept = m
@@ -228,11 +256,17 @@ def main(argv=None) -> None:
               f"{m['scripted']:.0f}), mean trial score {m['mean']:.0f}; to the triangle first in "
               f"{k} of {n} [{100 * lo:.0f}%, {100 * hi:.0f}%], the square in {m['square']}")
         print("  " + loss_line(m["losses"]))
-    if a.short_way or a.side_eyes:
-        left = measure(True, a.trials, a.seed, not a.independent, a.steps)["worsts"]
-        d = mean_interval(kept["worsts"] - left)
-        print(f"against the rule with its eyes ahead, spinning left, on the same trials: {d.mean:+.0f} [{d.lo:+.0f}, {d.hi:+.0f}] "
-              f"a group (Student-t 95 %), paired sign-flip p = {paired_permutation_test(kept['worsts'], left):.3f}")
+    if a.pivot:
+        base = measure(True, a.trials, a.seed, not a.independent, a.steps, side_eyes=a.side_eyes)["worsts"]
+        against = "the same rule spinning on the spot"
+    elif a.short_way or a.side_eyes:
+        base = measure(True, a.trials, a.seed, not a.independent, a.steps)["worsts"]
+        against = "the rule with its eyes ahead, spinning left"
+    else:
+        return
+    d = mean_interval(kept["worsts"] - base)
+    print(f"against {against}, on the same trials: {d.mean:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}] "
+          f"a group (Student-t 95 %), paired sign-flip p = {paired_permutation_test(kept['worsts'], base):.3f}")
 
 
 if __name__ == "__main__":

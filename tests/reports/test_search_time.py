@@ -53,12 +53,13 @@ def test_the_intervals_hold_their_statistic_and_the_difference_has_its_sign():
 
 def test_a_committed_champion_is_timed_on_new_trials_beside_the_rule():
     best = RUNS / "paired-grouped1-side-eyes-travel-held-triangle-not-square-s5" / "run" / "best.json"
-    t, share, wheels = search_time.champion_times(best, trials=4, seed=11)
+    t, share, wheels, hold = search_time.champion_times(best, trials=4, seed=11)
     assert set(wheels) == set(search_time.KINDS) and math.isclose(sum(wheels.values()), 1.0)
     assert t.shape == (4, 2) and share > 0.9              # this lineage drives in reverse
     assert ((0 <= t) & (t <= 301)).all() and (t[:, 1] <= 300).any()   # steps of the trial, or 301: never
-    rule = search_time.rule_times(False, trials=4, seed=9300)
-    assert rule.shape == (4, 2) and (rule[:, 1] <= 300).all()
+    assert 0.0 < hold <= 1.0
+    rule, rule_hold = search_time.rule_times(False, trials=4, seed=9300)
+    assert rule.shape == (4, 2) and (rule[:, 1] <= 300).all() and 0.5 < rule_hold <= 1.0
     assert "never at it in 0 of 4" in search_time.line("rule", rule)
 
 
@@ -71,3 +72,30 @@ def test_the_wheel_rates_are_named_by_how_they_turn_the_robot():
         motors = np.array([[1.0, -1.0]] * 3 + [[0.0, -0.9]] + [[1.0, 1.0]] * 6)   # signals: -0.9 is full reverse
     shares = search_time.search_wheels([Ep(), Ep()], [4, 0])     # the second faced it at once: no search steps
     assert shares == {"on the spot": 0.75, "one wheel": 0.25, "arc": 0.0, "straight": 0.0, "still": 0.0}
+
+
+def test_holding_is_the_scores_progress_a_step_after_the_first_reach_and_leaves_out_trials_that_never_reach():
+    import evolution.tasks  # noqa: F401
+    from evolution.tasks import get_task
+    from evolution.visual_tasks import _front
+
+    scene = get_task("triangle-not-square").scene
+    goal = _front(scene, "triangle")
+    start = goal + np.array([-1.0, 0.0])
+    # robot 0 jumps to the point at pose 3 and stays; robot 1 stands still 1 m off and never reaches it
+    poses = np.zeros((2, 7, 3))
+    poses[0, :3, :2], poses[0, 3:, :2] = start, goal
+    poses[1, :, :2] = start
+    reach = [search_time.times(p, scene)[1] for p in poses]
+    assert reach == [3, 7]
+    assert math.isclose(search_time.holding(poses, scene, reach), 1.0)     # four steps at the point, each 1
+    poses[0, 5:, :2] = goal + np.array([-0.5, 0.0])                         # half way back for the last two
+    assert math.isclose(search_time.holding(poses, scene, reach), (1 + 1 + 0.5 + 0.5) / 4)
+    assert math.isnan(search_time.holding(poses[1:], scene, reach[1:]))   # nobody got there
+
+
+def test_a_pivoting_rule_faces_the_triangle_later_than_the_same_rule_spinning_on_the_same_trials():
+    spin, _ = search_time.rule_times(True, trials=16, seed=9300)
+    pivot, _ = search_time.rule_times(True, trials=16, seed=9300, pivot=True)
+    assert np.median(pivot[:, 0]) > np.median(spin[:, 0]) + 3     # half the turn a step
+    assert (pivot[:, 0] >= spin[:, 0]).mean() >= 0.75

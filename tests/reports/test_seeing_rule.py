@@ -91,3 +91,27 @@ def test_the_side_eyed_rule_goes_to_the_triangle_and_the_side_pairs_test_is_what
     assert blind_to_shape["square"] >= 3
     assert seeing["level"].mean > blind_to_shape["level"].mean + 60
     assert seeing_rule.main(["--trials", "8", "--seed", "9300", "--steps", "30", "--side-eyes"]) is None
+
+
+def test_the_rule_turns_on_the_spot_or_pivoting_about_the_inner_wheel():
+    import numpy as np
+    side = np.array([1.0, -1.0])
+    assert seeing_rule.turning(side, 1.0).tolist() == [[-1.0, 1.0], [1.0, -1.0]]
+    assert seeing_rule.turning(side, 1.0, pivot=True).tolist() == [[0.0, 1.0], [1.0, 0.0]]
+    dark = np.zeros((2, 4))                                  # nothing seen: every robot searches
+    assert seeing_rule.rule(dark, {}, True, turn=side, pivot=True).tolist() == [[0.0, 1.0], [1.0, 0.0]]
+    square = np.zeros((1, 4))
+    square[0, :2] = square[0, 2:] = 0.6                      # a shape seen ahead with no triangle test passed
+    spun, pivoted = {}, {}
+    assert seeing_rule.rule(square, spun, True).tolist() == [[-1.0, 1.0]]
+    assert seeing_rule.rule(square, pivoted, True, pivot=True).tolist() == [[0.0, 1.0]]
+    # past the square for twice the spin's steps: the same angle at half the turn a step
+    assert pivoted["spinning_past"][0] == 2 * spun["spinning_past"][0] == 2 * seeing_rule.SKIP
+
+
+def test_pivoting_is_set_against_the_same_rule_spinning_and_refused_with_the_short_way():
+    import pytest
+    assert seeing_rule.main(["--trials", "8", "--seed", "9300", "--steps", "30", "--side-eyes", "--pivot"]) is None
+    with pytest.raises(SystemExit) as e:
+        seeing_rule.main(["--trials", "8", "--short-way", "--pivot"])
+    assert e.value.code == 2
