@@ -874,9 +874,20 @@ GROUPED_ARMS = (
      "for 500 generations in place of 30 for 1000, the same number of evaluations; generation 0 each follow-target "
      "robot twice (`regroup --population 60`)", 500,
      "regroup triangle-not-square 500 --groups 1 --side-eyes-facing-travel --hold-count --paired --level-rule best "
-     "--level-trials 128 --common-trials --population 60", "paired", "paired-grouped1-side-eyes-travel-held-common-onbest"))
+     "--level-trials 128 --common-trials --population 60", "paired", "paired-grouped1-side-eyes-travel-held-common-onbest"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000", "the 60-robot arm's runs continued from "
+     "generation 500 to 1000, nothing else changed (`curriculum_report.py continue`): the same number of evaluations "
+     "as the 30-robot arm continued to 2000, which it is set against", 1000,
+     "continue paired-grouped1-side-eyes-travel-held-common-pop60-onbest "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000 triangle-not-square 1000", "paired",
+     "paired-grouped1-side-eyes-travel-held-common-onbest-to2000"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500", "the 60-robot arm's runs continued again, "
+     "from generation 1000 to 1500, nothing else changed; three seeds were still climbing at 1000 (`plateau.py`)", 1500,
+     "continue paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000 "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500 triangle-not-square 1500", "paired",
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last five arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...`` or ``continue ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last seven arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...`` or ``continue ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
