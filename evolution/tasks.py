@@ -137,13 +137,18 @@ def _body_clear(poses: np.ndarray, scene: Scene, radius: float) -> np.ndarray:
 
 # ------------------------------------------------------------------- the scores
 
+def progress_steps(poses: np.ndarray, goal) -> np.ndarray:
+    """(n, T) clip(1 − d(t)/d(0), 0, 1) for t = 1 .. T: ``progress``'s terms, step by step."""
+    d = np.hypot(poses[..., 0] - goal[0], poses[..., 1] - goal[1])
+    return np.clip(1.0 - d[:, 1:] / np.maximum(d[:, :1], 1e-9), 0.0, 1.0)
+
+
 def progress(poses: np.ndarray, goal) -> np.ndarray:
     """Σ_t clip(1 − d(t)/d(0), 0, 1): progress towards ``goal`` (x, y), d the distance of
     the robot's centre from it. Standing still or moving away scores 0, arriving and
     staying scores about a point a step; it rewards every step of the way (a score of
     nearness alone, Σ exp(−d²/r²), gives evolution nothing to climb far from the goal)."""
-    d = np.hypot(poses[..., 0] - goal[0], poses[..., 1] - goal[1])
-    return np.clip(1.0 - d[:, 1:] / np.maximum(d[:, :1], 1e-9), 0.0, 1.0).sum(axis=-1)
+    return progress_steps(poses, goal).sum(axis=-1)
 
 
 def score_approach(poses, scene, *, radius: float = 0.1) -> np.ndarray:

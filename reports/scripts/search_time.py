@@ -60,17 +60,15 @@ def times(poses, scene, reverse: bool = False, steps: int | None = None) -> tupl
 
 
 def holding(poses, scene, reach) -> float:
-    """The score's progress a step (``evolution.tasks.progress``: 1 − d/d(0), clipped to [0, 1],
+    """The score's progress a step (``evolution.tasks.progress_steps``: 1 − d/d(0), clipped to [0, 1],
     d the centre's distance from the triangle's front point) over the steps after each trial
     first reached the triangle (``reach``, from ``times``), trials that never did left out:
     how well a robot stays at the triangle once there. poses (trials, T + 1, 3)."""
-    import evolution.tasks  # noqa: F401  (before visual_tasks, which registers with it)
+    from evolution.tasks import progress_steps  # before visual_tasks, which registers with it
     from evolution.visual_tasks import _front
 
     p = np.asarray(poses, float)
-    goal = _front(scene, "triangle")
-    d = np.hypot(p[..., 0] - goal[0], p[..., 1] - goal[1])
-    prog = np.clip(1.0 - d[:, 1:] / np.maximum(d[:, :1], 1e-9), 0.0, 1.0)
+    prog = progress_steps(p, _front(scene, "triangle"))
     # step t of prog is the pose after step t + 1; a robot at it from pose r on scores from prog[r - 1]
     after = [prog[i, max(int(r) - 1, 0):] for i, r in enumerate(reach) if r < p.shape[1]]
     total = sum(len(a) for a in after)
