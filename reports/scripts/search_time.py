@@ -75,6 +75,21 @@ def holding(poses, scene, reach) -> float:
     return float(sum(a.sum() for a in after) / total) if total else float("nan")
 
 
+def holding_interval(poses, scene, reach, rounds: int = 4000, seed: int = 0) -> tuple[float, float, float]:
+    """(``holding``, percentile-bootstrap 95 % interval), the trials that reached the triangle
+    resampled with replacement (each keeps its own steps after its reach)."""
+    p = np.asarray(poses, float)
+    reach = np.asarray(reach)
+    hit = np.flatnonzero(reach < p.shape[1])
+    value = holding(p, scene, reach)
+    if hit.size < 2:
+        return value, float("nan"), float("nan")
+    rng = np.random.default_rng(seed)
+    draws = [holding(p[k], scene, reach[k]) for k in (hit[rng.integers(0, hit.size, hit.size)] for _ in range(rounds))]
+    lo, hi = np.percentile(draws, [2.5, 97.5])
+    return value, float(lo), float(hi)
+
+
 def median_interval(xs, rounds: int = 4000, seed: int = 0) -> tuple[float, float, float]:
     """(median, percentile-bootstrap 95 % interval) of ``xs``."""
     return quantile_interval(xs, 0.5, rounds, seed)
@@ -128,20 +143,20 @@ def search_wheels(episodes, facing) -> dict:
 
 
 def rule_times(side_eyes: bool, trials: int = 64, seed: int = 9100, steps: int = 300,
-               pivot: bool = False) -> tuple[np.ndarray, float]:
+               pivot: bool = False) -> tuple[np.ndarray, tuple[float, float, float]]:
     """(trials, 2) facing and reach steps of a ``seeing_rule.py`` rule on seeds seed .. seed + trials − 1
-    (``pivot``: turning about the inner wheel, ``seeing_rule.turning``), and its ``holding``."""
+    (``pivot``: turning about the inner wheel, ``seeing_rule.turning``), and its ``holding_interval``."""
     from seeing_rule import trajectories
 
     task, poses = trajectories(True, range(seed, seed + trials), steps, side_eyes=side_eyes, pivot=pivot)
     t = np.array([times(p, task.scene, steps=steps) for p in poses])
-    return t, holding(poses, task.scene, t[:, 1])
+    return t, holding_interval(poses, task.scene, t[:, 1])
 
 
-def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np.ndarray, float, dict, float]:
+def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np.ndarray, float, dict, tuple]:
     """(trials, 2) facing and reach steps of a champion on new trials, the share of its
     distance covered in reverse (``travel.reverse_share``), which says which way it faces,
-    how it used its wheels while it searched (``search_wheels``), and its ``holding``."""
+    how it used its wheels while it searched (``search_wheels``), and its ``holding_interval``."""
     from shape_choice import recorded_trials
     from travel import reverse_share
 
@@ -152,7 +167,7 @@ def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np
     share = back / total if total > 0 else 0.0
     steps = len(eps[0].poses) - 1
     t = np.array([times(e.poses, scene, share > 0.5, steps) for e in eps])
-    return t, float(share), search_wheels(eps, t[:, 0]), holding(np.stack([e.poses for e in eps]), scene, t[:, 1])
+    return t, float(share), search_wheels(eps, t[:, 0]), holding_interval(np.stack([e.poses for e in eps]), scene, t[:, 1])
 
 
 def line(name: str, t: np.ndarray, steps: int = 300) -> str:
@@ -164,8 +179,8 @@ def line(name: str, t: np.ndarray, steps: int = 300) -> str:
             f"[{f[1]:.0f}, {f[2]:.0f}] (median); never at it in {never} of {len(t)}")
 
 
-def hold_text(hold: float) -> str:
-    return f"; once there, progress {hold:.2f} a step"
+def hold_text(hold: tuple[float, float, float]) -> str:
+    return f"; once there, progress {hold[0]:.2f} [{hold[1]:.2f}, {hold[2]:.2f}] a step"
 
 
 def p_text(p: float, rounds: int = 20000) -> str:

@@ -57,9 +57,10 @@ def test_a_committed_champion_is_timed_on_new_trials_beside_the_rule():
     assert set(wheels) == set(search_time.KINDS) and math.isclose(sum(wheels.values()), 1.0)
     assert t.shape == (4, 2) and share > 0.9              # this lineage drives in reverse
     assert ((0 <= t) & (t <= 301)).all() and (t[:, 1] <= 300).any()   # steps of the trial, or 301: never
-    assert 0.0 < hold <= 1.0
+    assert 0.0 < hold[0] <= 1.0
     rule, rule_hold = search_time.rule_times(False, trials=4, seed=9300)
-    assert rule.shape == (4, 2) and (rule[:, 1] <= 300).all() and 0.5 < rule_hold <= 1.0
+    assert rule.shape == (4, 2) and (rule[:, 1] <= 300).all() and 0.5 < rule_hold[0] <= 1.0
+    assert rule_hold[1] <= rule_hold[0] <= rule_hold[2]
     assert "never at it in 0 of 4" in search_time.line("rule", rule)
 
 
@@ -92,6 +93,13 @@ def test_holding_is_the_scores_progress_a_step_after_the_first_reach_and_leaves_
     poses[0, 5:, :2] = goal + np.array([-0.5, 0.0])                         # half way back for the last two
     assert math.isclose(search_time.holding(poses, scene, reach), (1 + 1 + 0.5 + 0.5) / 4)
     assert math.isnan(search_time.holding(poses[1:], scene, reach[1:]))   # nobody got there
+    # the interval resamples the trials that got there: one robot only, so no interval
+    value, lo, hi = search_time.holding_interval(poses, scene, reach)
+    assert math.isclose(value, 0.75) and math.isnan(lo) and math.isnan(hi)
+    twice = np.concatenate([poses[:1], poses[:1], poses[1:]])
+    twice[1, 3:, :2] = goal                                                 # a second robot that stays throughout
+    value, lo, hi = search_time.holding_interval(twice, scene, reach[:1] * 2 + reach[1:], rounds=200)
+    assert math.isclose(value, 7 / 8) and math.isclose(lo, 0.75) and math.isclose(hi, 1.0)
 
 
 def test_a_pivoting_rule_faces_the_triangle_later_than_the_same_rule_spinning_on_the_same_trials():
