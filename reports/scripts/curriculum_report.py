@@ -166,27 +166,14 @@ def _continue(job) -> str:
     keeps the source's record, ``continued_from`` its folder and generation. A seed whose
     source had reached its level is copied and not run. The source arm as committed has no
     checkpoints (they are not kept), so its own ``regroup`` command runs first."""
-    import json
-    import shutil
-
     from evolution.loop import Evolution
-    from evolution.rundir import RunDir
     from evolution.tasks import get_task
 
     src, dst, task_name, gens = job
-    run = RunDir(dst / "run")
-    if not run.checkpoint.exists():
-        if not RunDir(src / "run").checkpoint.exists():
-            return f"{dst.name}: not continued: {src.name} has no checkpoint (run its regroup command first)"
-        if dst.exists():
-            shutil.rmtree(dst)   # a copy that did not finish
-        shutil.copytree(src, dst, ignore=shutil.ignore_patterns("rig.lock"))
-        rec = json.loads((dst / "grouped.json").read_text())
-        rec["continued_from"] = {"folder": src.name, "generation": rec["generations"]}
-        (dst / "grouped.json").write_text(json.dumps(rec))
+    run, rec, rec_path, note = _copied(src, dst)
+    if note:
+        return note
     task = get_task(task_name)
-    rec_path = dst / "grouped.json"
-    rec = json.loads(rec_path.read_text())
     ev = Evolution.resume(run, task.scene)
     if gens > ev.exp.generations:
         ev.close()
@@ -194,6 +181,80 @@ def _continue(job) -> str:
     _set_level(ev, task, rec, rec["level_trials"])
     _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
+
+
+def _copied(src: Path, dst: Path):
+    """``src`` (a regrouped seed's folder with its checkpoint) copied to ``dst`` once, its
+    ``grouped.json`` given ``continued_from``: (the copy's run, its record, the record's path,
+    a line to return instead of running, or "")."""
+    import json
+    import shutil
+
+    from evolution.rundir import RunDir
+
+    run = RunDir(dst / "run")
+    if not run.checkpoint.exists():
+        if not RunDir(src / "run").checkpoint.exists():
+            return run, None, None, f"{dst.name}: not continued: {src.name} has no checkpoint (run its regroup command first)"
+        if dst.exists():
+            shutil.rmtree(dst)   # a copy that did not finish
+        shutil.copytree(src, dst, ignore=shutil.ignore_patterns("rig.lock"))
+        rec = json.loads((dst / "grouped.json").read_text())
+        rec["continued_from"] = {"folder": src.name, "generation": rec["generations"]}
+        (dst / "grouped.json").write_text(json.dumps(rec))
+    rec_path = dst / "grouped.json"
+    return run, json.loads(rec_path.read_text()), rec_path, ""
+
+
+def _shaped(job) -> str:
+    """``_continue`` with shaped trials first: a copy of one seed's run is continued for
+    ``short_gens`` generations on trials of ``short_steps`` steps (the task, its starts, swaps,
+    score and selection as they were; only the trials end sooner, so the steps a robot takes
+    before it turns to the triangle weigh more against those it spends there), then on the
+    task's own trials to ``gens``, judged at the level by the source's rule throughout.
+
+    The short trials' scores cannot reach the level (a trial scores at most 1.2 a step,
+    ``evolution.visual_tasks.score_shapes``; ``short_steps`` is refused unless that is below
+    the level), so no champion of the short generations is put to it. The run's best is
+    challenged on the trials the run is on, as ever: a short-trial champion can displace it
+    then, and the first challenge on the task's own trials scores both on those again. The
+    record's ``shaped`` holds the steps, the generations they ran over and the task's own
+    steps, which the second part resumes with (resumable at any generation, like
+    ``continue``). A seed whose source had reached its level is copied and not run."""
+    import json
+
+    from evolution.loop import Evolution
+    from evolution.rundir import atomic_write
+    from evolution.tasks import get_task
+
+    src, dst, task_name, gens, short_steps, short_gens = job
+    task = get_task(task_name)
+    if 1.2 * short_steps >= task.level:
+        raise SystemExit(f"shaped: trials of {short_steps} steps could reach {task_name}'s level ({task.level:g})")
+    run, rec, rec_path, note = _copied(src, dst)
+    if note:
+        return note
+    if rec["reached_at"] is not None:
+        return f"{dst.name}: reached at {rec['reached_at']} (copied, not run)"
+    if "shaped" not in rec:
+        ev = Evolution.resume(run, task.scene)
+        ev.close()
+        rec["shaped"] = {"steps": short_steps, "from": ev.generation, "to": ev.generation + short_gens,
+                         "task_steps": ev.exp.steps}
+        atomic_write(rec_path, json.dumps(rec))
+    shaped = rec["shaped"]
+    for steps, until in ((shaped["steps"], shaped["to"]), (shaped["task_steps"], gens)):
+        ev = Evolution.resume(run, task.scene)
+        if ev.generation >= until or rec["reached_at"] is not None:
+            ev.close()
+            continue
+        exp = ev.exp.replace(steps=steps, generations=until)
+        if exp != ev.exp:
+            ev.close()
+            ev = Evolution.resume(run, task.scene, exp, allow_changes=True)
+        _set_level(ev, task, rec, rec["level_trials"])
+        _climb(ev, task.level, rec, rec_path)
+    return f"{dst.name}: reached at {rec['reached_at']}, {rec['generations']} generations, {rec['unconfirmed']} refused"
 
 
 def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dict, adapt=None, rec0=None,
@@ -505,15 +566,19 @@ def regroup(args) -> None:
 
 
 def continue_arm(args) -> None:
+    """``continue`` (``_continue``) or ``shaped`` (``_shaped``) for each seed of the arm SRC."""
     seeds = {str(s) for s in _seeds(args.seeds)}
     srcs = [d for d in sorted(RUNS.glob(f"{args.src}-{args.task}-s*")) if d.name.rsplit("-s", 1)[1] in seeds]
     if not srcs:
         sys.exit(f"no runs {RUNS / args.src}-{args.task}-s* for seeds {args.seeds}")
     if args.dst == args.src:
-        sys.exit("continue: DST must differ from SRC (the source arm stays as it stood)")
+        sys.exit(f"{args.what}: DST must differ from SRC (the source arm stays as it stood)")
     jobs = [(d, RUNS / f"{args.dst}-{args.task}-s{d.name.rsplit('-s', 1)[1]}", args.task, args.generations)
             for d in srcs]
-    _in_pool(_continue, jobs, args.workers)
+    if args.what == "shaped":
+        _in_pool(_shaped, [j + (args.steps, args.short_generations) for j in jobs], args.workers)
+    else:
+        _in_pool(_continue, jobs, args.workers)
 
 
 def elevate(args) -> None:
@@ -679,6 +744,17 @@ def main(argv=None) -> None:
     c.add_argument("generations", type=int)
     c.add_argument("--seeds", default="1-8")
     c.add_argument("--workers", type=int, default=2)
+    h = sub.add_parser("shaped", help="continue as `continue` does, but the first SHORT_GENERATIONS generations on "
+                                      "trials of STEPS steps (a shaping: the search weighs more), then to "
+                                      "GENERATIONS on the task's own")
+    h.add_argument("src")
+    h.add_argument("dst")
+    h.add_argument("task")
+    h.add_argument("generations", type=int)
+    h.add_argument("--steps", type=int, default=100)
+    h.add_argument("--short-generations", type=int, default=250)
+    h.add_argument("--seeds", default="1-8")
+    h.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
@@ -691,7 +767,7 @@ def main(argv=None) -> None:
         regroup(args)
     elif args.what == "prestage":
         prestage(args)
-    elif args.what == "continue":
+    elif args.what in ("continue", "shaped"):
         continue_arm(args)
     else:
         from curriculum_figures import report

@@ -374,6 +374,45 @@ def test_an_arm_without_checkpoints_is_not_continued_and_nothing_is_made(tmp_pat
         curriculum_report.main(["continue", "no-such-arm", "x", "triangle-not-square", "4"])
 
 
+def test_a_shaped_continuation_runs_its_first_generations_on_short_trials_then_the_tasks_own_and_resumes_exactly(
+        tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    name = "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    _regrouped(tmp_path, monkeypatch, 2, "side", "count", name)
+    src = tmp_path / name
+    source_rows = _rows_but_time(src / "run" / "fitness.csv")
+    plain = tmp_path / "paired-grouped1-side-eyes-held-to4-triangle-not-square-s6"
+    curriculum_report._continue((src, plain, "triangle-not-square", 4))
+    whole = tmp_path / "paired-grouped1-side-eyes-held-shaped-triangle-not-square-s6"
+    line = curriculum_report._shaped((src, whole, "triangle-not-square", 4, 5, 1))
+    assert line.startswith(whole.name) and "4 generations" in line
+    rec = json.loads((whole / "grouped.json").read_text())
+    assert rec["shaped"] == {"steps": 5, "from": 2, "to": 3, "task_steps": 20}
+    assert rec["continued_from"] == {"folder": src.name, "generation": 2}
+    rows, plain_rows = _rows_but_time(whole / "run" / "fitness.csv"), _rows_but_time(plain / "run" / "fitness.csv")
+    assert rows[:2] == source_rows == plain_rows[:2]              # the source's generations, as they were
+    # generation 2 on 5-step trials: no trial scores more than 1.2 a step, and not as the plain one did
+    assert float(rows[2]["best"]) <= 1.2 * 5 and rows[2] != plain_rows[2] and len(rows) == 4
+    ev = Evolution.resume(RunDir(whole / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert (ev.generation, ev.exp.steps) == (4, 20)               # back on the task's own trials
+    # stopped after the short trials and run on, it gives the same rows as in one go
+    split = tmp_path / "paired-grouped1-side-eyes-held-shaped2-triangle-not-square-s6"
+    curriculum_report._shaped((src, split, "triangle-not-square", 3, 5, 1))
+    assert json.loads((split / "grouped.json").read_text())["generations"] == 3
+    ev = Evolution.resume(RunDir(split / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert (ev.generation, ev.exp.steps) == (3, 5)                # stopped on the short trials
+    curriculum_report._shaped((src, split, "triangle-not-square", 4, 5, 1))
+    assert _rows_but_time(split / "run" / "fitness.csv") == rows
+    with pytest.raises(SystemExit, match="could reach"):    # 150 steps × 1.2 = 180 ≥ the level, 175
+        curriculum_report._shaped((src, tmp_path / "x", "triangle-not-square", 4, 150, 1))
+    assert not (tmp_path / "x").exists()
+
+
 def test_a_stage_with_a_larger_population_starts_from_copies_of_the_seed_stages_robots(tmp_path, monkeypatch):
     from types import SimpleNamespace
 
