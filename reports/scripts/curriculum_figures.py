@@ -885,9 +885,21 @@ GROUPED_ARMS = (
      "from generation 1000 to 1500, nothing else changed; three seeds were still climbing at 1000 (`plateau.py`)", 1500,
      "continue paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000 "
      "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500 triangle-not-square 1500", "paired",
-     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000"))
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to2000", "the 60-robot arm's runs continued once "
+     "more, from generation 1500 to 2000, nothing else changed (seeds 7 and 8 first, as a probe)", 2000,
+     "continue paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500 "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to2000 triangle-not-square 2000", "paired",
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped100", "the same 500 generations from 1500, "
+     "but the first 250 of them on trials of 100 steps, not 300, so that the steps before a robot turns to the "
+     "triangle weigh three times as much against those it spends there (`curriculum_report.py shaped`); set "
+     "against the arm continued on the task's own trials", 2000,
+     "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500 "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped100 triangle-not-square 2000 --steps 100 "
+     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to2000"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last seven arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...`` or ``continue ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last nine arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
