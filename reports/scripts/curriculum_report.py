@@ -226,10 +226,11 @@ def _shaped(job) -> str:
     from evolution.loop import Evolution
     from evolution.rundir import atomic_write
     from evolution.tasks import get_task
+    from evolution.visual_tasks import SQUARE_CREDIT
 
     src, dst, task_name, gens, short_steps, short_gens = job
     task = get_task(task_name)
-    if 1.2 * short_steps >= task.level:
+    if (1 + SQUARE_CREDIT) * short_steps >= task.level:
         raise SystemExit(f"shaped: trials of {short_steps} steps could reach {task_name}'s level ({task.level:g})")
     run, rec, rec_path, note = _copied(src, dst)
     if note:
@@ -237,10 +238,10 @@ def _shaped(job) -> str:
     if rec["reached_at"] is not None:
         return f"{dst.name}: reached at {rec['reached_at']} (copied, not run)"
     if "shaped" not in rec:
-        ev = Evolution.resume(run, task.scene)
-        ev.close()
-        rec["shaped"] = {"steps": short_steps, "from": ev.generation, "to": ev.generation + short_gens,
-                         "task_steps": ev.exp.steps}
+        state = run.read_checkpoint()
+        g = int(state["generation"])
+        rec["shaped"] = {"steps": short_steps, "from": g, "to": g + short_gens,
+                         "task_steps": int(state["experiment"]["steps"])}
         atomic_write(rec_path, json.dumps(rec))
     shaped = rec["shaped"]
     for steps, until in ((shaped["steps"], shaped["to"]), (shaped["task_steps"], gens)):
@@ -735,26 +736,21 @@ def main(argv=None) -> None:
     q.add_argument("--source", default="tolevel-wander-gantry", help="the runs whose stages seed it [%(default)s]")
     q.add_argument("--seeds", default="1-8")
     q.add_argument("--workers", type=int, default=2)
-    c = sub.add_parser("continue", help="copy each seed's run of the regrouped arm SRC (SRC-TASK-sN, with its "
-                                        "checkpoint) to DST-TASK-sN and continue it to GENERATIONS, nothing else "
-                                        "changed")
-    c.add_argument("src")
-    c.add_argument("dst")
-    c.add_argument("task")
-    c.add_argument("generations", type=int)
-    c.add_argument("--seeds", default="1-8")
-    c.add_argument("--workers", type=int, default=2)
-    h = sub.add_parser("shaped", help="continue as `continue` does, but the first SHORT_GENERATIONS generations on "
-                                      "trials of STEPS steps (a shaping: the search weighs more), then to "
-                                      "GENERATIONS on the task's own")
-    h.add_argument("src")
-    h.add_argument("dst")
-    h.add_argument("task")
-    h.add_argument("generations", type=int)
-    h.add_argument("--steps", type=int, default=100)
-    h.add_argument("--short-generations", type=int, default=250)
-    h.add_argument("--seeds", default="1-8")
-    h.add_argument("--workers", type=int, default=2)
+    for name, text in (("continue", "copy each seed's run of the regrouped arm SRC (SRC-TASK-sN, with its "
+                                     "checkpoint) to DST-TASK-sN and continue it to GENERATIONS, nothing else changed"),
+                       ("shaped", "continue as `continue` does, but the first SHORT_GENERATIONS generations on "
+                                  "trials of STEPS steps (a shaping: the search weighs more), then to GENERATIONS "
+                                  "on the task's own")):
+        c = sub.add_parser(name, help=text)
+        c.add_argument("src")
+        c.add_argument("dst")
+        c.add_argument("task")
+        c.add_argument("generations", type=int)
+        if name == "shaped":
+            c.add_argument("--steps", type=int, default=100)
+            c.add_argument("--short-generations", type=int, default=250)
+        c.add_argument("--seeds", default="1-8")
+        c.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
