@@ -213,25 +213,32 @@ def _shaped(job) -> str:
     before it turns to the triangle weigh more against those it spends there), then on the
     task's own trials to ``gens``, judged at the level by the source's rule throughout.
 
-    The short trials' scores cannot reach the level (a trial scores at most 1.2 a step,
-    ``evolution.visual_tasks.score_shapes``; ``short_steps`` is refused unless that is below
-    the level), so no champion of the short generations is put to it. The run's best is
+    No champion of the short generations is put to the level: a score on shorter trials is
+    not the task's, so the level is withheld (``Evolution.level`` infinite, which keeps the
+    source's rule for choosing and keeping the best, on the level's scale, and tries nothing)
+    until the task's own trials resume. Before 2026-12-24 (the 100-step arm) ``short_steps``
+    was refused unless its trials could not reach the level at all (at most 1.2 a step,
+    ``evolution.visual_tasks.score_shapes``), which withheld it the same way. ``short_steps``
+    must be fewer than the task's own steps. The run's best is
     challenged on the trials the run is on, as ever: a short-trial champion can displace it
     then, and the first challenge on the task's own trials scores both on those again. The
     record's ``shaped`` holds the steps, the generations they ran over and the task's own
     steps, which the second part resumes with (resumable at any generation, like
     ``continue``). A seed whose source had reached its level is copied and not run."""
     import json
+    import math
 
     from evolution.loop import Evolution
-    from evolution.rundir import atomic_write
+    from evolution.rundir import RunDir, atomic_write
     from evolution.tasks import get_task
-    from evolution.visual_tasks import SQUARE_CREDIT
 
     src, dst, task_name, gens, short_steps, short_gens = job
     task = get_task(task_name)
-    if (1 + SQUARE_CREDIT) * short_steps >= task.level:
-        raise SystemExit(f"shaped: trials of {short_steps} steps could reach {task_name}'s level ({task.level:g})")
+    source = RunDir(src / "run")
+    if source.checkpoint.exists():
+        own = int(source.read_checkpoint()["experiment"]["steps"])
+        if not 1 <= short_steps < own:
+            raise SystemExit(f"shaped: trials of {short_steps} steps are not shorter than {src.name}'s own ({own})")
     run, rec, rec_path, note = _copied(src, dst)
     if note:
         return note
@@ -244,7 +251,7 @@ def _shaped(job) -> str:
                          "task_steps": int(state["experiment"]["steps"])}
         atomic_write(rec_path, json.dumps(rec))
     shaped = rec["shaped"]
-    for steps, until in ((shaped["steps"], shaped["to"]), (shaped["task_steps"], gens)):
+    for steps, until, level in ((shaped["steps"], shaped["to"], math.inf), (shaped["task_steps"], gens, task.level)):
         ev = Evolution.resume(run, task.scene)
         if ev.generation >= until or rec["reached_at"] is not None:
             ev.close()
@@ -254,6 +261,7 @@ def _shaped(job) -> str:
             ev.close()
             ev = Evolution.resume(run, task.scene, exp, allow_changes=True)
         _set_level(ev, task, rec, rec["level_trials"])
+        ev.level = level   # withheld (infinite) on the short trials
         _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {rec['generations']} generations, {rec['unconfirmed']} refused"
 

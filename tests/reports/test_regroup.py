@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -387,7 +388,18 @@ def test_a_shaped_continuation_runs_its_first_generations_on_short_trials_then_t
     plain = tmp_path / "paired-grouped1-side-eyes-held-to4-triangle-not-square-s6"
     curriculum_report._continue((src, plain, "triangle-not-square", 4))
     whole = tmp_path / "paired-grouped1-side-eyes-held-shaped-triangle-not-square-s6"
+    judged = []   # (trial steps, the level the generation was judged at)
+    step = Evolution.step
+
+    def recording(self, executor):
+        judged.append((self.exp.steps, self.level))
+        return step(self, executor)
+
+    monkeypatch.setattr(Evolution, "step", recording)
     line = curriculum_report._shaped((src, whole, "triangle-not-square", 4, 5, 1))
+    monkeypatch.setattr(Evolution, "step", step)
+    # the level withheld on the short trials (no champion of theirs is put to it), the task's after
+    assert judged == [(5, math.inf), (20, get_task("triangle-not-square").level)]
     assert line.startswith(whole.name) and "4 generations" in line
     rec = json.loads((whole / "grouped.json").read_text())
     assert rec["shaped"] == {"steps": 5, "from": 2, "to": 3, "task_steps": 20}
@@ -408,9 +420,10 @@ def test_a_shaped_continuation_runs_its_first_generations_on_short_trials_then_t
     assert (ev.generation, ev.exp.steps) == (3, 5)                # stopped on the short trials
     curriculum_report._shaped((src, split, "triangle-not-square", 4, 5, 1))
     assert _rows_but_time(split / "run" / "fitness.csv") == rows
-    with pytest.raises(SystemExit, match="could reach"):    # 150 steps × 1.2 = 180 ≥ the level, 175
-        curriculum_report._shaped((src, tmp_path / "x", "triangle-not-square", 4, 150, 1))
-    assert not (tmp_path / "x").exists()
+    for steps in (20, 0):   # not shorter than the source's 20 steps, or none
+        with pytest.raises(SystemExit, match=f"trials of {steps} steps are not shorter than {name}'s own \\(20\\)"):
+            curriculum_report._shaped((src, tmp_path / "x", "triangle-not-square", 4, steps, 1))
+        assert not (tmp_path / "x").exists()
 
 
 def test_a_stage_with_a_larger_population_starts_from_copies_of_the_seed_stages_robots(tmp_path, monkeypatch):
