@@ -897,9 +897,16 @@ GROUPED_ARMS = (
      "against the arm continued on the task's own trials", 2000,
      "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500 "
      "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped100 triangle-not-square 2000 --steps 100 "
+     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to2000"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200", "the shaped arm again with its first 250 "
+     "generations on trials of 200 steps, not 100, long enough that nearly every trial of the bests reaches the "
+     "triangle before it ends (the level withheld on them); set against the arm continued on the task's own trials",
+     2000,
+     "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500 "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200 triangle-not-square 2000 --steps 200 "
      "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to2000"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last nine arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last ten arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
@@ -968,6 +975,28 @@ def _against_line(runs: Path, task: str, against: str, other_recs: dict, recs: d
             f"(p = {p2:.2g}).")
 
 
+def arms_glance(arms: dict, budgets: dict) -> list[str]:
+    """One row per arm (``arms``: prefix → {seed: its ``grouped.json``}, in ``GROUPED_ARMS``'s
+    order; ``budgets``: prefix → generations): the level's rule and trials, the seeds that
+    reached it, confirmed, with the share's Wilson 95 % interval, and the tries it refused, so the
+    arms can be read against one another before each one's own paragraph and table."""
+    from evolution.stats import wilson_interval
+
+    out = ["| arm (`runs/ARM-triangle-not-square-sN/`) | budget | level judged by (trials) | reached, confirmed "
+           "[Wilson 95 %] | seeds that reached (generation) | tries refused |", "|---|---|---|---|---|---|"]
+    for prefix, recs in arms.items():
+        if not recs:
+            continue
+        rules = sorted({(r.get("level_rule", "point"), r.get("level_trials", 32) or 32) for r in recs.values()})
+        hit = {s: r["reached_at"] for s, r in sorted(recs.items()) if r.get("reached_at") is not None}
+        lo, hi = wilson_interval(len(hit), len(recs))
+        out.append(f"| `{prefix}` | {budgets[prefix]} | " + ", ".join(f"{rule} ({n})" for rule, n in rules)
+                   + f" | {len(hit)} of {len(recs)} [{100 * lo:.0f}%, {100 * hi:.0f}%] | "
+                   + (", ".join(f"{s} ({g})" for s, g in hit.items()) or "—")
+                   + f" | {sum(r.get('unconfirmed', 0) for r in recs.values())} |")
+    return out
+
+
 def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path | None = None) -> list[str]:
     """The shape stage with four groups of trials a generation and confirmed levels (``GROUPED_ARMS``),
     each seed beside its to-level run's shape stage from the same population: reached (confirmed),
@@ -1005,7 +1034,10 @@ def grouped_section(runs: Path, task: str = "triangle-not-square", out_dir: Path
            "(`Experiment.paired_swaps`) start each odd trial from its even partner's pose, half turned, under the "
            "same noise: one start with the shapes swapped, which such a robot meets once at the square. A paired "
            "arm's champions, and the to-level champions beside them, are scored on paired new trials; the other "
-           "arms' on independent ones.", ""]
+           "arms' on independent ones.", "",
+           "**Every arm at a glance** (each arm's paragraph and table follow, in this order; a continued arm's "
+           "tries are counted from its source's generation 0, and a seed that had reached its level is copied):",
+           ""] + arms_glance(arms, {prefix: budget for prefix, _, budget, *_ in GROUPED_ARMS}) + [""]
     from seeing_rule import measure
     for paired in (False, True):
         for seed in (9100, 9200):
