@@ -185,7 +185,8 @@ def _continue(job) -> str:
 
 def _copied(src: Path, dst: Path):
     """``src`` (a regrouped seed's folder with its checkpoint) copied to ``dst`` once, its
-    ``grouped.json`` given ``continued_from``: (the copy's run, its record, the record's path,
+    ``grouped.json`` given ``continued_from`` (and the source's ``shaped``, if it was shaped,
+    moved to ``shaped_before``, so that a copy shaped again runs its own short trials): (the copy's run, its record, the record's path,
     a line to return instead of running, or "")."""
     import json
     import shutil
@@ -201,6 +202,8 @@ def _copied(src: Path, dst: Path):
         shutil.copytree(src, dst, ignore=shutil.ignore_patterns("rig.lock"))
         rec = json.loads((dst / "grouped.json").read_text())
         rec["continued_from"] = {"folder": src.name, "generation": rec["generations"]}
+        if "shaped" in rec:   # the source's shaping is history; a shaped copy records its own
+            rec["shaped_before"] = rec.get("shaped_before", []) + [rec.pop("shaped")]
         (dst / "grouped.json").write_text(json.dumps(rec))
     rec_path = dst / "grouped.json"
     return run, json.loads(rec_path.read_text()), rec_path, ""

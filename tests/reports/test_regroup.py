@@ -420,6 +420,16 @@ def test_a_shaped_continuation_runs_its_first_generations_on_short_trials_then_t
     assert (ev.generation, ev.exp.steps) == (3, 5)                # stopped on the short trials
     curriculum_report._shaped((src, split, "triangle-not-square", 4, 5, 1))
     assert _rows_but_time(split / "run" / "fitness.csv") == rows
+    # a shaped run shaped again from where it stopped runs short trials of its own, its source's kept as history
+    again = tmp_path / "paired-grouped1-side-eyes-held-shaped-again-triangle-not-square-s6"
+    judged.clear()
+    monkeypatch.setattr(Evolution, "step", recording)
+    curriculum_report._shaped((whole, again, "triangle-not-square", 6, 5, 1))
+    monkeypatch.setattr(Evolution, "step", step)
+    rec = json.loads((again / "grouped.json").read_text())
+    assert rec["shaped"] == {"steps": 5, "from": 4, "to": 5, "task_steps": 20}
+    assert rec["shaped_before"] == [{"steps": 5, "from": 2, "to": 3, "task_steps": 20}]
+    assert judged == [(5, math.inf), (20, get_task("triangle-not-square").level)]
     for steps in (20, 0):   # not shorter than the source's 20 steps, or none
         with pytest.raises(SystemExit, match=f"trials of {steps} steps are not shorter than {name}'s own \\(20\\)"):
             curriculum_report._shaped((src, tmp_path / "x", "triangle-not-square", 4, steps, 1))
