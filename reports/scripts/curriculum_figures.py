@@ -904,9 +904,16 @@ GROUPED_ARMS = (
      2000,
      "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500 "
      "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200 triangle-not-square 2000 --steps 200 "
-     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to2000"))
+     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to2000"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200x2", "a probe: the 200-step arm's runs "
+     "shaped a second time, from generation 2000 (250 generations on 200 steps, then 250 on 300, to 2500); no arm "
+     "continued on 300 steps to 2500 is there to set it against, so beside the arm it continues it shows what 500 "
+     "generations more did, shaping and all", 2500,
+     "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200 "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200x2 triangle-not-square 2500 --steps 200 "
+     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last ten arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last eleven arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
