@@ -994,7 +994,7 @@ def arms_glance(arms: dict, budgets: dict) -> list[str]:
     for prefix, recs in arms.items():
         if not recs:
             continue
-        rules = sorted({(r.get("level_rule", "point"), r.get("level_trials", 32) or 32) for r in recs.values()})
+        rules = sorted({(r.get("level_rule", "point"), r.get("level_trials", 32)) for r in recs.values()})
         hit = {s: r["reached_at"] for s, r in sorted(recs.items()) if r.get("reached_at") is not None}
         lo, hi = wilson_interval(len(hit), len(recs))
         out.append(f"| `{prefix}` | {budgets[prefix]} | " + ", ".join(f"{rule} ({n})" for rule, n in rules)
