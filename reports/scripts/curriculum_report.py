@@ -500,7 +500,10 @@ def _regroup(job) -> str:
     ``common`` scores every individual of a generation on the same trials
     (``Experiment.common_trials``; ``...-common-...``); a 13th item, ``rounds`` > 0, decides a
     challenge won in its first round on that many common trials (``Experiment.challenge_trials``;
-    ``...-tworound-...``; the stored stages ran with one round).
+    ``...-tworound-...``); 0 (or no 13th item) is one round, as every committed stored stage ran.
+    It is set, not inherited: a stored stage made again from its seed (its checkpoints are not
+    committed; ``run ... --name tolevel``) takes today's default of 64, which would otherwise
+    leak into an arm that is meant to start as its committed counterpart did.
     A 14th item, ``population`` > 0, a multiple of the seed stage's, runs the stage with that
     many robots, generation 0 that many copies of each of the seed stage's (``copies``;
     ``...-popN-...``), so the larger population starts from the same lineages.
@@ -532,7 +535,7 @@ def _regroup(job) -> str:
         src, task_name, dst, "grouped.json",
         {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
          "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics",
-         "common_trials": bool(common), **({"challenge_trials": rounds} if rounds else {}),
+         "common_trials": bool(common), "challenge_trials": rounds,
          **({"population": population} if population else {})},
         adapt, rec0)
     _set_level(ev, task, rec, level_trials)
@@ -714,7 +717,8 @@ def main(argv=None) -> None:
                         "eyes stay exactly and only the networks evolve (...-fixed-...)")
     g.add_argument("--challenge-trials", type=int, default=0,
                    help="a champion that wins a challenge's first round decided on this many common trials "
-                        "(Experiment.challenge_trials; ...-tworound-...); 0: the stored stage's, one round")
+                        "(Experiment.challenge_trials; ...-tworound-...); 0: one round, as every committed stored stage ran, "
+                        "whatever a stored stage made again says")
     g.add_argument("--common-trials", action="store_true",
                    help="every individual of a generation on the same trials (Experiment.common_trials, common "
                         "random numbers; ...-common-...)")

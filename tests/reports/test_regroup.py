@@ -332,6 +332,26 @@ def test_a_stage_with_a_second_challenge_round_has_its_own_folder_and_the_settin
     assert ev.exp.challenge_trials == 40 and not ev.exp.common_trials   # not the stored stage's (its default, 64)
 
 
+def test_a_stage_without_a_second_round_has_one_whatever_the_stored_stage_made_again_says(tmp_path, monkeypatch):
+    """A stored stage made again from its seed takes today's default (64 trials a challenge);
+    the committed stored stages ran with one round, and so must an arm regrouped from either."""
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    src, _ = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
+    stored = Evolution.resume(RunDir(src / "02-triangle-not-square"), get_task("triangle-not-square").scene)
+    stored.close()
+    assert stored.exp.challenge_trials == 64
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
+                                       True))
+    name = "paired-grouped1-side-eyes-held-common-onbest-triangle-not-square-s3"
+    assert line.startswith(name)
+    ev = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
+    ev.close()
+    assert ev.exp.challenge_trials == 0
+
+
 def _rows_but_time(path: Path) -> list[dict]:
     with open(path) as f:
         return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
