@@ -269,6 +269,14 @@ def _shaped(job) -> str:
     return f"{dst.name}: reached at {rec['reached_at']}, {rec['generations']} generations, {rec['unconfirmed']} refused"
 
 
+STORED_AS_COMMITTED = {"paired_swaps": False, "challenge_trials": 0}
+"""What every committed stored stage ran with where today's default differs: their config.toml
+has no such keys (``evolution.config.LEGACY_SETTINGS``). A stored stage made again from its seed
+(``run ... --name tolevel``: its checkpoints are not committed) is the same generation for
+generation, but stores today's defaults (paired trials, a second challenge round of 64), and a
+stage run again from it would inherit them; ``_stage_again`` sets these instead."""
+
+
 def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dict, adapt=None, rec0=None,
                  seed_run: Path | None = None, like: str | None = None):
     """The TASK stage of curriculum ``src`` run again in ``dst/run``: resumed if it has begun (to
@@ -277,7 +285,8 @@ def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dic
     previous stage's last population (or the last population of the run ``seed_run``, if
     given), through ``adapt``, if given. A task that is not one of ``src``'s stages (a faded
     step, ``evolution.visual_tasks.FADED_TASKS``) takes the experiment of ``src``'s stage
-    ``like``, with its own task and scene. Returns the run, the task, its record
+    ``like``, with its own task and scene. Two settings are the committed stored stages', not
+    the stored stage's, unless ``changes`` sets them (``STORED_AS_COMMITTED``). Returns the run, the task, its record
     (``dst/record``: ``rec0`` and where it was seeded from, for a new run) and the record's path."""
     import json
 
@@ -303,7 +312,7 @@ def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dic
     seed_stage.close()
     stored = Evolution.resume(cur.run_dir(i), get_task(names[i]).scene)
     stored.close()
-    exp = stored.exp.replace(task=task.name, scene=task.scene_name, **changes)
+    exp = stored.exp.replace(task=task.name, scene=task.scene_name, **(STORED_AS_COMMITTED | changes))
     ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
     population = seed_stage.population
     ev.start(population=adapt(population) if adapt else population)

@@ -352,6 +352,26 @@ def test_a_stage_without_a_second_round_has_one_whatever_the_stored_stage_made_a
     assert ev.exp.challenge_trials == 0
 
 
+def test_an_elevated_stage_runs_as_the_committed_stored_stages_did_not_as_one_made_again_says(tmp_path, monkeypatch):
+    """``_elevate`` sets neither setting; a stored stage made again stores today's defaults
+    (paired trials, 64 a challenge), and the stage run again from it takes the committed ones."""
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    src, _ = _source(tmp_path, monkeypatch, 5, ["approach-target", "triangle-not-square"])
+    stored = Evolution.resume(RunDir(src / "02-triangle-not-square"), get_task("triangle-not-square").scene)
+    stored.close()
+    assert (stored.exp.paired_swaps, stored.exp.challenge_trials) == (True, 64)
+    line = curriculum_report._elevate((src, "triangle-not-square", 1, False, None, None))
+    assert line.startswith("elevated-triangle-not-square-s5")
+    ev = Evolution.resume(RunDir(tmp_path / "elevated-triangle-not-square-s5" / "run"),
+                          get_task("triangle-not-square").scene)
+    ev.close()
+    assert (ev.exp.paired_swaps, ev.exp.challenge_trials) == (False, 0)
+    assert ev.exp.receptor_elevation
+
+
 def _rows_but_time(path: Path) -> list[dict]:
     with open(path) as f:
         return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
