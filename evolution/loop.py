@@ -47,6 +47,7 @@ from evolution.config import ConfigError, Experiment, dump_toml, stored_experime
 from evolution.episode import genotype_summary
 from evolution.executors import Job
 from evolution.fitness import grouped_worst
+from evolution.floatpath import DISABLE_ENV, differences, float_path
 from evolution.genotype import genotype_from_json, genotype_to_json, random_genotype, with_acceptances, with_elevations
 from evolution.rundir import RunDir, RunError, atomic_write
 from evolution.writer import PROCESS_MIN_STEPS, WriterProcess, robot_steps, write_generation
@@ -215,6 +216,11 @@ class Evolution:
             if stored_scene != scene:
                 log.warning("%s: resuming in the scene stored with the run, not the one given", run.root)
             scene = stored_scene
+        changed = differences(state.get("float_path"), float_path())
+        if changed:   # the run goes on, but may no longer be the one its seed gave on the earlier path
+            log.warning("%s: checkpoint written on another floating-point path (%s): from here the run may "
+                        "drift from what the same seed gave there (%s can select numpy's loops: "
+                        "evolution.floatpath)", run.root, ", ".join(changed), DISABLE_ENV)
         ev = cls(exp, run, scene, **kw)
         ev.generation = int(state["generation"])
         ev.population = [genotype_from_json(g, f"{run.checkpoint} population[{i}]") for i, g in enumerate(state["population"])]
@@ -239,6 +245,7 @@ class Evolution:
             "rng": _rng_state(self.rng),
             "best": self.best,
             "scene": self.scene.to_dict(),
+            "float_path": float_path(),
         }))
 
     def _checkpoint(self) -> None:
