@@ -911,9 +911,16 @@ GROUPED_ARMS = (
      "generations more did, shaping and all", 2500,
      "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200 "
      "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200x2 triangle-not-square 2500 --steps 200 "
-     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200"))
+     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at0", "the 200-step shaping from the stage's "
+     "start: the 60-robot arm's own generation 0 (on 300 steps, as its), generations 1 to 249 on trials of 200 steps "
+     "(the level withheld), 250 to 499 on 300; set against the 60-robot arm at 500, from the same generation 0 "
+     "(`regroup ... 1` first, to make it again)", 500,
+     "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at0 triangle-not-square 500 --steps 200 "
+     "--short-generations 249", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last eleven arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last twelve arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""

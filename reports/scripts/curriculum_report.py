@@ -164,8 +164,12 @@ def _continue(job) -> str:
     source's would have, generation for generation, and judged by the source's level rule with its
     tries counted on from the source's refusals (``_set_level``); ``grouped.json`` in the copy
     keeps the source's record, ``continued_from`` its folder and generation. A seed whose
-    source had reached its level is copied and not run. The source arm as committed has no
-    checkpoints (they are not kept), so its own ``regroup`` command runs first."""
+    source had reached its level is copied and not run. The arms committed before
+    ``...-pop60-onbest-shaped200at0`` have no checkpoints (they were not kept), so a source among
+    them is made again by its own ``regroup`` command first, and that from its to-level runs
+    made again (``run ... --name tolevel``): both bit-exact, fitness.csv the same in every column
+    but the wall time. From that arm on, each run's last checkpoint (about 40 kB) is committed
+    with it, so it can be continued as it stands."""
     from evolution.loop import Evolution
     from evolution.tasks import get_task
 
@@ -186,12 +190,14 @@ def _continue(job) -> str:
 def _copied(src: Path, dst: Path):
     """``src`` (a regrouped seed's folder with its checkpoint) copied to ``dst`` once, its
     ``grouped.json`` given ``continued_from`` (and the source's ``shaped``, if it was shaped,
-    moved to ``shaped_before``, so that a copy shaped again runs its own short trials): (the copy's run, its record, the record's path,
+    moved to ``shaped_before``, so that a copy shaped again runs its own short trials). A source
+    as committed keeps its checkpoint but not ``population.csv`` (1 MB a run): the copy's then
+    holds the generations from the copy on, their fitness.csv rows all. Returns (the copy's run, its record, the record's path,
     a line to return instead of running, or "")."""
     import json
     import shutil
 
-    from evolution.rundir import RunDir
+    from evolution.rundir import POPULATION_HEADER, RunDir, atomic_write
 
     run = RunDir(dst / "run")
     if not run.checkpoint.exists():
@@ -200,6 +206,8 @@ def _copied(src: Path, dst: Path):
         if dst.exists():
             shutil.rmtree(dst)   # a copy that did not finish
         shutil.copytree(src, dst, ignore=shutil.ignore_patterns("rig.lock"))
+        if not run.population_csv.exists():   # a committed run: its checkpoint is kept, its 1 MB population rows are not
+            atomic_write(run.population_csv, ",".join(POPULATION_HEADER) + "\n")
         rec = json.loads((dst / "grouped.json").read_text())
         rec["continued_from"] = {"folder": src.name, "generation": rec["generations"]}
         if "shaped" in rec:   # the source's shaping is history; a shaped copy records its own

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import shutil
 import sys
 from pathlib import Path
 
@@ -398,6 +399,32 @@ def test_a_continued_arm_is_a_copy_that_goes_on_as_the_source_would_have_and_lea
                                 "side", True, False, "count", False))
     rows, direct = _rows_but_time(dst / "run" / "fitness.csv"), _rows_but_time(src / "run" / "fitness.csv")
     assert len(rows) == 4 and rows == direct
+
+
+def test_a_committed_arm_with_its_checkpoints_but_no_population_rows_is_continued_as_it_would_have_gone_on(
+        tmp_path, monkeypatch):
+    """As committed, a run keeps its checkpoint but not population.csv: the copy goes on as the
+    source itself does with all its files, its population rows from the copy on."""
+    name = "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    _regrouped(tmp_path, monkeypatch, 2, "side", "count", name)
+    src = tmp_path / name
+    full = tmp_path / "full"
+    shutil.copytree(src, full)
+    (src / "run" / "population.csv").unlink()
+    dst = tmp_path / "paired-grouped1-side-eyes-held-to4-triangle-not-square-s6"
+    line = curriculum_report._continue((src, dst, "triangle-not-square", 4))
+    assert line.startswith(dst.name) and "4 generations" in line
+    assert not (src / "run" / "population.csv").exists()                          # the source as it stood
+    other = tmp_path / "paired-grouped1-side-eyes-held-to4b-triangle-not-square-s6"
+    curriculum_report._continue((full, other, "triangle-not-square", 4))
+    assert _rows_but_time(dst / "run" / "fitness.csv") == _rows_but_time(other / "run" / "fitness.csv")
+    with open(dst / "run" / "population.csv") as f:
+        gens = sorted({int(r["generation"]) for r in csv.DictReader(f)})
+    with open(other / "run" / "population.csv") as f:
+        tail = [r for r in csv.DictReader(f) if int(r["generation"]) >= 2]
+    assert gens == [2, 3]
+    with open(dst / "run" / "population.csv") as f:
+        assert list(csv.DictReader(f)) == tail
 
 
 def test_an_arm_without_checkpoints_is_not_continued_and_nothing_is_made(tmp_path, monkeypatch):
