@@ -4,12 +4,12 @@ The same seed gives the same run only on the same path (README, "Same seed, same
 picks the SIMD code of its ``sin``, ``cos``, ``exp`` and other loops by the CPU's instruction
 set at import, and the last bit of a result can differ between those code paths; the sim and
 the networks call them every step, so one changed bit can change a selection, after which a run
-goes its own way. Measured here: the gantry succession's to-level runs, made on an AVX2
-machine and made again on an AVX-512 one with the same command, came back with digit-level
-differences in 5 of 8 seeds and a different lineage in 3; made again on the AVX-512 machine
-with numpy's AVX-512 loops turned off (``NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL
-AVX512_SPR"``), seed 4's (which had gone its own way from generation 0 of its second stage) came
-back the same in every column but the wall time.
+goes its own way. Measured here: the gantry succession's to-level runs (24 stage runs),
+made on an AVX2 machine and made again on an AVX-512 one with the same command, came back the
+same in 1 seed of 8, with digit-level differences that changed no selection in 4, and as
+another lineage in 3; made again on the AVX-512 machine with numpy's AVX-512 loops turned off
+(``NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"``), all 24 came back the same in
+every column but the wall time (README, "Same seed, same run").
 
 ``float_path()`` names the path: numpy's version and the SIMD targets its loops dispatch to in
 this process (after ``NPY_DISABLE_CPU_FEATURES``), and numba's version. ``Evolution`` stores it
