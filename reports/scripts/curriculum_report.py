@@ -169,7 +169,9 @@ def _continue(job) -> str:
     them is made again by its own ``regroup`` command first, and that from its to-level runs
     made again (``run ... --name tolevel``): both bit-exact, fitness.csv the same in every column
     but the wall time. From that arm on, each run's last checkpoint (about 40 kB) is committed
-    with it, so it can be continued as it stands."""
+    with it, so it can be continued as it stands; so are those of the 60-robot arm at 500
+    (``...-pop60-onbest``), made again so, with numpy's AVX-512 loops off (README, "Same seed,
+    same run")."""
     from evolution.loop import Evolution
     from evolution.tasks import get_task
 
