@@ -40,6 +40,17 @@ def _source(tmp_path, monkeypatch, seed: int, tasks: list[str]):
     return src, stage
 
 
+def _reopened(run: Path):
+    """A triangle-not-square run reopened at its checkpoint and closed again (its experiment, population)."""
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    ev = Evolution.resume(RunDir(run), get_task("triangle-not-square").scene)
+    ev.close()
+    return ev
+
+
 @pytest.mark.parametrize("paired", [False, True])
 def test_a_regrouped_stage_starts_from_the_previous_stages_last_population_with_its_own_setting(tmp_path, monkeypatch,
                                                                                                   paired):
@@ -301,17 +312,13 @@ def test_a_stage_judged_by_the_bound_rule_has_its_own_folder_and_an_old_record_k
 
 
 def test_a_stage_on_common_trials_has_its_own_folder_and_scores_its_generation_on_one_draw(tmp_path, monkeypatch):
-    from evolution.loop import Evolution
-    from evolution.rundir import RunDir
-    from evolution.tasks import get_task
 
     src, _ = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
     line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
                                        True))
     name = "paired-grouped1-side-eyes-held-common-onbest-triangle-not-square-s3"
     assert line.startswith(name)
-    ev = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
-    ev.close()
+    ev = _reopened(tmp_path / name / "run")
     assert ev.exp.common_trials and ev.exp.hold_receptor_count and ev.exp.paired_swaps
     with open(tmp_path / name / "run" / "population.csv") as f:
         rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]
@@ -319,56 +326,41 @@ def test_a_stage_on_common_trials_has_its_own_folder_and_scores_its_generation_o
 
 
 def test_a_stage_with_a_second_challenge_round_has_its_own_folder_and_the_setting(tmp_path, monkeypatch):
-    from evolution.loop import Evolution
-    from evolution.rundir import RunDir
-    from evolution.tasks import get_task
 
     src, _ = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
     line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
                                        False, 40))
     name = "paired-grouped1-side-eyes-held-tworound-onbest-triangle-not-square-s3"
     assert line.startswith(name)
-    ev = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
-    ev.close()
+    ev = _reopened(tmp_path / name / "run")
     assert ev.exp.challenge_trials == 40 and not ev.exp.common_trials   # not the stored stage's (its default, 64)
 
 
 def test_a_stage_without_a_second_round_has_one_whatever_the_stored_stage_made_again_says(tmp_path, monkeypatch):
     """A stored stage made again from its seed takes today's default (64 trials a challenge);
     the committed stored stages ran with one round, and so must an arm regrouped from either."""
-    from evolution.loop import Evolution
-    from evolution.rundir import RunDir
-    from evolution.tasks import get_task
 
     src, _ = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
-    stored = Evolution.resume(RunDir(src / "02-triangle-not-square"), get_task("triangle-not-square").scene)
-    stored.close()
+    stored = _reopened(src / "02-triangle-not-square")
     assert stored.exp.challenge_trials == 64
     line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
                                        True))
     name = "paired-grouped1-side-eyes-held-common-onbest-triangle-not-square-s3"
     assert line.startswith(name)
-    ev = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
-    ev.close()
+    ev = _reopened(tmp_path / name / "run")
     assert ev.exp.challenge_trials == 0
 
 
 def test_an_elevated_stage_runs_as_the_committed_stored_stages_did_not_as_one_made_again_says(tmp_path, monkeypatch):
     """``_elevate`` sets neither setting; a stored stage made again stores today's defaults
     (paired trials, 64 a challenge), and the stage run again from it takes the committed ones."""
-    from evolution.loop import Evolution
-    from evolution.rundir import RunDir
-    from evolution.tasks import get_task
 
     src, _ = _source(tmp_path, monkeypatch, 5, ["approach-target", "triangle-not-square"])
-    stored = Evolution.resume(RunDir(src / "02-triangle-not-square"), get_task("triangle-not-square").scene)
-    stored.close()
+    stored = _reopened(src / "02-triangle-not-square")
     assert (stored.exp.paired_swaps, stored.exp.challenge_trials) == (True, 64)
     line = curriculum_report._elevate((src, "triangle-not-square", 1, False, None, None))
     assert line.startswith("elevated-triangle-not-square-s5")
-    ev = Evolution.resume(RunDir(tmp_path / "elevated-triangle-not-square-s5" / "run"),
-                          get_task("triangle-not-square").scene)
-    ev.close()
+    ev = _reopened(tmp_path / "elevated-triangle-not-square-s5" / "run")
     assert (ev.exp.paired_swaps, ev.exp.challenge_trials) == (False, 0)
     assert ev.exp.receptor_elevation
 
@@ -507,17 +499,13 @@ def test_a_stage_with_a_larger_population_starts_from_copies_of_the_seed_stages_
     from types import SimpleNamespace
 
     from evolution.episode import genotype_summary
-    from evolution.loop import Evolution
-    from evolution.rundir import RunDir
-    from evolution.tasks import get_task
 
     src, seed_stage = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
     line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
                                        True, 0, 8))
     name = "paired-grouped1-side-eyes-held-common-pop8-onbest-triangle-not-square-s3"
     assert line.startswith(name)
-    ev = Evolution.resume(RunDir(tmp_path / name / "run"), get_task("triangle-not-square").scene)
-    ev.close()
+    ev = _reopened(tmp_path / name / "run")
     assert ev.exp.population == 8 and ev.exp.common_trials and len(ev.population) == 8
     with open(tmp_path / name / "run" / "population.csv") as f:
         rows = [r for r in csv.DictReader(f) if r["generation"] == "0"]
