@@ -924,9 +924,15 @@ GROUPED_ARMS = (
      "60-robot arm continued on 300 steps to 1000, from the same generation 0", 1000,
      "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at0 "
      "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at0x2 triangle-not-square 1000 --steps 200 "
+     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at500", "the 200-step shaping from "
+     "generation 500 of the 60-robot arm (500 to 749 on 200 steps, the level withheld, then 750 to 999 on 300), to "
+     "1000; set against the 60-robot arm continued on 300 steps to 1000, from the same generation 500", 1000,
+     "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at500 triangle-not-square 1000 --steps 200 "
      "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last thirteen arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last fourteen arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
