@@ -21,7 +21,13 @@ other use of the five rates turns as fast.
 
 Usage (from the repository root)::
 
-    python reports/scripts/search_time.py [--trials 64] [--seed 11] [--rule-seed 9100] [--pivot] BEST.json [...]
+    python reports/scripts/search_time.py [--trials 64] [--seed 11] [--rule-seed 9100] [--pivot] [--pairs] BEST.json [...]
+
+With ``--pairs`` the champions are read as pairs ``A1 B1 A2 B2 ...`` (the same seed of two arms,
+B the arm under test) and, after their lines, ``paired_search`` sets B against A over the pairs:
+the share of the search spent on the spot, the median facing and reach steps and the reach's
+90th percentile, each as the mean B − A with its bootstrap 95 % interval, the number of pairs
+where B's is the higher, and the exact sign-flip p (``evolution.stats``).
 
 Beside the times, how well each stays at the triangle once there (``holding``: the score's
 progress a step after the first reach), and with ``--pivot`` the side-eyed rule turning about
@@ -170,6 +176,42 @@ def champion_times(genotype: Path, trials: int = 64, seed: int = 11) -> tuple[np
     return t, float(share), search_wheels(eps, t[:, 0]), holding_interval(np.stack([e.poses for e in eps]), scene, t[:, 1])
 
 
+PAIRED = ("on the spot", "first facing", "at the triangle", "90th percentile")
+"""``paired_search``'s measures: the percentage of the steps before first facing the triangle
+spent spinning on the spot, the median first facing step, the median and 90th-percentile reach step."""
+
+
+def summary(t: np.ndarray, wheels: dict) -> dict:
+    """One champion's ``PAIRED`` measures from its ``champion_times``."""
+    return {"on the spot": 100.0 * wheels["on the spot"], "first facing": float(np.median(t[:, 0])),
+            "at the triangle": float(np.median(t[:, 1])), "90th percentile": float(np.quantile(t[:, 1], 0.9))}
+
+
+def paired_search(a: list[dict], b: list[dict]) -> dict:
+    """For each ``PAIRED`` measure over pairs of ``summary``s (``a[i]`` and ``b[i]`` the same
+    seed): the differences b − a, their mean with its bootstrap 95 % interval, how many are
+    above zero, and the sign-flip test's two-sided p."""
+    from evolution.stats import bootstrap_interval, paired_permutation_test
+
+    if len(a) != len(b) or not a:
+        raise ValueError("paired_search needs as many B champions as A champions, at least one")
+    out = {}
+    for k in PAIRED:
+        x, y = [s[k] for s in a], [s[k] for s in b]
+        d = np.subtract(y, x)
+        ci = bootstrap_interval(d)
+        out[k] = {"differences": d.tolist(), "mean": ci.mean, "lo": ci.lo, "hi": ci.hi,
+                  "higher": int((d > 0).sum()), "p": paired_permutation_test(y, x)}
+    return out
+
+
+def paired_lines(res: dict, n: int) -> list[str]:
+    unit = {"on the spot": "percentage points"}
+    return [f"over the {n} pairs, B − A, {k}: {r['mean']:+.1f} {unit.get(k, 'steps')} [{r['lo']:+.1f}, {r['hi']:+.1f}] "
+            f"(bootstrap), higher in {r['higher']} of {n}, sign-flip p = {r['p']:.3f}; pair by pair "
+            + " ".join(f"{x:+.0f}" for x in r["differences"]) for k, r in res.items()]
+
+
 def line(name: str, t: np.ndarray, steps: int = 300) -> str:
     face, reach = t[:, 0], t[:, 1]
     m, q, f = median_interval(reach), quantile_interval(reach, 0.9), median_interval(face)
@@ -197,21 +239,29 @@ def main(argv=None) -> None:
     ap.add_argument("--rule-seed", type=int, default=9100, help="the rules' first trial seed")
     ap.add_argument("--pivot", action="store_true",
                     help="the side-eyed rule turning about the inner wheel too (seeing_rule.py --pivot)")
+    ap.add_argument("--pairs", action="store_true",
+                    help="read the genotypes as pairs A1 B1 A2 B2 ... and set each B against its A (paired_search)")
     ap.add_argument("genotypes", nargs="*", type=Path)
     a = ap.parse_args(argv)
+    if a.pairs and (not a.genotypes or len(a.genotypes) % 2):
+        ap.error(f"--pairs needs an even number of genotypes, A1 B1 A2 B2 ... (given {len(a.genotypes)})")
     front, hold = rule_times(False, a.trials, a.rule_seed)
     print(line("the rule, eyes ahead", front) + hold_text(hold))
     for pivot in (False, True) if a.pivot else (False,):
         side, hold = rule_times(True, a.trials, a.rule_seed, pivot=pivot)
         print(line("the side-eyed rule" + (", pivoting" if pivot else ""), side) + hold_text(hold))
+    summaries = []
     for g in a.genotypes:
         t, share, wheels, hold = champion_times(g, a.trials, a.seed)
+        summaries.append(summary(t, wheels))
         d = median_difference(t[:, 1], front[:, 1])
         print(line(f"{g} ({100 * share:.0f} % in reverse)", t) + hold_text(hold))
         print("  its wheels before it first faced the triangle: "
               + ", ".join(f"{k} {100 * v:.0f} %" for k, v in wheels.items()))
         print(f"  reach against the rule with eyes ahead: {d[0]:+.0f} steps [{d[1]:+.0f}, {d[2]:+.0f}] (median, "
               f"bootstrap 95 %), Mann-Whitney p {p_text(rank_test(t[:, 1], front[:, 1]))}")
+    if a.pairs:
+        print("\n".join(paired_lines(paired_search(summaries[0::2], summaries[1::2]), len(summaries) // 2)))
 
 
 if __name__ == "__main__":

@@ -107,3 +107,42 @@ def test_a_pivoting_rule_faces_the_triangle_later_than_the_same_rule_spinning_on
     pivot, _ = search_time.rule_times(True, trials=16, seed=9300, pivot=True)
     assert np.median(pivot[:, 0]) > np.median(spin[:, 0]) + 3     # half the turn a step
     assert (pivot[:, 0] >= spin[:, 0]).mean() >= 0.75
+
+
+def _summary(spin, face, reach, p90):
+    return {"on the spot": spin, "first facing": face, "at the triangle": reach, "90th percentile": p90}
+
+
+def test_paired_search_sets_each_b_against_its_own_a_and_counts_the_pairs_where_b_is_higher():
+    a = [_summary(0, 40, 80, 180), _summary(20, 30, 60, 150), _summary(5, 50, 90, 200)]
+    b = [_summary(40, 20, 70, 120), _summary(50, 10, 55, 125), _summary(0, 60, 95, 200)]
+    res = search_time.paired_search(a, b)
+    spin = res["on the spot"]
+    assert spin["differences"] == [40, 30, -5] and spin["higher"] == 2
+    assert math.isclose(spin["mean"], 65 / 3) and spin["lo"] <= spin["mean"] <= spin["hi"]
+    assert spin["p"] == 0.5       # exact: 4 of the 8 sign flips reach |mean| 65/3, ±(40, 30, −5) and ±(40, 30, 5)
+    assert res["first facing"]["differences"] == [-20, -20, 10] and res["first facing"]["higher"] == 1
+    assert res["90th percentile"]["differences"] == [-60, -25, 0] and res["90th percentile"]["higher"] == 0  # a tie is not higher
+    swapped = search_time.paired_search(b, a)["on the spot"]     # the pairing, not the order of the lists
+    assert swapped["differences"] == [-40, -30, 5] and swapped["p"] == spin["p"]
+    shuffled = search_time.paired_search(a, [b[1], b[0], b[2]])["on the spot"]
+    assert shuffled["differences"] != spin["differences"]
+    lines = search_time.paired_lines(res, 3)
+    assert lines[0].startswith("over the 3 pairs, B − A, on the spot: +21.7 percentage points")
+    assert lines[0].endswith("pair by pair +40 +30 -5") and "higher in 2 of 3, sign-flip p = 0.500" in lines[0]
+
+
+def test_paired_search_refuses_unequal_arms_and_the_script_an_odd_count_of_genotypes(capsys):
+    import pytest
+    with pytest.raises(ValueError):
+        search_time.paired_search([_summary(0, 1, 2, 3)], [])
+    with pytest.raises(SystemExit) as e:
+        search_time.main(["--pairs", "one.json", "two.json", "three.json"])
+    assert e.value.code == 2 and "--pairs needs an even number of genotypes" in capsys.readouterr().err
+
+
+def test_a_champions_summary_is_its_share_on_the_spot_and_its_step_quantiles():
+    t = np.array([[10, 50], [20, 60], [30, 301], [40, 70]])
+    s = search_time.summary(t, {"on the spot": 0.25, "one wheel": 0.75})
+    assert s == {"on the spot": 25.0, "first facing": 25.0, "at the triangle": 65.0,
+                 "90th percentile": float(np.quantile([50, 60, 301, 70], 0.9))}
