@@ -170,8 +170,8 @@ def _continue(job) -> str:
     made again (``run ... --name tolevel``): both bit-exact, fitness.csv the same in every column
     but the wall time. From that arm on, each run's last checkpoint (about 40 kB) is committed
     with it, so it can be continued as it stands; so are those of the 60-robot arm at 500
-    (``...-pop60-onbest``), made again so, with numpy's AVX-512 loops off (README, "Same seed,
-    same run")."""
+    (``...-pop60-onbest``) and at 1000 (``...-pop60-onbest-to1000``), made again so, with
+    numpy's AVX-512 loops off (README, "Same seed, same run")."""
     from evolution.loop import Evolution
     from evolution.tasks import get_task
 
