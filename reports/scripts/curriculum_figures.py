@@ -930,9 +930,15 @@ GROUPED_ARMS = (
      "1000; set against the 60-robot arm continued on 300 steps to 1000, from the same generation 500", 1000,
      "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest "
      "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at500 triangle-not-square 1000 --steps 200 "
-     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000"))
+     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at1000", "the 200-step shaping from "
+     "generation 1000 of the 60-robot arm (1000 to 1249 on 200 steps, the level withheld, then 1250 to 1499 on "
+     "300), to 1500; set against the 60-robot arm continued on 300 steps to 1500, from the same generation 1000", 1500,
+     "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000 "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at1000 triangle-not-square 1500 --steps 200 "
+     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last fourteen arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last fifteen arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
