@@ -245,6 +245,9 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     if a.pairs and (not a.genotypes or len(a.genotypes) % 2):
         ap.error(f"--pairs needs an even number of genotypes, A1 B1 A2 B2 ... (given {len(a.genotypes)})")
+    missing = [str(g) for g in a.genotypes if not g.is_file()]
+    if missing:   # before the rules' trials are run, not after
+        ap.error(f"no such genotype file: {', '.join(missing)}")
     front, hold = rule_times(False, a.trials, a.rule_seed)
     print(line("the rule, eyes ahead", front) + hold_text(hold))
     for pivot in (False, True) if a.pivot else (False,):

@@ -146,3 +146,17 @@ def test_a_champions_summary_is_its_share_on_the_spot_and_its_step_quantiles():
     s = search_time.summary(t, {"on the spot": 0.25, "one wheel": 0.75})
     assert s == {"on the spot": 25.0, "first facing": 25.0, "at the triangle": 65.0,
                  "90th percentile": float(np.quantile([50, 60, 301, 70], 0.9))}
+
+
+def test_a_missing_genotype_is_named_in_one_line_before_any_trial_is_run(capsys, monkeypatch, tmp_path):
+    import pytest
+
+    def no_trials(*args, **kwargs):
+        raise AssertionError("the rules' trials ran before the genotypes were checked")
+    monkeypatch.setattr(search_time, "rule_times", no_trials)
+    there = tmp_path / "best.json"
+    there.write_text("{}")
+    with pytest.raises(SystemExit) as e:
+        search_time.main([str(there), str(tmp_path / "gone.json")])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and err.strip().splitlines()[-1].endswith(f"no such genotype file: {tmp_path / 'gone.json'}")
