@@ -92,6 +92,7 @@ def run_batch(
     task=None,
     on_chunk: Callable[[list], None] | None = None,
     distance_point: str = "centre",
+    motor_hook: Callable[[int, np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> BatchResult:
     """Run ``specs`` (episodes of ``genotypes[spec.individual]``) in chunks of ``rig.robots``.
 
@@ -100,6 +101,11 @@ def run_batch(
     ``on_chunk`` receives each chunk's recorded episodes as soon as the chunk ends (the
     gantry runs one episode per chunk, and a fault later must not cost the earlier ones).
     ``distance_point`` ("centre" or "axle") is where the paper's D(t) is measured.
+    ``motor_hook(t, motors, poses)``, for analyses only (never a run's evaluation): each step's
+    motor signals (chunk, 2), as the networks give them, are replaced by what it returns, given
+    the step and the poses the robots have before it (the experimenter's view). It sees a
+    reversal task's motors before their polarity is applied, and a recorded episode keeps the
+    motors it returned (``reports/scripts/spin_probe.py``).
     """
     decoded = {i: genotypes[i].decode(network) for i in sorted({s.individual for s in specs})}
     scores = np.empty(len(specs))
@@ -111,7 +117,8 @@ def run_batch(
         tick = None if progress is None else (lambda f, d=done, s=share: progress(d + s * f))
         res = _run_chunk(rig, scene, genotypes, decoded, chunk, steps=steps, fitness=fitness, robot=robot,
                          network=network, generation=generation, record=record, link_cost=link_cost,
-                         score_fn=score_fn, progress=tick, task=task, distance_point=distance_point)
+                         score_fn=score_fn, progress=tick, task=task, distance_point=distance_point,
+                         motor_hook=motor_hook)
         scores[lo: lo + len(chunk)] = res.scores
         if record:
             episodes.extend(res.episodes)
@@ -121,7 +128,7 @@ def run_batch(
 
 
 def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, network, generation, record,
-               link_cost, score_fn, progress=None, task=None, distance_point="centre") -> BatchResult:
+               link_cost, score_fn, progress=None, task=None, distance_point="centre", motor_hook=None) -> BatchResult:
     n = len(chunk)
     if n < rig.robots:
         raise ValueError(f"a chunk of {n} episodes cannot fill a rig of {rig.robots} robots")
@@ -157,6 +164,8 @@ def _run_chunk(rig, scene, genotypes, decoded, chunk, *, steps, fitness, robot, 
     for t in range(steps):
         motors, outputs = batch.step(obs.touch, obs.eyes)
         rec.note_activity(outputs)
+        if motor_hook is not None:
+            motors = np.asarray(motor_hook(t, motors, rec.poses()), dtype=float)
         obs = rec.step(motors if polarity is None else motors * polarity)
         if progress is not None and (t + 1) % every == 0:
             progress((t + 1) / steps)

@@ -39,6 +39,18 @@ def _run_setting(run: Path) -> dict:
     return out
 
 
+def trial_specs(exp, task, trials: int, seed: int) -> list:
+    """``rig run``'s trials of one genotype: their seeds drawn from ``[seed, RUN_STREAM]``, and a
+    swap task's odd trials paired with their even partners where ``exp.paired_swaps`` says so."""
+    import numpy as np
+
+    from evolution.episode import EpisodeSpec
+
+    seeds = np.random.default_rng([seed, RUN_STREAM]).integers(0, 2**63 - 1, size=trials)
+    specs = [EpisodeSpec(0, t, int(s)) for t, s in enumerate(seeds)]
+    return task.pair_trials(specs) if task is not None and exp.paired_swaps else specs
+
+
 def _resolve(info_config: dict | None, run_config: dict | None, flags: dict):
     """(experiment, robot, network, scene, where-from) of the scoring, from the layers."""
     from controller import NetworkParams
@@ -112,9 +124,7 @@ def _resolve(info_config: dict | None, run_config: dict | None, flags: dict):
 def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scene, record_path, port, camera,
             calibration, touch_port, paired_swaps):
     """Run one GENOTYPE (JSON) for --trials trials from random starts and print the scores."""
-    import numpy as np
-
-    from evolution.episode import EpisodeSpec, run_batch
+    from evolution.episode import run_batch
     from evolution.fitness import worst_of_trials
     from evolution.genotype import load_genotype
     from evolution.stats import mean_interval
@@ -142,10 +152,7 @@ def command(genotype, backend, run_dir, fitness, task, trials, steps, seed, scen
     if not exp.task:
         from evolution.arena import check_start_room
         check_start_room(sc, robot.radius)
-    seeds = np.random.default_rng([seed, RUN_STREAM]).integers(0, 2**63 - 1, size=trials)
-    specs = [EpisodeSpec(0, t, int(s)) for t, s in enumerate(seeds)]
-    if tk is not None and exp.paired_swaps:
-        specs = tk.pair_trials(specs)
+    specs = trial_specs(exp, tk, trials, seed)
     if backend == "gantry":
         rig = _open_gantry(port, camera, calibration, touch_port, sc, seed)
     else:
