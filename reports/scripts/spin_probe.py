@@ -144,7 +144,7 @@ def probe(genotype: Path, n: int = 512, seed: int = 9300) -> dict:
     from travel import reverse_share
 
     from evolution.stats import mean_interval, paired_permutation_test
-    from evolution.visual_tasks import _front
+    from evolution.visual_tasks import _front, first_shape
 
     if n % GROUP or n < 2 * GROUP:
         raise ValueError(f"trials must be a multiple of {GROUP}, at least {2 * GROUP}")
@@ -158,7 +158,8 @@ def probe(genotype: Path, n: int = 512, seed: int = 9300) -> dict:
         t = np.array([times(e.poses, scene, reverse, len(e.poses) - 1) for e in episodes])
         w = scores.reshape(-1, GROUP).min(axis=1)
         return {"worsts": w, "level": mean_interval(w), "first facing": float(np.median(t[:, 0])),
-                "changed": changed}
+                "reach": float(np.median(t[:, 1])), "reach90": float(np.quantile(t[:, 1], 0.9)),
+                "triangle": sum(first_shape(e.poses, scene) == "triangle" for e in episodes), "changed": changed}
 
     out = {"reverse": reverse, "unchanged": arm(base, eps)}
     for name in PROBES:
@@ -172,18 +173,24 @@ def probe(genotype: Path, n: int = 512, seed: int = 9300) -> dict:
     return out
 
 
+def _steps(a: dict, n: int) -> str:
+    return (f"first facing at step {a['first facing']:.0f}, at the triangle by {a['reach']:.0f} (medians) and by "
+            f"{a['reach90']:.0f} (90th percentile); to the triangle first in {a['triangle']} of {n}")
+
+
 def lines(name: str, res: dict, level: float) -> list[str]:
+    from search_time import p_text
+
     u = res["unchanged"]
+    n = GROUP * len(u["worsts"])
     out = [f"{name}{' (drives in reverse)' if res['reverse'] else ''}: unchanged {u['level'].mean:.1f} "
-           f"[{u['level'].lo:.1f}, {u['level'].hi:.1f}] on the level's scale ({level:g}), first facing the "
-           f"triangle at step {u['first facing']:.0f} (median)"]
+           f"[{u['level'].lo:.1f}, {u['level'].hi:.1f}] on the level's scale ({level:g}); {_steps(u, n)}"]
     for k in PROBES:
         a = res[k]
         d = a["difference"]
         out.append(f"  pivots made spins, {k}: {a['level'].mean:.1f} [{a['level'].lo:.1f}, {a['level'].hi:.1f}]; "
                    f"against unchanged {d.mean:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}] a group (Student t, {d.n} groups), "
-                   f"sign-flip p = {a['p']:.3g}; first facing at step {a['first facing']:.0f}; "
-                   f"{100 * a['changed']:.1f} % of steps changed")
+                   f"sign-flip p {p_text(a['p'])}; {_steps(a, n)}; {100 * a['changed']:.1f} % of steps changed")
     return out
 
 
@@ -200,7 +207,7 @@ def over(results: list[dict], level: float) -> list[str]:
         ci = bootstrap_interval(np.subtract(x, base)) if n > 1 else None
         spread = f" [{ci.lo:+.1f}, {ci.hi:+.1f}] (bootstrap)" if ci else ""
         out.append(f"  {k}: {np.mean(np.subtract(x, base)):+.1f}{spread} on the level's scale, higher in "
-                   f"{sum(a > b for a, b in zip(x, base))} of {n}, sign-flip p = {paired_permutation_test(x, base):.3g}; "
+                   f"{sum(a > b for a, b in zip(x, base))} of {n}, sign-flip p = {paired_permutation_test(x, base):.3f}; "
                    f"{sum(a >= level for a in x)} of {n} at or above {level:g}")
     return out
 
