@@ -1,0 +1,177 @@
+"""Is the spin one mutation away? A shape champion's one-bit neighbourhood, scored.
+
+``spin_probe.py`` shows that, made to spin on the spot while it searches (and only then), a
+pivoting champion of triangle-not-square can gain a great deal on the level's scale, and that
+made to spin at every pivot it mostly loses. SAGA's mutation flips about one bit of a
+genotype a generation (``Experiment.mutation`` = 1.0 expected flips), so the champions that
+pivot have had their one-bit neighbours tried, many times over, by their lineages. This script
+tries them all at once: every genotype that differs from the champion in one bit of its network
+chromosome (the optics chromosome is left alone: the turn is the network's), each decoded, and
+each distinct network scored on the same ``--trials`` new trials as the champion (``rig run``'s
+seeds from ``--seed``, the task's paired swaps, the same noise: common trials, so the
+differences pair). A flip that leaves the decoded network as it was (a silent gene's address,
+a repeat of a link already there) changes nothing and is counted, not run.
+
+For each scored neighbour: its fitness on the level's scale (the worst of each group of 4, the
+mean over the groups) and the share of its search, the steps before it first faces the triangle,
+spent spinning on the spot (``search_time.search_wheels``). It prints how many neighbours lie
+above and below the champion; the neighbours whose search spins at least ``SPINS`` points more
+than the champion's, and how they score; and the ``--top`` best on the screening trials, each
+scored again, with the champion, on ``--confirm-trials`` trials from ``--confirm-seed`` (the
+top of many on few trials is chosen for its luck, so only those new trials count).
+
+Usage (from the repository root)::
+
+    python reports/scripts/neighbours.py [--trials 64] [--seed 9500] [--top 8] [--confirm-trials 512]
+                                         [--confirm-seed 9300] BEST.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+GROUP = 4
+SPINS = 10.0
+"""Percentage points of the search spent on the spot above the champion's that count as a
+neighbour that spins."""
+CHUNK = 640
+"""Episodes a rig runs at once."""
+
+
+def flips(g) -> list:
+    """Every genotype one bit of ``g``'s network chromosome away from it, in bit order."""
+    flip = {"0": "1", "1": "0"}
+    return [dataclasses.replace(g, network=g.network[:i] + flip[b] + g.network[i + 1:])
+            for i, b in enumerate(g.network)]
+
+
+def distinct(g, neighbours: list, network) -> tuple[list, list[int]]:
+    """(the neighbours whose decoded network differs from ``g``'s and from every earlier
+    neighbour's, the bit index of each)."""
+    seen = {_key(g, network)}
+    keep, where = [], []
+    for i, h in enumerate(neighbours):
+        k = _key(h, network)
+        if k not in seen:
+            seen.add(k)
+            keep.append(h)
+            where.append(i)
+    return keep, where
+
+
+def _key(g, network) -> str:
+    import json
+    net, _ = g.decode(network)
+    return json.dumps(net.to_dict(), sort_keys=True)
+
+
+def score(genotypes: list, setting, n: int, seed: int) -> list[dict]:
+    """Each genotype's level's-scale fitness ("level": the mean of its groups' worsts, "worsts")
+    and the share of its search spent spinning on the spot ("spin", percent), on ``rig run``'s
+    trials ``--trials n --seed seed``, all on the same trials."""
+    from search_time import search_wheels, times
+    from travel import reverse_share
+
+    from evolution.episode import run_batch
+    from sim import SimParams, SimRig
+
+    from rig.commands.run import trial_specs
+
+    _, exp, robot, network, scene, task, options = setting
+    specs = trial_specs(exp, task, n, seed)
+    per = max(1, CHUNK // n)
+    out = []
+    for lo in range(0, len(genotypes), per):
+        batch = genotypes[lo: lo + per]
+        all_specs = [dataclasses.replace(s, individual=j) for j in range(len(batch)) for s in specs]
+        rig = SimRig(len(all_specs), SimParams(robot=robot, wall_response=exp.wall_response, pose_grid=exp.pose_grid),
+                     **options)
+        try:
+            res = run_batch(rig, scene, batch, all_specs, steps=exp.steps, fitness=exp.fitness, robot=robot,
+                            network=network, record=True, task=task, link_cost=exp.link_cost,
+                            distance_point=exp.distance_point)
+        finally:
+            rig.close()
+        for j in range(len(batch)):
+            eps = res.episodes[j * n:(j + 1) * n]
+            scores = res.scores[j * n:(j + 1) * n]
+            back, total = np.sum([reverse_share(e.poses) for e in eps], axis=0)
+            reverse = bool(total > 0 and back / total > 0.5)
+            face = [times(e.poses, scene, reverse, len(e.poses) - 1)[0] for e in eps]
+            w = scores.reshape(-1, GROUP).min(axis=1)
+            out.append({"worsts": w, "level": float(w.mean()),
+                        "spin": 100.0 * search_wheels(eps, face)["on the spot"]})
+    return out
+
+
+def summary(base: dict, scored: list[dict], flipped: int, neutral: int) -> list[str]:
+    """The neighbourhood's lines: how many flips were neutral, above and below the champion,
+    and those that spin."""
+    lv = np.array([s["level"] for s in scored])
+    spin = np.array([s["spin"] for s in scored])
+    up, down = int((lv > base["level"]).sum()), int((lv < base["level"]).sum())
+    out = [f"{flipped} one-bit neighbours: {neutral} decode to the champion's network or an earlier "
+           f"neighbour's; {len(scored)} scored, {up} above the champion's {base['level']:.1f} on these trials, "
+           f"{down} below, {len(scored) - up - down} level with it"]
+    if len(scored):
+        out.append(f"  their level's scale: median {np.median(lv):.1f}, best {lv.max():.1f}; their search on the "
+                   f"spot: median {np.median(spin):.1f} %, most {spin.max():.1f} % (the champion's {base['spin']:.1f} %)")
+    spinners = np.flatnonzero(spin >= base["spin"] + SPINS)
+    out.append(f"  {len(spinners)} spin at least {SPINS:g} points more than the champion"
+               + (": " + ", ".join(f"{spin[i]:.0f} % at {lv[i]:.1f}" for i in spinners[np.argsort(-lv[spinners])][:10])
+                  if len(spinners) else ""))
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("genotype", type=Path)
+    ap.add_argument("--trials", type=int, default=64, help="the screening trials of every neighbour")
+    ap.add_argument("--seed", type=int, default=9500, help="rig run's --seed for the screening trials")
+    ap.add_argument("--top", type=int, default=8, help="how many of the best on screening to score again")
+    ap.add_argument("--confirm-trials", type=int, default=512)
+    ap.add_argument("--confirm-seed", type=int, default=9300)
+    a = ap.parse_args(argv)
+    for name in ("trials", "confirm_trials"):
+        v = getattr(a, name)
+        if v % GROUP or v < 2 * GROUP:
+            ap.error(f"--{name.replace('_', '-')} must be a multiple of {GROUP}, at least {2 * GROUP} (given {v})")
+    if a.top < 0:
+        ap.error(f"--top must be 0 or more (given {a.top})")
+    if not a.genotype.is_file():
+        ap.error(f"no such genotype file: {a.genotype}")
+    from spin_probe import setting as shape_setting
+
+    from evolution.stats import mean_interval, paired_permutation_test
+    try:
+        setting = shape_setting(a.genotype)
+    except ValueError as e:
+        sys.exit(f"neighbours.py: {e}")
+    g, network = setting[0], setting[3]
+    neighbours = flips(g)
+    kept, where = distinct(g, neighbours, network)
+    base, *scored = score([g, *kept], setting, a.trials, a.seed)
+    print(f"{a.genotype}: {len(g.network)} network bits; the champion {base['level']:.1f} on the level's scale "
+          f"over {a.trials} trials (seed {a.seed}), {base['spin']:.1f} % of its search on the spot")
+    print("\n".join(summary(base, scored, len(neighbours), len(neighbours) - len(kept))), flush=True)
+    if not a.top or not scored:
+        return
+    order = np.argsort([-s["level"] for s in scored])[:a.top]
+    again = score([g, *[kept[i] for i in order]], setting, a.confirm_trials, a.confirm_seed)
+    b = again[0]
+    print(f"the top {len(order)} on screening, scored again on {a.confirm_trials} trials (seed {a.confirm_seed}): "
+          f"the champion {b['level']:.1f}, {b['spin']:.1f} % on the spot")
+    for i, r in zip(order, again[1:]):
+        d = mean_interval(r["worsts"] - b["worsts"])
+        print(f"  bit {where[i]}: screened {scored[i]['level']:.1f}; again {r['level']:.1f}, against the champion "
+              f"{d.mean:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}] a group (Student t), sign-flip p = "
+              f"{paired_permutation_test(r['worsts'], b['worsts']):.3g}; {r['spin']:.1f} % of its search on the spot")
+
+
+if __name__ == "__main__":
+    main()
