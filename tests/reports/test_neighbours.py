@@ -1,0 +1,94 @@
+"""``reports/scripts/neighbours.py``: a shape champion's one-bit neighbourhood, scored."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "reports" / "scripts"))
+
+import neighbours  # noqa: E402
+import spin_probe  # noqa: E402
+
+RUNS = ROOT / "reports" / "curriculum" / "runs"
+BEST = RUNS / "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500-triangle-not-square-s3" / "run" / "best.json"
+
+
+def _small():
+    """A two-gene champion: a silent gene (eye 0 -> S1 were it expressed) and a normal link eye 0 -> S3."""
+    from controller import NetworkParams
+    from evolution.genotype import Genotype
+    g, *_ = spin_probe.setting(BEST)
+    silent = "00" + "01010" + "00110"        # kind 00: no link
+    normal = "01" + "01010" + "01000"        # eye 0 (address 10) -> S3 (address 8)
+    return Genotype(silent + normal, g.optics, framing=g.framing), NetworkParams()
+
+
+def test_every_neighbour_differs_from_the_champion_in_one_network_bit_in_bit_order():
+    g, _ = _small()
+    ns = neighbours.flips(g)
+    assert len(ns) == len(g.network) == 24
+    for i, h in enumerate(ns):
+        diff = [k for k, (a, b) in enumerate(zip(g.network, h.network)) if a != b]
+        assert diff == [i] and h.optics == g.optics
+
+
+def test_a_flip_that_leaves_the_decoded_network_as_it_was_or_repeats_an_earlier_one_is_not_run():
+    g, params = _small()
+    kept, where = neighbours.distinct(g, neighbours.flips(g), params)
+    # bit 0 turns the silent gene into a link (kind 10); bit 1 makes the same link (kind 01): a repeat
+    assert 0 in where and 1 not in where
+    # the silent gene's address bits (2..11) change nothing that is expressed
+    assert not set(range(2, 12)) & set(where)
+    # every bit of the expressed gene changes its link (kind 01 -> 11 is a veto; 01 -> 00 removes it)
+    assert set(range(12, 24)) <= set(where)
+    assert len(kept) == len(where)
+    keys = {neighbours._key(h, params) for h in kept} | {neighbours._key(g, params)}
+    assert len(keys) == len(kept) + 1
+
+
+def test_genotypes_scored_together_share_their_trials_so_one_scored_twice_scores_alike(monkeypatch):
+    g = spin_probe.setting(BEST)
+    monkeypatch.setattr(neighbours, "CHUNK", 8)    # two genotypes in two rigs of 8 trials each
+    a, b = neighbours.score([g[0], g[0]], g, 8, 9500)
+    np.testing.assert_array_equal(a["worsts"], b["worsts"])
+    assert a["spin"] == b["spin"] and len(a["worsts"]) == 2
+    scores, _ = spin_probe.trials(BEST, 8, 9500)
+    np.testing.assert_allclose(a["worsts"], scores.reshape(-1, 4).min(axis=1))   # rig run's own trials
+
+
+def test_each_genotype_of_a_rig_is_scored_as_itself_wherever_it_stands_in_the_batch():
+    g = spin_probe.setting(BEST)
+    other, _ = _small()
+    x = neighbours.score([g[0], other], g, 8, 9500)       # each genotype is scored as itself, wherever it stands
+    y = neighbours.score([other, g[0]], g, 8, 9500)
+    np.testing.assert_array_equal(x[0]["worsts"], y[1]["worsts"])
+    np.testing.assert_array_equal(x[1]["worsts"], y[0]["worsts"])
+    assert not np.array_equal(x[0]["worsts"], x[1]["worsts"])
+
+
+def test_the_summary_counts_the_neighbours_above_below_and_spinning():
+    base = {"level": 100.0, "spin": 5.0}
+    scored = [{"level": 120.0, "spin": 5.0}, {"level": 100.0, "spin": 14.9},
+              {"level": 20.0, "spin": 15.0}, {"level": 90.0, "spin": 60.0}]
+    lines = neighbours.summary(base, scored, flipped=10, neutral=6)
+    assert lines[0] == ("10 one-bit neighbours: 6 decode to the champion's network or an earlier neighbour's; "
+                        "4 scored, 1 above the champion's 100.0 on these trials, 2 below, 1 level with it")
+    assert lines[2].startswith("  2 spin at least 10 points more than the champion: 60 % at 90.0, 15 % at 20.0")
+
+
+def test_bad_command_lines_end_in_one_line_and_a_non_zero_exit(tmp_path):
+    def run(*args):
+        return subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "neighbours.py"), *args],
+                              capture_output=True, text=True, cwd=ROOT)
+    r = run("--confirm-trials", "6", str(BEST))
+    assert r.returncode == 2 and "--confirm-trials must be a multiple of 4" in r.stderr.strip().splitlines()[-1]
+    r = run(str(tmp_path / "nothing.json"))
+    assert r.returncode == 2 and "no such genotype file" in r.stderr.strip().splitlines()[-1]
+    r = run("--trials", "8", str(RUNS / "onbest-wander-gantry-s1" / "03-follow-target" / "best.json"))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and len(lines) == 1 and "not a triangle-not-square genotype" in lines[0]
