@@ -16,9 +16,10 @@ For each scored neighbour: its fitness on the level's scale (the worst of each g
 mean over the groups) and the share of its search, the steps before it first faces the triangle,
 spent spinning on the spot (``search_time.search_wheels``). It prints how many neighbours lie
 above and below the champion; the neighbours whose search spins at least ``SPINS`` points more
-than the champion's, and how they score; and the ``--top`` best on the screening trials, each
-scored again, with the champion, on ``--confirm-trials`` trials from ``--confirm-seed`` (the
-top of many on few trials is chosen for its luck, so only those new trials count).
+than the champion's, and how they score; and the ``--top`` best on the screening trials (one of
+each distinct behaviour there, ``behaviours``), each scored again, with the champion, on
+``--confirm-trials`` trials from ``--confirm-seed`` (the top of many on few trials is chosen for
+its luck, so only those new trials count).
 
 Usage (from the repository root)::
 
@@ -109,6 +110,18 @@ def score(genotypes: list, setting, n: int, seed: int) -> list[dict]:
     return out
 
 
+def behaviours(scored: list[dict]) -> list[int]:
+    """The index of the first neighbour of each distinct behaviour on the screening trials (its
+    groups' worsts, exactly): a flip can change the network where nothing reaches a motor."""
+    seen, first = set(), []
+    for i, s in enumerate(scored):
+        k = np.asarray(s["worsts"]).tobytes()
+        if k not in seen:
+            seen.add(k)
+            first.append(i)
+    return first
+
+
 def summary(base: dict, scored: list[dict], flipped: int, neutral: int) -> list[str]:
     """The neighbourhood's lines: how many flips were neutral, above and below the champion,
     and those that spin."""
@@ -117,7 +130,8 @@ def summary(base: dict, scored: list[dict], flipped: int, neutral: int) -> list[
     up, down = int((lv > base["level"]).sum()), int((lv < base["level"]).sum())
     out = [f"{flipped} one-bit neighbours: {neutral} decode to the champion's network or an earlier "
            f"neighbour's; {len(scored)} scored, {up} above the champion's {base['level']:.1f} on these trials, "
-           f"{down} below, {len(scored) - up - down} level with it"]
+           f"{down} below, {len(scored) - up - down} level with it; {len(behaviours(scored))} distinct behaviours "
+           f"on these trials"]
     if len(scored):
         out.append(f"  their level's scale: median {np.median(lv):.1f}, best {lv.max():.1f}; their search on the "
                    f"spot: median {np.median(spin):.1f} %, most {spin.max():.1f} % (the champion's {base['spin']:.1f} %)")
@@ -161,7 +175,8 @@ def main(argv=None) -> None:
     print("\n".join(summary(base, scored, len(neighbours), len(neighbours) - len(kept))), flush=True)
     if not a.top or not scored:
         return
-    order = np.argsort([-s["level"] for s in scored])[:a.top]
+    firsts = behaviours(scored)      # one neighbour of each behaviour, the best of them on screening
+    order = [firsts[i] for i in np.argsort([-scored[i]["level"] for i in firsts], kind="stable")[:a.top]]
     again = score([g, *[kept[i] for i in order]], setting, a.confirm_trials, a.confirm_seed)
     b = again[0]
     print(f"the top {len(order)} on screening, scored again on {a.confirm_trials} trials (seed {a.confirm_seed}): "

@@ -73,12 +73,15 @@ def test_each_genotype_of_a_rig_is_scored_as_itself_wherever_it_stands_in_the_ba
 
 def test_the_summary_counts_the_neighbours_above_below_and_spinning():
     base = {"level": 100.0, "spin": 5.0}
-    scored = [{"level": 120.0, "spin": 5.0}, {"level": 100.0, "spin": 14.9},
-              {"level": 20.0, "spin": 15.0}, {"level": 90.0, "spin": 60.0}]
-    lines = neighbours.summary(base, scored, flipped=10, neutral=6)
-    assert lines[0] == ("10 one-bit neighbours: 6 decode to the champion's network or an earlier neighbour's; "
-                        "4 scored, 1 above the champion's 100.0 on these trials, 2 below, 1 level with it")
-    assert lines[2].startswith("  2 spin at least 10 points more than the champion: 60 % at 90.0, 15 % at 20.0")
+    scored = [{"level": 120.0, "spin": 5.0, "worsts": [120.0]}, {"level": 100.0, "spin": 14.9, "worsts": [100.0]},
+              {"level": 20.0, "spin": 15.0, "worsts": [20.0]}, {"level": 90.0, "spin": 60.0, "worsts": [90.0]},
+              {"level": 20.0, "spin": 15.0, "worsts": [20.0]}]
+    assert neighbours.behaviours(scored) == [0, 1, 2, 3]      # the fifth behaves as the third
+    lines = neighbours.summary(base, scored, flipped=10, neutral=5)
+    assert lines[0] == ("10 one-bit neighbours: 5 decode to the champion's network or an earlier neighbour's; "
+                        "5 scored, 1 above the champion's 100.0 on these trials, 3 below, 1 level with it; "
+                        "4 distinct behaviours on these trials")
+    assert lines[2].startswith("  3 spin at least 10 points more than the champion: 60 % at 90.0, 15 % at 20.0")
 
 
 def test_bad_command_lines_end_in_one_line_and_a_non_zero_exit(tmp_path):
