@@ -16,10 +16,10 @@ For each scored neighbour: its fitness on the level's scale (the worst of each g
 mean over the groups) and the share of its search, the steps before it first faces the triangle,
 spent spinning on the spot (``search_time.search_wheels``). It prints how many neighbours lie
 above and below the champion; the neighbours whose search spins at least ``SPINS`` points more
-than the champion's, and how they score; and the ``--top`` best on the screening trials (one of
-each distinct behaviour there, ``behaviours``), each scored again, with the champion, on
-``--confirm-trials`` trials from ``--confirm-seed`` (the top of many on few trials is chosen for
-its luck, so only those new trials count).
+than the champion's (and, for a champion that spins, at least that much less), and how they
+score; and the ``--top`` best on the screening trials (one of each distinct behaviour there,
+``behaviours``), each scored again, with the champion, on ``--confirm-trials`` trials from
+``--confirm-seed`` (the top of many on few trials is chosen for its luck, so only those new trials count).
 
 Usage (from the repository root)::
 
@@ -135,10 +135,13 @@ def summary(base: dict, scored: list[dict], flipped: int, neutral: int) -> list[
     if len(scored):
         out.append(f"  their level's scale: median {np.median(lv):.1f}, best {lv.max():.1f}; their search on the "
                    f"spot: median {np.median(spin):.1f} %, most {spin.max():.1f} % (the champion's {base['spin']:.1f} %)")
-    spinners = np.flatnonzero(spin >= base["spin"] + SPINS)
-    out.append(f"  {len(spinners)} spin at least {SPINS:g} points more than the champion"
-               + (": " + ", ".join(f"{spin[i]:.0f} % at {lv[i]:.1f}" for i in spinners[np.argsort(-lv[spinners])][:10])
-                  if len(spinners) else ""))
+    for what, rows in (("more", np.flatnonzero(spin >= base["spin"] + SPINS)),
+                       ("less", np.flatnonzero(spin <= base["spin"] - SPINS))):
+        if what == "less" and base["spin"] < SPINS:
+            continue     # a champion that hardly spins has no spin to lose
+        out.append(f"  {len(rows)} spin at least {SPINS:g} points {what} than the champion"
+                   + (": " + ", ".join(f"{spin[i]:.0f} % at {lv[i]:.1f}" for i in rows[np.argsort(-lv[rows])][:10])
+                      if len(rows) else ""))
     return out
 
 

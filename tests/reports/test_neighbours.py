@@ -82,6 +82,12 @@ def test_the_summary_counts_the_neighbours_above_below_and_spinning():
                         "5 scored, 1 above the champion's 100.0 on these trials, 3 below, 1 level with it; "
                         "4 distinct behaviours on these trials")
     assert lines[2].startswith("  3 spin at least 10 points more than the champion: 60 % at 90.0, 15 % at 20.0")
+    assert len(lines) == 3          # a champion that hardly spins has no spin to lose
+    spinner = {"level": 100.0, "spin": 40.0}
+    lines = neighbours.summary(spinner, scored, flipped=10, neutral=5)
+    assert lines[2] == "  1 spin at least 10 points more than the champion: 60 % at 90.0"
+    assert lines[3] == ("  4 spin at least 10 points less than the champion: 5 % at 120.0, 15 % at 100.0, "
+                        "15 % at 20.0, 15 % at 20.0")
 
 
 def test_bad_command_lines_end_in_one_line_and_a_non_zero_exit(tmp_path):
