@@ -19,7 +19,8 @@ above and below the champion; the neighbours whose search spins at least ``SPINS
 than the champion's (and, for a champion that spins, at least that much less), and how they
 score; and the ``--top`` best on the screening trials (one of each distinct behaviour there,
 ``behaviours``), each scored again, with the champion, on ``--confirm-trials`` trials from
-``--confirm-seed`` (the top of many on few trials is chosen for its luck, so only those new trials count).
+``--confirm-seed`` (the top of many on few trials is chosen for its luck, so only those new
+trials count).
 
 Usage (from the repository root)::
 
