@@ -22,10 +22,16 @@ score; and the ``--top`` best on the screening trials (one of each distinct beha
 ``--confirm-seed`` (the top of many on few trials is chosen for its luck, so only those new
 trials count).
 
+With ``--second K``, a second step (``second_step``): from each of the K best one-bit neighbours
+that spin, every further one-bit flip, counting the two-flip genotypes that spin too and score
+above the champion on the screening trials; the best of them are scored again as the top are.
+One-bit spinners that score far below the champion, with two-flip ones above it, would make the
+spin a valley: two mutations away, through a genotype that rank selection all but discards.
+
 Usage (from the repository root)::
 
     python reports/scripts/neighbours.py [--trials 64] [--seed 9500] [--top 8] [--confirm-trials 512]
-                                         [--confirm-seed 9300] BEST.json
+                                         [--confirm-seed 9300] [--second K] BEST.json
 """
 
 from __future__ import annotations
@@ -52,10 +58,10 @@ def flips(g) -> list:
             for i, b in enumerate(g.network)]
 
 
-def distinct(g, neighbours: list, network) -> tuple[list, list[int]]:
-    """(the neighbours whose decoded network differs from ``g``'s and from every earlier
-    neighbour's, the bit index of each)."""
-    seen = {_key(g, network)}
+def distinct(g, neighbours: list, network, also: tuple = ()) -> tuple[list, list[int]]:
+    """(the neighbours whose decoded network differs from ``g``'s, from each of ``also``'s and
+    from every earlier neighbour's, the bit index of each)."""
+    seen = {_key(g, network), *(_key(h, network) for h in also)}
     keep, where = [], []
     for i, h in enumerate(neighbours):
         k = _key(h, network)
@@ -154,18 +160,19 @@ def main(argv=None) -> None:
     ap.add_argument("--top", type=int, default=8, help="how many of the best on screening to score again")
     ap.add_argument("--confirm-trials", type=int, default=512)
     ap.add_argument("--confirm-seed", type=int, default=9300)
+    ap.add_argument("--second", type=int, default=0,
+                    help="from this many of the best one-bit neighbours that spin, try every second flip")
     a = ap.parse_args(argv)
     for name in ("trials", "confirm_trials"):
         v = getattr(a, name)
         if v % GROUP or v < 2 * GROUP:
             ap.error(f"--{name.replace('_', '-')} must be a multiple of {GROUP}, at least {2 * GROUP} (given {v})")
-    if a.top < 0:
-        ap.error(f"--top must be 0 or more (given {a.top})")
+    if a.top < 0 or a.second < 0:
+        ap.error(f"--top and --second must be 0 or more (given {a.top} and {a.second})")
     if not a.genotype.is_file():
         ap.error(f"no such genotype file: {a.genotype}")
     from spin_probe import setting as shape_setting
 
-    from evolution.stats import mean_interval, paired_permutation_test
     try:
         setting = shape_setting(a.genotype)
     except ValueError as e:
@@ -177,19 +184,60 @@ def main(argv=None) -> None:
     print(f"{a.genotype}: {len(g.network)} network bits; the champion {base['level']:.1f} on the level's scale "
           f"over {a.trials} trials (seed {a.seed}), {base['spin']:.1f} % of its search on the spot")
     print("\n".join(summary(base, scored, len(neighbours), len(neighbours) - len(kept))), flush=True)
+    firsts = behaviours(scored)      # one neighbour of each behaviour
+    if a.second:
+        found = second_step(g, base, [kept[i] for i in firsts], [where[i] for i in firsts],
+                            [scored[i] for i in firsts], setting, a)
     if not a.top or not scored:
         return
-    firsts = behaviours(scored)      # one neighbour of each behaviour, the best of them on screening
     order = [firsts[i] for i in np.argsort([-scored[i]["level"] for i in firsts], kind="stable")[:a.top]]
-    again = score([g, *[kept[i] for i in order]], setting, a.confirm_trials, a.confirm_seed)
-    b = again[0]
-    print(f"the top {len(order)} on screening, scored again on {a.confirm_trials} trials (seed {a.confirm_seed}): "
+    confirm(g, [kept[i] for i in order], [f"bit {where[i]}" for i in order], [scored[i]["level"] for i in order],
+            setting, a, f"the top {len(order)} on screening")
+    if a.second and found:
+        found = sorted(found, key=lambda f: -f[2])[:a.top]
+        confirm(g, [f[0] for f in found], [f[1] for f in found], [f[2] for f in found], setting, a,
+                f"the top {len(found)} second steps that spin and screened above the champion")
+
+
+def second_step(g, base: dict, ones: list, bits: list[int], scored: list[dict], setting, a) -> list:
+    """From the ``a.second`` best of the one-bit neighbours that spin (``SPINS`` points more than
+    the champion), every further one-bit flip: how many of those two-flip genotypes spin too and
+    score above the champion on the screening trials. Returns them as (genotype, label, level)."""
+    network = setting[3]
+    spinners = [i for i in np.argsort([-s["level"] for s in scored], kind="stable")
+                if scored[i]["spin"] >= base["spin"] + SPINS][:a.second]
+    print(f"second steps, from the {len(spinners)} best one-bit neighbours that spin:")
+    found = []
+    for i in spinners:
+        h = ones[i]
+        twos, at = distinct(h, flips(h), network, also=(g,))
+        res = score(twos, setting, a.trials, a.seed)
+        good = [j for j in behaviours(res) if res[j]["spin"] >= base["spin"] + SPINS and res[j]["level"] > base["level"]]
+        best = max(good, key=lambda j: res[j]["level"], default=None)
+        top = max(range(len(res)), key=lambda j: res[j]["level"], default=None)
+        print(f"  from bit {bits[i]} ({scored[i]['spin']:.0f} % on the spot, {scored[i]['level']:.1f}): {len(twos)} second "
+              f"flips scored, their best {res[top]['level']:.1f}; {len(good)} behaviours spin and score above the "
+              f"champion's {base['level']:.1f}"
+              + (f", the best bits {bits[i]} and {at[best]}: {res[best]['spin']:.0f} % at {res[best]['level']:.1f}"
+                 if best is not None else ""), flush=True)
+        found += [(twos[j], f"bits {bits[i]} and {at[j]}", res[j]["level"]) for j in good]
+    return found
+
+
+def confirm(g, genotypes: list, labels: list[str], screened: list[float], setting, a, what: str) -> None:
+    """``genotypes`` scored again, with the champion ``g``, on the confirming trials: each against
+    the champion, paired by group."""
+    from evolution.stats import mean_interval, paired_permutation_test
+
+    b, *again = score([g, *genotypes], setting, a.confirm_trials, a.confirm_seed)
+    print(f"{what}, scored again on {a.confirm_trials} trials (seed {a.confirm_seed}): "
           f"the champion {b['level']:.1f}, {b['spin']:.1f} % on the spot")
-    for i, r in zip(order, again[1:]):
+    for label, sc, r in zip(labels, screened, again):
         d = mean_interval(r["worsts"] - b["worsts"])
-        print(f"  bit {where[i]}: screened {scored[i]['level']:.1f}; again {r['level']:.1f}, against the champion "
+        print(f"  {label}: screened {sc:.1f}; again {r['level']:.1f}, against the champion "
               f"{d.mean:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}] a group (Student t), sign-flip p = "
-              f"{paired_permutation_test(r['worsts'], b['worsts']):.3g}; {r['spin']:.1f} % of its search on the spot")
+              f"{paired_permutation_test(r['worsts'], b['worsts']):.3g}; {r['spin']:.1f} % of its search on the spot",
+              flush=True)
 
 
 if __name__ == "__main__":

@@ -101,3 +101,25 @@ def test_bad_command_lines_end_in_one_line_and_a_non_zero_exit(tmp_path):
     r = run("--trials", "8", str(RUNS / "onbest-wander-gantry-s1" / "03-follow-target" / "best.json"))
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 1 and len(lines) == 1 and "not a triangle-not-square genotype" in lines[0]
+
+
+def test_the_second_step_counts_two_flip_genotypes_that_spin_and_score_above_the_champion(monkeypatch, capsys):
+    import argparse
+    g, params = _small()
+
+    def fake(genotypes, setting, n, seed):      # a made-up landscape: ones count, spin is bit 0
+        return [{"level": float(h.network.count("1")), "spin": 20.0 if h.network[0] == "1" else 0.0,
+                 "worsts": np.array([h.network.count("1"), int(h.network, 2)])} for h in genotypes]
+
+    monkeypatch.setattr(neighbours, "score", fake)
+    base, *scored = fake([g], None, 8, 1) + fake(neighbours.distinct(g, neighbours.flips(g), params)[0], None, 8, 1)
+    ones, bits = neighbours.distinct(g, neighbours.flips(g), params)
+    setting = (g, None, None, params)
+    found = neighbours.second_step(g, base, ones, bits, scored, setting, argparse.Namespace(second=1, trials=8, seed=1))
+    assert [b for b, s in zip(bits, scored) if s["spin"] >= 10] == [0]       # the one spinner: bit 0 set
+    assert found and all(h.network[0] == "1" and h.network.count("1") > g.network.count("1") for h, _, _ in found)
+    assert all(label.startswith("bits 0 and ") for _, label, _ in found)
+    assert g.network not in {h.network for h, _, _ in found}                # flipping bit 0 back is the champion
+    out = capsys.readouterr().out
+    assert "second steps, from the 1 best one-bit neighbours that spin:" in out
+    assert f"{len(found)} behaviours spin and score above the champion's" in out
