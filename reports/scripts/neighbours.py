@@ -47,6 +47,9 @@ GROUP = 4
 SPINS = 10.0
 """Percentage points of the search spent on the spot above the champion's that count as a
 neighbour that spins."""
+SECOND_TOP = 4
+"""How many second steps that spin and screen above the champion are scored again when
+``--top`` is 0 (with ``--top`` K, K of them)."""
 CHUNK = 640
 """Episodes a rig runs at once."""
 
@@ -188,13 +191,12 @@ def main(argv=None) -> None:
     if a.second:
         found = second_step(g, base, [kept[i] for i in firsts], [where[i] for i in firsts],
                             [scored[i] for i in firsts], setting, a)
-    if not a.top or not scored:
-        return
-    order = [firsts[i] for i in np.argsort([-scored[i]["level"] for i in firsts], kind="stable")[:a.top]]
-    confirm(g, [kept[i] for i in order], [f"bit {where[i]}" for i in order], [scored[i]["level"] for i in order],
-            setting, a, f"the top {len(order)} on screening")
+    if a.top and scored:
+        order = [firsts[i] for i in np.argsort([-scored[i]["level"] for i in firsts], kind="stable")[:a.top]]
+        confirm(g, [kept[i] for i in order], [f"bit {where[i]}" for i in order],
+                [scored[i]["level"] for i in order], setting, a, f"the top {len(order)} on screening")
     if a.second and found:
-        found = sorted(found, key=lambda f: -f[2])[:a.top]
+        found = sorted(found, key=lambda f: -f[2])[:a.top or SECOND_TOP]
         confirm(g, [f[0] for f in found], [f[1] for f in found], [f[2] for f in found], setting, a,
                 f"the top {len(found)} second steps that spin and screened above the champion")
 
