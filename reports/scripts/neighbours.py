@@ -28,10 +28,16 @@ above the champion on the screening trials; the best of them are scored again as
 One-bit spinners that score far below the champion, with two-flip ones above it, would make the
 spin a valley: two mutations away, through a genotype that rank selection all but discards.
 
+``--write BITS --out FILE`` scores nothing: it writes the champion with the network bits BITS
+(comma-separated, as the lines above name them) flipped, as a genotype file that ``rig run``,
+``level_bar.py`` and the other scripts read, in the champion's setting (``written``). The file
+says what it is: a neighbour found by this script, not an evolved genotype.
+
 Usage (from the repository root)::
 
     python reports/scripts/neighbours.py [--trials 64] [--seed 9500] [--top 8] [--confirm-trials 512]
                                          [--confirm-seed 9300] [--second K] BEST.json
+    python reports/scripts/neighbours.py --write 233,293 --out FILE BEST.json
 """
 
 from __future__ import annotations
@@ -155,6 +161,27 @@ def summary(base: dict, scored: list[dict], flipped: int, neutral: int) -> list[
     return out
 
 
+def written(path: Path, bits: list[int]) -> dict:
+    """The genotype file of ``path``'s champion with its network bits ``bits`` flipped: the same
+    chromosomes otherwise, and its ``info`` the champion's setting (``config``, task, scene), where
+    it came from and which bits were flipped; the champion's scores are left out (they are not this
+    genotype's). Raises ValueError for a bit outside the network chromosome or named twice."""
+    import json
+    d = json.loads(path.read_text(encoding="utf-8"))
+    net = list(d["network"])
+    if len(set(bits)) != len(bits):
+        raise ValueError(f"a bit named twice in {bits}")
+    for b in bits:
+        if not 0 <= b < len(net):
+            raise ValueError(f"bit {b} is outside the network chromosome (bits 0 to {len(net) - 1})")
+        net[b] = "1" if net[b] == "0" else "0"
+    info = d.get("info") if isinstance(d.get("info"), dict) else {}
+    keep = {k: info[k] for k in ("config", "fitness", "task", "scene") if k in info}
+    return {**d, "network": "".join(net),
+            "info": {"what": f"a {len(bits)}-flip neighbour of an evolved champion, found by reports/scripts/neighbours.py "
+                             "(not an evolved genotype)", "from": str(path), "flipped_network_bits": sorted(bits), **keep}}
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("genotype", type=Path)
@@ -163,6 +190,8 @@ def main(argv=None) -> None:
     ap.add_argument("--top", type=int, default=8, help="how many of the best on screening to score again")
     ap.add_argument("--confirm-trials", type=int, default=512)
     ap.add_argument("--confirm-seed", type=int, default=9300)
+    ap.add_argument("--write", default=None, help="comma-separated network bits to flip: write that genotype to --out")
+    ap.add_argument("--out", type=Path, default=None, help="the file --write writes (not overwritten)")
     ap.add_argument("--second", type=int, default=0,
                     help="from this many of the best one-bit neighbours that spin, try every second flip")
     a = ap.parse_args(argv)
@@ -174,6 +203,24 @@ def main(argv=None) -> None:
         ap.error(f"--top and --second must be 0 or more (given {a.top} and {a.second})")
     if not a.genotype.is_file():
         ap.error(f"no such genotype file: {a.genotype}")
+    if (a.write is None) != (a.out is None):
+        ap.error("--write and --out go together")
+    if a.write is not None:
+        import json
+        try:
+            bits = [int(b) for b in a.write.split(",")]
+        except ValueError:
+            ap.error(f"--write takes comma-separated bit numbers, not {a.write!r}")
+        if a.out.exists():
+            sys.exit(f"neighbours.py: {a.out} exists; not overwritten")
+        try:
+            d = written(a.genotype, bits)
+        except (ValueError, KeyError, TypeError) as e:
+            sys.exit(f"neighbours.py: {a.genotype}: {e}")
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(json.dumps(d, indent=1) + "\n", encoding="utf-8")
+        print(f"{a.out}: {a.genotype} with network bits {', '.join(map(str, sorted(bits)))} flipped")
+        return
     from spin_probe import setting as shape_setting
 
     try:

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "reports" / "scripts"))
@@ -123,3 +124,32 @@ def test_the_second_step_counts_two_flip_genotypes_that_spin_and_score_above_the
     out = capsys.readouterr().out
     assert "second steps, from the 1 best one-bit neighbours that spin:" in out
     assert f"{len(found)} behaviours spin and score above the champion's" in out
+
+
+def test_write_flips_the_named_bits_and_says_the_file_is_not_an_evolved_genotype(tmp_path):
+    import json
+    d = neighbours.written(BEST, [3, 10])
+    src = json.loads(BEST.read_text(encoding="utf-8"))
+    assert [i for i, (a, b) in enumerate(zip(src["network"], d["network"])) if a != b] == [3, 10]
+    assert d["optics"] == src["optics"] and d["info"]["config"] == src["info"]["config"]
+    assert "not an evolved genotype" in d["info"]["what"] and d["info"]["flipped_network_bits"] == [3, 10]
+    assert "score" not in d["info"]          # the champion's scores are not this genotype's
+    for bad in ([3, 3], [len(src["network"])]):
+        with pytest.raises(ValueError):
+            neighbours.written(BEST, bad)
+
+    def run(*args):
+        return subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "neighbours.py"), *args],
+                              capture_output=True, text=True, cwd=ROOT)
+    out = tmp_path / "two.json"
+    assert run("--write", "3,10", "--out", str(out), str(BEST)).returncode == 0
+    r = subprocess.run([sys.executable, "-m", "rig", "run", str(out), "--trials", "4"], capture_output=True,
+                       text=True, cwd=ROOT)
+    assert r.returncode == 0 and "task triangle-not-square over 4 trials" in r.stdout
+    before = out.read_text(encoding="utf-8")
+    r = run("--write", "5", "--out", str(out), str(BEST))      # an existing file is not overwritten
+    assert r.returncode == 1 and "not overwritten" in r.stderr and out.read_text(encoding="utf-8") == before
+    r = run("--write", "99999", "--out", str(tmp_path / "x.json"), str(BEST))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and len(lines) == 1 and "outside the network chromosome" in lines[0]
+    assert run("--write", "3", str(BEST)).returncode == 2       # --write without --out
