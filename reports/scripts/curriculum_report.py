@@ -24,6 +24,9 @@ several stages, comma-separated, each seeded from the last (``--name fade`` with
 ``triangle-not-square-50,triangle-not-square-75``: ``paired-fade-eyes-...``).
 ``continue SRC DST TASK G`` copies each seed's run of the regrouped arm SRC (with its
 checkpoint) to DST and continues it to G generations, nothing else changed (``DST-TASK-sN/``).
+``from-champion SRC DST TASK G --seeds S --replicates 1-8`` is a test, not a method: new runs of
+TASK whose generation 0 is copies of each seed's saved best of the arm SRC, each replicate its own
+run seed (``DST-TASK-sN-rR/``), to the level or G.
 ``run`` evolves into ``reports/curriculum/runs/`` (two worker processes, each a whole run
 on the in-process executor; a run already finished is skipped, one under way resumes);
 ``report`` writes ``reports/curriculum/report.md`` and its figures.
@@ -637,6 +640,78 @@ def extend(args) -> None:
     _in_pool(_extend, jobs, args.workers)
 
 
+def clone_seed(seed: int, replicate: int) -> int:
+    """The run seed of ``from-champion``'s replicate ``replicate`` from source seed ``seed``: apart
+    from every seed a committed arm ran (1 to 8)."""
+    return 1000 * seed + replicate
+
+
+def _from_champion(job) -> str:
+    """One replicate of ``from-champion``: a new run of TASK whose generation 0 is the population's
+    worth of copies of ``src``'s saved best (``src/run/best.json``), in that best's own stored
+    setting but for the run seed (``clone_seed``) and the budget ``gens``, judged by ``src``'s
+    level rule on ``src``'s level trials, its tries counted from 0 (a new run). A test of what
+    evolution does from one champion, not a method: it starts from a single genotype, with none of
+    the population's variety. ``grouped.json`` records the source and the replicate. A run under
+    way resumes; one that reached its level or its budget is not run again."""
+    import json
+
+    from evolution.config import stored_experiment
+    from evolution.genotype import load_genotype
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    src, dst, task_name, gens, replicate = job
+    task = get_task(task_name)
+    run = RunDir(dst / "run")
+    rec_path = dst / "grouped.json"
+    if run.checkpoint.exists():
+        rec = json.loads(rec_path.read_text())
+        if rec["reached_at"] is not None:
+            return f"{dst.name}: reached before, at {rec['reached_at']}"
+        ev = Evolution.resume(run, task.scene)
+        if gens > ev.exp.generations:
+            ev.close()
+            ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens))
+    else:
+        best_path = src / "run" / "best.json"
+        source = json.loads((src / "grouped.json").read_text())
+        info = json.loads(best_path.read_text())["info"]
+        g = load_genotype(best_path)
+        seed = clone_seed(int(src.name.rsplit("-s", 1)[1]), replicate)
+        exp = stored_experiment(info["config"]["experiment"], str(best_path)).replace(
+            seed=seed, generations=gens, record="none")
+        if exp.task != task.name:
+            raise ValueError(f"{best_path}: a {exp.task} champion, not {task.name}")
+        dst.mkdir(parents=True, exist_ok=True)
+        ev = Evolution(exp, run, task.scene, backend_options=task.backend_options)
+        ev.start(population=[g] * exp.population)
+        rec = {"reached_at": None, "best_fresh": None, "generations": 0, "unconfirmed": 0, "confirmed": None,
+               "level_trials": source["level_trials"], "level_rule": source["level_rule"],
+               "from_champion": {"folder": src.name, "generation": info["generation"],
+                                 "individual": info["individual"]},
+               "replicate": replicate, "run_seed": seed}
+        rec_path.write_text(json.dumps(rec))
+    _set_level(ev, task, rec, rec["level_trials"])
+    _climb(ev, task.level, rec, rec_path)
+    return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
+
+
+def from_champion(args) -> None:
+    """``from-champion``: ``--replicates`` runs from each ``--seeds`` source's saved best (``_from_champion``)."""
+    seeds = {str(s) for s in _seeds(args.seeds)}
+    srcs = [d for d in sorted(RUNS.glob(f"{args.src}-{args.task}-s*")) if d.name.rsplit("-s", 1)[1] in seeds]
+    if not srcs:
+        sys.exit(f"no runs {RUNS / args.src}-{args.task}-s* for seeds {args.seeds}")
+    missing = [d.name for d in srcs if not (d / "run" / "best.json").is_file() or not (d / "grouped.json").is_file()]
+    if missing:
+        sys.exit(f"from-champion: no run/best.json or grouped.json in {', '.join(missing)}")
+    jobs = [(d, RUNS / f"{args.dst}-{args.task}-s{d.name.rsplit('-s', 1)[1]}-r{r}", args.task, args.generations, r)
+            for d in srcs for r in _seeds(args.replicates)]
+    _in_pool(_from_champion, jobs, args.workers)
+
+
 def run(args) -> None:
     seeds = _seeds(args.seeds)
     jobs = []
@@ -785,6 +860,15 @@ def main(argv=None) -> None:
             c.add_argument("--short-generations", type=int, default=250)
         c.add_argument("--seeds", default="1-8")
         c.add_argument("--workers", type=int, default=2)
+    f = sub.add_parser("from-champion", help="a test: REPLICATES new runs of TASK from each seed's saved best of "
+                                             "the arm SRC, generation 0 copies of it (DST-TASK-sN-rR), to GENERATIONS")
+    f.add_argument("src")
+    f.add_argument("dst")
+    f.add_argument("task")
+    f.add_argument("generations", type=int)
+    f.add_argument("--seeds", default="1-8")
+    f.add_argument("--replicates", default="1-8", help="the replicates (a-b), each its own run seed (clone_seed)")
+    f.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)
     if args.what == "run":
@@ -799,6 +883,8 @@ def main(argv=None) -> None:
         prestage(args)
     elif args.what in ("continue", "shaped"):
         continue_arm(args)
+    elif args.what == "from-champion":
+        from_champion(args)
     else:
         from curriculum_figures import report
         report(OUT, RUNS, SUCCESSIONS)

@@ -1,0 +1,103 @@
+"""``curriculum_report.py from-champion``: new runs whose generation 0 is copies of one saved best."""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "reports" / "scripts"))
+
+import curriculum_report  # noqa: E402
+
+TASK = "triangle-not-square"
+
+
+def _arm(tmp_path, monkeypatch, seed: int = 6) -> Path:
+    """A regrouped shape stage (``PREFIX-TASK-sSEED`` with its grouped.json and run/best.json) of
+    two generations, four robots, in ``tmp_path``, which stands for the runs folder."""
+    from evolution.config import Experiment
+    from evolution.curriculum import Curriculum
+    from evolution.executors import LocalExecutor
+
+    monkeypatch.setattr(curriculum_report, "RUNS", tmp_path)
+    src = tmp_path / f"tolevel-wander-gantry-s{seed}"
+    base = Experiment(seed=seed, record="none", population=4, steps=20, trials=2, genetic_receptors=True,
+                      initial_genes=24)
+    Curriculum.plan(src, ["approach-target", TASK], base, budget=1, levels=[1e9, 1e9], level_trials=0).run(
+        LocalExecutor())
+    curriculum_report._regroup((src, TASK, 2, 1, 8, "best", False, "side", True, False, "count", True))
+    arm = tmp_path / f"paired-grouped1-side-eyes-held-common-onbest-{TASK}-s{seed}"
+    assert (arm / "run" / "best.json").is_file()
+    return arm
+
+
+def _gen0(run: Path) -> list[tuple]:
+    with open(run / "population.csv") as f:
+        return [(r["hidden"], r["links"], r["receptors"], r["fitness"]) for r in csv.DictReader(f)
+                if r["generation"] == "0"]
+
+
+def test_generation_0_is_copies_of_the_saved_best_in_its_own_setting_but_the_seed_and_budget(tmp_path, monkeypatch):
+    from evolution.config import stored_experiment
+    from evolution.genotype import load_genotype
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    arm = _arm(tmp_path, monkeypatch)
+    best = load_genotype(arm / "run" / "best.json")
+    info = json.loads((arm / "run" / "best.json").read_text())["info"]
+    started = []
+    real_start = Evolution.start
+    monkeypatch.setattr(Evolution, "start", lambda self, population=None: started.append(population)
+                        or real_start(self, population))
+    dst = tmp_path / f"clones-{TASK}-s6-r3"
+    line = curriculum_report._from_champion((arm, dst, TASK, 2, 3))
+    assert line.startswith(dst.name) and "2 generations" in line
+    assert len(started) == 1 and started[0] == [best] * 4          # four copies of the one best
+    rows = _gen0(dst / "run")
+    assert len(rows) == 4 and len(set(rows)) == 1                   # the same robot on common trials, four times
+    ev = Evolution.resume(RunDir(dst / "run"), get_task(TASK).scene)
+    ev.close()
+    want = stored_experiment(info["config"]["experiment"], "best").replace(seed=6003, generations=2, record="none")
+    assert ev.exp == want and ev.exp.seed == curriculum_report.clone_seed(6, 3)
+    rec = json.loads((dst / "grouped.json").read_text())
+    source = json.loads((arm / "grouped.json").read_text())
+    assert rec["from_champion"] == {"folder": arm.name, "generation": info["generation"],
+                                    "individual": info["individual"]}
+    assert (rec["replicate"], rec["run_seed"], rec["generations"], rec["unconfirmed"]) == (3, 6003, 2, 0)
+    assert (rec["level_rule"], rec["level_trials"]) == (source["level_rule"], source["level_trials"]) == ("best", 8)
+
+
+def test_replicates_differ_and_a_replicate_resumed_to_a_longer_budget_goes_on_as_one_run(tmp_path, monkeypatch):
+    arm = _arm(tmp_path, monkeypatch)
+    one, two, again = (tmp_path / f"clones-{TASK}-s6-r{r}" for r in ("1", "2", "1b"))
+    curriculum_report._from_champion((arm, one, TASK, 3, 1))
+    curriculum_report._from_champion((arm, two, TASK, 3, 2))
+    curriculum_report._from_champion((arm, again, TASK, 1, 1))
+    line = curriculum_report._from_champion((arm, again, TASK, 3, 1))   # resumed, its budget grown
+    assert "3 generations" in line
+
+    def rows(d):
+        with open(d / "run" / "fitness.csv") as f:
+            return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
+    assert rows(again) == rows(one) and len(rows(one)) == 3
+    assert rows(two) != rows(one)                                    # another run seed, another run
+    assert json.loads((again / "grouped.json").read_text())["generations"] == 3
+
+
+def test_an_arm_without_saved_bests_is_refused_in_one_line_and_nothing_is_made(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(curriculum_report, "RUNS", tmp_path)
+    (tmp_path / f"arm-{TASK}-s2" / "run").mkdir(parents=True)
+    with pytest.raises(SystemExit) as e:
+        curriculum_report.main(["from-champion", "arm", "clones", TASK, "5", "--seeds", "2"])
+    assert "no run/best.json or grouped.json" in str(e.value) and f"arm-{TASK}-s2" in str(e.value)
+    with pytest.raises(SystemExit) as e:
+        curriculum_report.main(["from-champion", "none", "clones", TASK, "5"])
+    assert "no runs" in str(e.value)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"arm-{TASK}-s2"]
