@@ -28,6 +28,11 @@ above the champion on the screening trials; the best of them are scored again as
 One-bit spinners that score far below the champion, with two-flip ones above it, would make the
 spin a valley: two mutations away, through a genotype that rank selection all but discards.
 
+``--path BITS`` scores the steps of one path: the champion with each of the network bits BITS
+(comma-separated) flipped alone, and with all of them flipped, on the confirming trials with the
+champion (``path``). A two-flip genotype reached through a lethal first flip may be reached through
+the other flip first: if that one alone costs the champion nothing, there is no valley.
+
 ``--write BITS --out FILE`` scores nothing: it writes the champion with the network bits BITS
 (comma-separated, as the lines above name them) flipped, as a genotype file that ``rig run``,
 ``level_bar.py`` and the other scripts read, in the champion's setting (``written``). The file
@@ -37,6 +42,7 @@ Usage (from the repository root)::
 
     python reports/scripts/neighbours.py [--trials 64] [--seed 9500] [--top 8] [--confirm-trials 512]
                                          [--confirm-seed 9300] [--second K] BEST.json
+    python reports/scripts/neighbours.py --path 233,329 [--confirm-trials 512] [--confirm-seed 9300] BEST.json
     python reports/scripts/neighbours.py --write 233,293 --out FILE BEST.json
 """
 
@@ -161,23 +167,39 @@ def summary(base: dict, scored: list[dict], flipped: int, neutral: int) -> list[
     return out
 
 
-def written(path: Path, bits: list[int]) -> dict:
-    """The genotype file of ``path``'s champion with its network bits ``bits`` flipped: the same
-    chromosomes otherwise, and its ``info`` the champion's setting (``config``, task, scene), where
-    it came from and which bits were flipped; the champion's scores are left out (they are not this
-    genotype's). Raises ValueError for a bit outside the network chromosome or named twice."""
-    import json
-    d = json.loads(path.read_text(encoding="utf-8"))
-    net = list(d["network"])
+def flipped(g, bits: list[int]):
+    """``g`` with its network bits ``bits`` flipped. Raises ValueError for a bit outside the
+    network chromosome or named twice."""
+    net = list(g.network)
     if len(set(bits)) != len(bits):
         raise ValueError(f"a bit named twice in {bits}")
     for b in bits:
         if not 0 <= b < len(net):
             raise ValueError(f"bit {b} is outside the network chromosome (bits 0 to {len(net) - 1})")
         net[b] = "1" if net[b] == "0" else "0"
+    return dataclasses.replace(g, network="".join(net))
+
+
+def path(g, bits: list[int]) -> tuple[list, list[str]]:
+    """The steps of the path to ``g`` with ``bits`` flipped: each bit flipped alone, then all of
+    them (genotypes, labels)."""
+    steps = [flipped(g, [b]) for b in bits] + [flipped(g, bits)]
+    return steps, [f"bit {b} alone" for b in bits] + ["bits " + " and ".join(map(str, bits))]
+
+
+def written(path: Path, bits: list[int]) -> dict:
+    """The genotype file of ``path``'s champion with its network bits ``bits`` flipped: the same
+    chromosomes otherwise, and its ``info`` the champion's setting (``config``, task, scene), where
+    it came from and which bits were flipped; the champion's scores are left out (they are not this
+    genotype's). Raises ValueError for a bit outside the network chromosome or named twice."""
+    import json
+
+    from evolution.genotype import genotype_from_json
+    d = json.loads(path.read_text(encoding="utf-8"))
+    net = flipped(genotype_from_json(json.dumps(d), str(path)), bits).network
     info = d.get("info") if isinstance(d.get("info"), dict) else {}
     keep = {k: info[k] for k in ("config", "fitness", "task", "scene") if k in info}
-    return {**d, "network": "".join(net),
+    return {**d, "network": net,
             "info": {"what": f"a {len(bits)}-flip neighbour of an evolved champion, found by reports/scripts/neighbours.py "
                              "(not an evolved genotype)", "from": str(path), "flipped_network_bits": sorted(bits), **keep}}
 
@@ -192,6 +214,8 @@ def main(argv=None) -> None:
     ap.add_argument("--confirm-seed", type=int, default=9300)
     ap.add_argument("--write", default=None, help="comma-separated network bits to flip: write that genotype to --out")
     ap.add_argument("--out", type=Path, default=None, help="the file --write writes (not overwritten)")
+    ap.add_argument("--path", default=None,
+                    help="comma-separated network bits: each flipped alone and all together, on the confirming trials")
     ap.add_argument("--second", type=int, default=0,
                     help="from this many of the best one-bit neighbours that spin, try every second flip")
     a = ap.parse_args(argv)
@@ -205,12 +229,18 @@ def main(argv=None) -> None:
         ap.error(f"no such genotype file: {a.genotype}")
     if (a.write is None) != (a.out is None):
         ap.error("--write and --out go together")
+    if a.write is not None and a.path is not None:
+        ap.error("--write and --path are separate runs")
+    bits = None
+    for name in ("write", "path"):
+        v = getattr(a, name)
+        if v is not None:
+            try:
+                bits = [int(b) for b in v.split(",")]
+            except ValueError:
+                ap.error(f"--{name} takes comma-separated bit numbers, not {v!r}")
     if a.write is not None:
         import json
-        try:
-            bits = [int(b) for b in a.write.split(",")]
-        except ValueError:
-            ap.error(f"--write takes comma-separated bit numbers, not {a.write!r}")
         if a.out.exists():
             sys.exit(f"neighbours.py: {a.out} exists; not overwritten")
         try:
@@ -228,6 +258,13 @@ def main(argv=None) -> None:
     except ValueError as e:
         sys.exit(f"neighbours.py: {e}")
     g, network = setting[0], setting[3]
+    if a.path is not None:
+        try:
+            steps, labels = path(g, bits)
+        except ValueError as e:
+            sys.exit(f"neighbours.py: {a.genotype}: {e}")
+        confirm(g, steps, labels, None, setting, a, f"the path to {labels[-1]}")
+        return
     neighbours = flips(g)
     kept, where = distinct(g, neighbours, network)
     base, *scored = score([g, *kept], setting, a.trials, a.seed)
@@ -281,9 +318,9 @@ def confirm(g, genotypes: list, labels: list[str], screened: list[float], settin
     b, *again = score([g, *genotypes], setting, a.confirm_trials, a.confirm_seed)
     print(f"{what}, scored again on {a.confirm_trials} trials (seed {a.confirm_seed}): "
           f"the champion {b['level']:.1f}, {b['spin']:.1f} % on the spot")
-    for label, sc, r in zip(labels, screened, again):
+    for label, sc, r in zip(labels, screened or [None] * len(labels), again):
         d = mean_interval(r["worsts"] - b["worsts"])
-        print(f"  {label}: screened {sc:.1f}; again {r['level']:.1f}, against the champion "
+        print(f"  {label}: " + (f"screened {sc:.1f}; again " if sc is not None else "") + f"{r['level']:.1f}, against the champion "
               f"{d.mean:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}] a group (Student t), sign-flip p = "
               f"{paired_permutation_test(r['worsts'], b['worsts']):.3g}; {r['spin']:.1f} % of its search on the spot",
               flush=True)

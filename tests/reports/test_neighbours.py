@@ -153,3 +153,43 @@ def test_write_flips_the_named_bits_and_says_the_file_is_not_an_evolved_genotype
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 1 and len(lines) == 1 and "outside the network chromosome" in lines[0]
     assert run("--write", "3", str(BEST)).returncode == 2       # --write without --out
+
+
+def test_a_path_scores_each_flip_alone_then_both_against_the_champion_on_the_confirming_trials(monkeypatch, capsys):
+    g, _ = _small()
+    steps, labels = neighbours.path(g, [0, 9])
+    diff = [[i for i, (a, b) in enumerate(zip(g.network, h.network)) if a != b] for h in steps]
+    assert diff == [[0], [9], [0, 9]] and labels == ["bit 0 alone", "bit 9 alone", "bits 0 and 9"]
+    assert all(h.optics == g.optics for h in steps)
+    for bad in ([0, 0], [len(g.network)]):
+        with pytest.raises(ValueError):
+            neighbours.path(g, bad)
+    seen = []
+
+    def fake(genotypes, setting, n, seed):      # the ones counted, as a group's worst
+        seen.append((len(genotypes), n, seed))
+        return [{"level": float(h.network.count("1")), "spin": 0.0,
+                 "worsts": np.array([h.network.count("1")] * 2, float)} for h in genotypes]
+
+    monkeypatch.setattr(neighbours, "score", fake)
+    monkeypatch.setattr(spin_probe, "setting", lambda path: (g, None, None, None))
+    neighbours.main(["--path", "0,9", "--confirm-trials", "16", "--confirm-seed", "7", str(BEST)])
+    out = capsys.readouterr().out.splitlines()
+    assert seen == [(4, 16, 7)]                 # the champion and the three steps, on the same trials
+    ones = g.network.count("1")
+    assert out[0].startswith("the path to bits 0 and 9, scored again on 16 trials (seed 7)")
+    assert out[1].startswith(f"  bit 0 alone: {ones + 1:.1f}, against the champion +1.0")   # bit 0 is 0
+    assert out[3].startswith(f"  bits 0 and 9: {ones + 2 - 2 * int(g.network[9]):.1f}")
+
+
+def test_a_bad_path_ends_in_one_line_and_a_non_zero_exit():
+    def run(*args):
+        return subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "neighbours.py"), *args],
+                              capture_output=True, text=True, cwd=ROOT)
+    r = run("--path", "3,x", str(BEST))
+    assert r.returncode == 2 and "--path takes comma-separated bit numbers" in r.stderr.strip().splitlines()[-1]
+    r = run("--path", "3,3", "--confirm-trials", "8", str(BEST))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and len(lines) == 1 and "a bit named twice" in lines[0]
+    r = run("--path", "3", "--write", "3", "--out", "x.json", str(BEST))
+    assert r.returncode == 2 and "--write and --path are separate runs" in r.stderr
