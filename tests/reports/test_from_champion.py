@@ -101,3 +101,51 @@ def test_an_arm_without_saved_bests_is_refused_in_one_line_and_nothing_is_made(t
         curriculum_report.main(["from-champion", "none", "clones", TASK, "5"])
     assert "no runs" in str(e.value)
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"arm-{TASK}-s2"]
+
+
+def test_the_replicates_are_scored_against_their_champion_on_the_same_trials(tmp_path, monkeypatch):
+    import from_champion
+    import neighbours
+
+    arm = _arm(tmp_path, monkeypatch)
+    for r in (2, 1, 10):
+        curriculum_report._from_champion((arm, tmp_path / f"clones-{TASK}-s6-r{r}", TASK, 1, r))
+    reps = from_champion.replicates(tmp_path / f"clones-{TASK}-s6")
+    assert [d.name[-3:] for d in reps] == ["-r1", "-r2", "r10"]           # in replicate order
+    champion = from_champion.champion_of(reps)
+    assert champion == arm / "run" / "best.json"
+    seen = []
+    real = neighbours.score
+    monkeypatch.setattr(neighbours, "score", lambda gs, s, n, seed: seen.append((len(gs), n, seed)) or real(gs, s, n, seed))
+    lines = from_champion.table(champion, reps, 8, 5)
+    assert seen == [(4, 8, 5)]                  # the champion and the three bests, together, on one draw
+    assert lines[0].startswith(f"{champion}: the champion ") and len(lines) == 5
+    assert all(line.startswith(f"  clones-{TASK}-s6-r") and "1 generations, level not reached" in line
+               for line in lines[1:4])
+    assert lines[4].startswith("found a spin above the champion: ") and lines[4].endswith(
+        "reached the level: 0 of 3 [0 %, 56 %]")
+    (reps[0] / "grouped.json").write_text(json.dumps(json.loads((reps[0] / "grouped.json").read_text())
+                                                     | {"from_champion": {"folder": "another"}}))
+    with pytest.raises(ValueError, match="different champions"):
+        from_champion.champion_of(reps)
+
+
+def test_a_spin_is_found_only_above_the_champion_and_spinning_more_by_the_margin():
+    import from_champion
+    from neighbours import SPINS
+    base = {"spin": 5.0}
+    assert from_champion.found_spin(base, {"spin": 5.0 + SPINS}, 0.1)
+    assert not from_champion.found_spin(base, {"spin": 5.0 + SPINS - 0.1}, 10.0)
+    assert not from_champion.found_spin(base, {"spin": 60.0}, 0.0)
+    assert from_champion.differing_bits("0110", "0011") == 2 and from_champion.differing_bits("01", "011") is None
+
+
+def test_the_script_refuses_a_missing_set_in_one_line(tmp_path):
+    import subprocess
+    r = subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "from_champion.py"), str(tmp_path / "none")],
+                       capture_output=True, text=True, cwd=ROOT)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and len(lines) == 1 and "no replicates" in lines[0]
+    r = subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "from_champion.py"), "--trials", "6", "x"],
+                       capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 2 and "--trials must be a multiple of 4" in r.stderr
