@@ -101,11 +101,12 @@ def _set_level(ev, task, rec: dict, level_trials: int) -> None:
     ev.level_rule, ev.level_tries = rec.get("level_rule", "point"), rec.get("unconfirmed", 0)
 
 
-def _climb(ev, level: float, rec: dict, rec_path: Path, cap: int = 0) -> None:
+def _climb(ev, level: float, rec: dict, rec_path: Path, cap: int = 0, watch=None) -> None:
     """Step ``ev`` until it is done, its champion reaches ``level`` on fresh trials (as
     ``evolution.curriculum`` judges) or (``cap`` > 0) it has run ``cap`` generations, keeping
     in ``rec`` (written to ``rec_path`` each generation) the generation that reached it, the
-    best fresh fitness and the generations run."""
+    best fresh fitness and the generations run. ``watch``, if given, is called with ``ev`` after
+    each generation (an analysis looking on; it must not change the run)."""
     import json
     import math
 
@@ -116,6 +117,8 @@ def _climb(ev, level: float, rec: dict, rec_path: Path, cap: int = 0) -> None:
         while not ev.done and rec["reached_at"] is None and not (cap and ev.generation >= cap):
             rep = ev.step(LocalExecutor())
             ev.flush()
+            if watch is not None:
+                watch(ev)
             if rep.champion_fitness is not None and math.isfinite(rep.champion_fitness):
                 rec["best_fresh"] = max(rec["best_fresh"] if rec["best_fresh"] is not None else -math.inf,
                                         rep.champion_fitness)
@@ -646,14 +649,15 @@ def clone_seed(seed: int, replicate: int) -> int:
     return 1000 * seed + replicate
 
 
-def _from_champion(job) -> str:
+def _from_champion(job, watch=None) -> str:
     """One replicate of ``from-champion``: a new run of TASK whose generation 0 is the population's
     worth of copies of ``src``'s saved best (``src/run/best.json``), in that best's own stored
     setting but for the run seed (``clone_seed``) and the budget ``gens``, judged by ``src``'s
     level rule on ``src``'s level trials, its tries counted from 0 (a new run). A test of what
     evolution does from one champion, not a method: it starts from a single genotype, with none of
     the population's variety. ``grouped.json`` records the source and the replicate. A run under
-    way resumes; one that reached its level or its budget is not run again."""
+    way resumes; one that reached its level or its budget is not run again. ``watch``: as
+    ``_climb``'s."""
     import json
 
     from evolution.config import stored_experiment
@@ -694,7 +698,7 @@ def _from_champion(job) -> str:
                "replicate": replicate, "run_seed": seed}
         rec_path.write_text(json.dumps(rec))
     _set_level(ev, task, rec, rec["level_trials"])
-    _climb(ev, task.level, rec, rec_path)
+    _climb(ev, task.level, rec, rec_path, watch=watch)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
 
 

@@ -18,9 +18,18 @@ replicate reached the level (confirmed by its level rule, ``grouped.json``) and 
 generation, the generation its best was saved at, and how many network bits its best differs from
 the champion in, where the chromosomes are the same length.
 
+With ``--trace R --bits B1,B2,...`` it scores nothing: it makes replicate R again, in a temporary
+folder, and counts in each generation's population the robots whose network, the champion's
+length, has each of the bits flipped against the champion's, and those with B1 flipped together
+with any of the others (``trace``): the order in which a two-flip path's steps came. Bit positions
+are compared as they stand; a network whose length has changed is not counted, and a bit may have
+moved within one that has not. It then checks that the run made again is the committed one
+(fitness.csv the same in every row but the wall time).
+
 Usage (from the repository root)::
 
     python reports/scripts/from_champion.py [--trials 512] [--seed 9300] reports/curriculum/runs/PREFIX
+    python reports/scripts/from_champion.py --trace 5 --bits 233,518,286 [--every 10] reports/curriculum/runs/PREFIX
 """
 
 from __future__ import annotations
@@ -99,12 +108,84 @@ def table(champion: Path, reps: list[Path], n: int, seed: int) -> list[str]:
     return out
 
 
+def carriers(population: list, champion: str, bits: list[int]) -> tuple[int, list[int], int]:
+    """(robots whose network is the champion's length, how many of them have each of ``bits``
+    flipped against ``champion``, how many have ``bits[0]`` flipped with any of the others)."""
+    same = [g.network for g in population if len(g.network) == len(champion)]
+    counts = [sum(n[b] != champion[b] for n in same) for b in bits]
+    both = sum(n[bits[0]] != champion[bits[0]] and any(n[b] != champion[b] for b in bits[1:]) for n in same)
+    return len(same), counts, both
+
+
+def _rows(path: Path) -> list[dict]:
+    import csv
+    with open(path) as f:
+        return [{k: v for k, v in r.items() if k != "wall_time"} for r in csv.DictReader(f)]
+
+
+def trace(rep: Path, bits: list[int], every: int) -> list[str]:
+    """Replicate ``rep`` made again in a temporary folder, its populations' carriers of ``bits``
+    (``carriers``) every ``every`` generations, at each generation where a count first leaves 0
+    and at the last; and whether the run made again is ``rep``'s own."""
+    import tempfile
+    import tomllib
+
+    import curriculum_report
+
+    from evolution.genotype import load_genotype
+
+    rec = json.loads((rep / "grouped.json").read_text())
+    src = rep.parent / rec["from_champion"]["folder"]
+    champion = load_genotype(src / "run" / "best.json").network
+    for b in bits:
+        if not 0 <= b < len(champion):
+            raise ValueError(f"bit {b} is outside the champion's network chromosome (bits 0 to {len(champion) - 1})")
+    exp = tomllib.loads((rep / "run" / "config.toml").read_text())["experiment"]
+    seen: list[tuple] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        dst = Path(tmp) / rep.name
+        curriculum_report._from_champion((src, dst, exp["task"], int(exp["generations"]), rec["replicate"]),
+                                         watch=lambda ev: seen.append((ev.generation, *carriers(ev.population, champion, bits))))
+        same = _rows(dst / "run" / "fitness.csv") == _rows(rep / "run" / "fitness.csv")
+    names = ", ".join(f"bit {b}" for b in bits)
+    out = [f"{rep.name}, made again: robots of the champion's network length, and of them those with {names} "
+           f"flipped, and with bit {bits[0]} and another of them, in the population bred after each generation"]
+    started = [False] * (len(bits) + 1)
+    for i, (gen, n, counts, both) in enumerate(seen):
+        first = [not s and c > 0 for s, c in zip(started, [*counts, both])]
+        started = [s or f for s, f in zip(started, first)]
+        if gen % every == 0 or any(first) or i == len(seen) - 1:
+            out.append(f"  {gen:4d}: {n:3d} robots; "
+                       + ", ".join(f"{b}: {c}" for b, c in zip(bits, counts)) + f"; {bits[0]} with another: {both}")
+    out.append("the run made again is the committed one (fitness.csv the same in every row but the wall time)" if same
+               else "the run made again differs from the committed one: the counts are not that run's")
+    return out
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("prefix", type=Path, help="the replicates' folder, without its -rR")
     ap.add_argument("--trials", type=int, default=512)
     ap.add_argument("--seed", type=int, default=9300)
+    ap.add_argument("--trace", type=int, default=None, help="make this replicate again and count --bits' carriers")
+    ap.add_argument("--bits", default="", help="with --trace: comma-separated network bits of the champion")
+    ap.add_argument("--every", type=int, default=10, help="with --trace: a line every this many generations")
     a = ap.parse_args(argv)
+    if a.trace is not None:
+        try:
+            bits = [int(b) for b in a.bits.split(",")]
+        except ValueError:
+            ap.error(f"--bits takes comma-separated bit numbers, not {a.bits!r}")
+        if len(bits) < 2 or a.every < 1:
+            ap.error("--trace needs at least two --bits, and --every at least 1")
+        rep = a.prefix.parent / f"{a.prefix.name}-r{a.trace}"
+        if not (rep / "grouped.json").is_file() or not (rep / "run" / "config.toml").is_file():
+            sys.exit(f"from_champion.py: no replicate {rep}")
+        try:
+            print("\n".join(trace(rep, bits, a.every)))
+        except (ValueError, KeyError) as e:
+            sys.exit(f"from_champion.py: {e}")
+        return
     if a.trials % GROUP or a.trials < 2 * GROUP:
         ap.error(f"--trials must be a multiple of {GROUP}, at least {2 * GROUP} (given {a.trials})")
     reps = replicates(a.prefix)

@@ -149,3 +149,33 @@ def test_the_script_refuses_a_missing_set_in_one_line(tmp_path):
     r = subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "from_champion.py"), "--trials", "6", "x"],
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 2 and "--trials must be a multiple of 4" in r.stderr
+
+
+def test_carriers_count_the_flipped_bits_in_networks_of_the_champions_length_only():
+    import from_champion
+    from evolution.genotype import Genotype
+    champion = "000000"
+    pop = [Genotype(n, "0" * 8) for n in ("100000", "101000", "001000", "100001", "1000000", "000000")]
+    assert from_champion.carriers(pop, champion, [0, 2, 5]) == (5, [3, 2, 1], 2)   # the 7-bit one left out
+
+
+def test_a_trace_makes_the_replicate_again_counts_its_carriers_and_says_whether_it_is_the_committed_run(
+        tmp_path, monkeypatch):
+    import from_champion
+
+    arm = _arm(tmp_path, monkeypatch)
+    rep = tmp_path / f"clones-{TASK}-s6-r4"
+    curriculum_report._from_champion((arm, rep, TASK, 3, 4))
+    seen = []
+    real = from_champion.carriers
+    monkeypatch.setattr(from_champion, "carriers", lambda p, c, b: seen.append(len(p)) or real(p, c, b))
+    lines = from_champion.trace(rep, [0, 1, 2], every=1)
+    assert seen == [4, 4, 4]                                   # each generation's bred population, four robots
+    assert [line.split(":")[0].strip() for line in lines[1:4]] == ["1", "2", "3"]
+    assert all("; 0 with another: " in line for line in lines[1:4])
+    assert lines[-1].startswith("the run made again is the committed one")
+    rows = (rep / "run" / "fitness.csv").read_text().splitlines()
+    (rep / "run" / "fitness.csv").write_text("\n".join(rows[:-1] + [rows[-1].replace(",", ",9", 1)]) + "\n")
+    assert from_champion.trace(rep, [0, 1], every=5)[-1].startswith("the run made again differs")
+    with pytest.raises(ValueError, match="outside the champion's network"):
+        from_champion.trace(rep, [0, 10 ** 6], every=5)
