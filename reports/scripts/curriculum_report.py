@@ -61,8 +61,13 @@ scratch was still climbing at 100 generations); the paper's eleven get 40 each, 
 
 
 def _seeds(spec: str) -> list[int]:
-    lo, _, hi = spec.partition("-")
-    return list(range(int(lo), int(hi or lo) + 1))
+    """The seeds of ``spec``: a range ``a-b``, a single seed, or several of those comma-separated
+    (``1,2,4-6``), in the order given."""
+    out = []
+    for part in spec.split(","):
+        lo, _, hi = part.partition("-")
+        out += range(int(lo), int(hi or lo) + 1)
+    return out
 
 
 def _one(job) -> str:

@@ -179,3 +179,9 @@ def test_a_trace_makes_the_replicate_again_counts_its_carriers_and_says_whether_
     assert from_champion.trace(rep, [0, 1], every=5)[-1].startswith("the run made again differs")
     with pytest.raises(ValueError, match="outside the champion's network"):
         from_champion.trace(rep, [0, 10 ** 6], every=5)
+
+
+def test_seeds_are_ranges_single_seeds_or_several_comma_separated():
+    assert curriculum_report._seeds("1-8") == list(range(1, 9))
+    assert curriculum_report._seeds("7") == [7]
+    assert curriculum_report._seeds("1,2,4-6,8") == [1, 2, 4, 5, 6, 8]
