@@ -183,7 +183,6 @@ def _continue(job) -> str:
     with it, so it can be continued as it stands; so are those of the 60-robot arm at 500
     (``...-pop60-onbest``) and at 1000 (``...-pop60-onbest-to1000``), made again so, with
     numpy's AVX-512 loops off (README, "Same seed, same run")."""
-    from evolution.loop import Evolution
     from evolution.tasks import get_task
 
     src, dst, task_name, gens = job
@@ -191,13 +190,21 @@ def _continue(job) -> str:
     if note:
         return note
     task = get_task(task_name)
-    ev = Evolution.resume(run, task.scene)
-    if gens > ev.exp.generations:
-        ev.close()
-        ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens))
+    ev = _resumed(run, task.scene, gens)
     _set_level(ev, task, rec, rec["level_trials"])
     _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
+
+
+def _resumed(run, scene, gens: int):
+    """``run`` (an ``evolution.rundir.RunDir``) reopened at its checkpoint, its budget grown to
+    ``gens`` if that is more than it was given: a longer budget continues it."""
+    from evolution.loop import Evolution
+    ev = Evolution.resume(run, scene)
+    if gens > ev.exp.generations:
+        ev.close()
+        ev = Evolution.resume(run, scene, ev.exp.replace(generations=gens))
+    return ev
 
 
 def _copied(src: Path, dst: Path):
@@ -320,11 +327,7 @@ def _stage_again(src: Path, task_name: str, dst: Path, record: str, changes: dic
     rec_path = dst / record
     run = RunDir(dst / "run")
     if run.checkpoint.exists():   # resumed; a larger ``changes["generations"]`` continues it that far
-        ev = Evolution.resume(run, task.scene)
-        if changes.get("generations", 0) > ev.exp.generations:
-            ev.close()
-            ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=changes["generations"]))
-        return ev, task, json.loads(rec_path.read_text()), rec_path
+        return _resumed(run, task.scene, changes.get("generations", 0)), task, json.loads(rec_path.read_text()), rec_path
     cur = Curriculum.load(src)
     names = [st.task for st in cur.stages]
     i = names.index(like or task_name)
@@ -610,12 +613,18 @@ def regroup(args) -> None:
     _in_pool(_regroup, jobs, args.workers)
 
 
-def continue_arm(args) -> None:
-    """``continue`` (``_continue``) or ``shaped`` (``_shaped``) for each seed of the arm SRC."""
+def _arm_runs(args) -> list[Path]:
+    """The seeds' folders ``SRC-TASK-sN`` of the arm ``args.src`` for ``args.seeds``; exits if there are none."""
     seeds = {str(s) for s in _seeds(args.seeds)}
     srcs = [d for d in sorted(RUNS.glob(f"{args.src}-{args.task}-s*")) if d.name.rsplit("-s", 1)[1] in seeds]
     if not srcs:
         sys.exit(f"no runs {RUNS / args.src}-{args.task}-s* for seeds {args.seeds}")
+    return srcs
+
+
+def continue_arm(args) -> None:
+    """``continue`` (``_continue``) or ``shaped`` (``_shaped``) for each seed of the arm SRC."""
+    srcs = _arm_runs(args)
     if args.dst == args.src:
         sys.exit(f"{args.what}: DST must differ from SRC (the source arm stays as it stood)")
     jobs = [(d, RUNS / f"{args.dst}-{args.task}-s{d.name.rsplit('-s', 1)[1]}", args.task, args.generations)
@@ -679,10 +688,7 @@ def _from_champion(job, watch=None) -> str:
         rec = json.loads(rec_path.read_text())
         if rec["reached_at"] is not None:
             return f"{dst.name}: reached before, at {rec['reached_at']}"
-        ev = Evolution.resume(run, task.scene)
-        if gens > ev.exp.generations:
-            ev.close()
-            ev = Evolution.resume(run, task.scene, ev.exp.replace(generations=gens))
+        ev = _resumed(run, task.scene, gens)
     else:
         best_path = src / "run" / "best.json"
         source = json.loads((src / "grouped.json").read_text())
@@ -709,10 +715,7 @@ def _from_champion(job, watch=None) -> str:
 
 def from_champion(args) -> None:
     """``from-champion``: ``--replicates`` runs from each ``--seeds`` source's saved best (``_from_champion``)."""
-    seeds = {str(s) for s in _seeds(args.seeds)}
-    srcs = [d for d in sorted(RUNS.glob(f"{args.src}-{args.task}-s*")) if d.name.rsplit("-s", 1)[1] in seeds]
-    if not srcs:
-        sys.exit(f"no runs {RUNS / args.src}-{args.task}-s* for seeds {args.seeds}")
+    srcs = _arm_runs(args)
     missing = [d.name for d in srcs if not (d / "run" / "best.json").is_file() or not (d / "grouped.json").is_file()]
     if missing:
         sys.exit(f"from-champion: no run/best.json or grouped.json in {', '.join(missing)}")

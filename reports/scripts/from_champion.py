@@ -84,9 +84,9 @@ def table(champion: Path, reps: list[Path], n: int, seed: int) -> list[str]:
     base, *scored = score([g, *bests], s, n, seed)
     out = [f"{champion}: the champion {base['level']:.1f} on the level's scale over {n} trials (seed {seed}), "
            f"{base['spin']:.1f} % of its search on the spot"]
+    recs = [json.loads((d / "grouped.json").read_text()) for d in reps]
     found = 0
-    for d, h, r in zip(reps, bests, scored):
-        rec = json.loads((d / "grouped.json").read_text())
+    for d, h, r, rec in zip(reps, bests, scored, recs):
         saved = json.loads((d / "run" / "best.json").read_text()).get("info", {}).get("generation")
         diff = mean_interval(r["worsts"] - base["worsts"])
         hit = found_spin(base, r, diff.lo)
@@ -101,7 +101,7 @@ def table(champion: Path, reps: list[Path], n: int, seed: int) -> list[str]:
                       else f"network {len(h.network)} bits (the champion's {len(g.network)})")
                    + ("; FOUND A SPIN" if hit else ""))
     lo, hi = wilson_interval(found, len(reps))
-    reached = sum(json.loads((d / "grouped.json").read_text())["reached_at"] is not None for d in reps)
+    reached = sum(rec["reached_at"] is not None for rec in recs)
     rlo, rhi = wilson_interval(reached, len(reps))
     out.append(f"found a spin above the champion: {found} of {len(reps)} [Wilson {100 * lo:.0f} %, {100 * hi:.0f} %]; "
                f"reached the level: {reached} of {len(reps)} [{100 * rlo:.0f} %, {100 * rhi:.0f} %]")

@@ -140,14 +140,11 @@ def test_a_spin_is_found_only_above_the_champion_and_spinning_more_by_the_margin
     assert from_champion.differing_bits("0110", "0011") == 2 and from_champion.differing_bits("01", "011") is None
 
 
-def test_the_script_refuses_a_missing_set_in_one_line(tmp_path):
-    import subprocess
-    r = subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "from_champion.py"), str(tmp_path / "none")],
-                       capture_output=True, text=True, cwd=ROOT)
+def test_the_script_refuses_a_missing_set_in_one_line(tmp_path, script):
+    r = script("from_champion.py", str(tmp_path / "none"))
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 1 and len(lines) == 1 and "no replicates" in lines[0]
-    r = subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "from_champion.py"), "--trials", "6", "x"],
-                       capture_output=True, text=True, cwd=ROOT)
+    r = script("from_champion.py", "--trials", "6", "x")
     assert r.returncode == 2 and "--trials must be a multiple of 4" in r.stderr
 
 

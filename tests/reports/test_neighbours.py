@@ -91,10 +91,9 @@ def test_the_summary_counts_the_neighbours_above_below_and_spinning():
                         "15 % at 20.0, 15 % at 20.0")
 
 
-def test_bad_command_lines_end_in_one_line_and_a_non_zero_exit(tmp_path):
+def test_bad_command_lines_end_in_one_line_and_a_non_zero_exit(tmp_path, script):
     def run(*args):
-        return subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "neighbours.py"), *args],
-                              capture_output=True, text=True, cwd=ROOT)
+        return script("neighbours.py", *args)
     r = run("--confirm-trials", "6", str(BEST))
     assert r.returncode == 2 and "--confirm-trials must be a multiple of 4" in r.stderr.strip().splitlines()[-1]
     r = run(str(tmp_path / "nothing.json"))
@@ -126,7 +125,7 @@ def test_the_second_step_counts_two_flip_genotypes_that_spin_and_score_above_the
     assert f"{len(found)} behaviours spin and score above the champion's" in out
 
 
-def test_write_flips_the_named_bits_and_says_the_file_is_not_an_evolved_genotype(tmp_path):
+def test_write_flips_the_named_bits_and_says_the_file_is_not_an_evolved_genotype(tmp_path, script):
     import json
     d = neighbours.written(BEST, [3, 10])
     src = json.loads(BEST.read_text(encoding="utf-8"))
@@ -139,8 +138,7 @@ def test_write_flips_the_named_bits_and_says_the_file_is_not_an_evolved_genotype
             neighbours.written(BEST, bad)
 
     def run(*args):
-        return subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "neighbours.py"), *args],
-                              capture_output=True, text=True, cwd=ROOT)
+        return script("neighbours.py", *args)
     out = tmp_path / "two.json"
     assert run("--write", "3,10", "--out", str(out), str(BEST)).returncode == 0
     r = subprocess.run([sys.executable, "-m", "rig", "run", str(out), "--trials", "4"], capture_output=True,
@@ -182,10 +180,9 @@ def test_a_path_scores_each_flip_alone_then_both_against_the_champion_on_the_con
     assert out[3].startswith(f"  bits 0 and 9: {ones + 2 - 2 * int(g.network[9]):.1f}")
 
 
-def test_a_bad_path_ends_in_one_line_and_a_non_zero_exit():
+def test_a_bad_path_ends_in_one_line_and_a_non_zero_exit(script):
     def run(*args):
-        return subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "neighbours.py"), *args],
-                              capture_output=True, text=True, cwd=ROOT)
+        return script("neighbours.py", *args)
     r = run("--path", "3,x", str(BEST))
     assert r.returncode == 2 and "--path takes comma-separated bit numbers" in r.stderr.strip().splitlines()[-1]
     r = run("--path", "3,3", "--confirm-trials", "8", str(BEST))

@@ -97,10 +97,9 @@ def test_the_probe_pairs_each_probe_with_the_unchanged_champion_on_the_same_grou
     assert spin_probe.over([res, res], 175.0)[1].startswith("  search: ")
 
 
-def test_bad_command_lines_end_in_one_line_and_a_non_zero_exit(tmp_path):
+def test_bad_command_lines_end_in_one_line_and_a_non_zero_exit(tmp_path, script):
     def run(*args):
-        return subprocess.run([sys.executable, str(ROOT / "reports" / "scripts" / "spin_probe.py"), *args],
-                              capture_output=True, text=True, cwd=ROOT)
+        return script("spin_probe.py", *args)
     r = run("--trials", "10", str(BEST))
     assert r.returncode == 2 and "multiple of 4" in r.stderr.strip().splitlines()[-1]
     r = run(str(tmp_path / "nothing.json"))
