@@ -73,6 +73,7 @@ def differing_bits(a: str, b: str) -> int | None:
 def table(champion: Path, reps: list[Path], n: int, seed: int) -> list[str]:
     """The report's lines: the champion, one line per replicate, and the count of spins found."""
     from neighbours import score
+    from search_time import p_text
     from spin_probe import setting
 
     from evolution.genotype import load_genotype
@@ -95,8 +96,8 @@ def table(champion: Path, reps: list[Path], n: int, seed: int) -> list[str]:
         out.append(f"  {d.name}: {rec['generations']} generations, "
                    + (f"reached the level at {rec['reached_at']}" if rec["reached_at"] is not None else "level not reached")
                    + f", {rec.get('unconfirmed', 0)} refused; best saved at {saved}: {r['level']:.1f}, against the "
-                   f"champion {diff.mean:+.1f} [{diff.lo:+.1f}, {diff.hi:+.1f}] a group, sign-flip p = "
-                   f"{paired_permutation_test(r['worsts'], base['worsts']):.3g}; {r['spin']:.1f} % on the spot; "
+                   f"champion {diff.mean:+.1f} [{diff.lo:+.1f}, {diff.hi:+.1f}] a group, sign-flip p "
+                   f"{p_text(paired_permutation_test(r['worsts'], base['worsts']))}; {r['spin']:.1f} % on the spot; "
                    + ("the champion's network length, " + f"{bits} bits changed" if bits is not None
                       else f"network {len(h.network)} bits (the champion's {len(g.network)})")
                    + ("; FOUND A SPIN" if hit else ""))

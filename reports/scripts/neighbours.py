@@ -313,6 +313,8 @@ def second_step(g, base: dict, ones: list, bits: list[int], scored: list[dict], 
 def confirm(g, genotypes: list, labels: list[str], screened: list[float], setting, a, what: str) -> None:
     """``genotypes`` scored again, with the champion ``g``, on the confirming trials: each against
     the champion, paired by group."""
+    from search_time import p_text
+
     from evolution.stats import mean_interval, paired_permutation_test
 
     b, *again = score([g, *genotypes], setting, a.confirm_trials, a.confirm_seed)
@@ -321,8 +323,8 @@ def confirm(g, genotypes: list, labels: list[str], screened: list[float], settin
     for label, sc, r in zip(labels, screened or [None] * len(labels), again):
         d = mean_interval(r["worsts"] - b["worsts"])
         print(f"  {label}: " + (f"screened {sc:.1f}; again " if sc is not None else "") + f"{r['level']:.1f}, against the champion "
-              f"{d.mean:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}] a group (Student t), sign-flip p = "
-              f"{paired_permutation_test(r['worsts'], b['worsts']):.3g}; {r['spin']:.1f} % of its search on the spot",
+              f"{d.mean:+.1f} [{d.lo:+.1f}, {d.hi:+.1f}] a group (Student t), sign-flip p "
+              f"{p_text(paired_permutation_test(r['worsts'], b['worsts']))}; {r['spin']:.1f} % of its search on the spot",
               flush=True)
 
 
