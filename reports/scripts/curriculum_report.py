@@ -540,6 +540,9 @@ def _regroup(job) -> str:
     A 14th item, ``population`` > 0, a multiple of the seed stage's, runs the stage with that
     many robots, generation 0 that many copies of each of the seed stage's (``copies``;
     ``...-popN-...``), so the larger population starts from the same lineages.
+    A 15th item, ``mutation`` > 0, runs the stage with that many expected flipped bits per
+    genotype (``Experiment.mutation``; ``...-mutM-...``); 0 (or no 15th item) keeps the stored
+    stage's (1, the paper's "of the order of one bit per genotype", as every committed arm ran).
     ``level_rule`` is how the level's confirmation is judged (``_set_level``); ``"bound"``
     tags the folder ``...-bound-...`` and ``"best"`` ``...-onbest-...`` (``RULE_TAGS``),
     so an arm judged so is a folder of its own."""
@@ -548,12 +551,13 @@ def _regroup(job) -> str:
     src, task_name, budget, groups, level_trials, level_rule, elevation, eyes, paired, scratch, hold, common, *rest = job
     rounds = rest[0] if rest else 0
     population = rest[1] if len(rest) > 1 else 0
+    mutation = rest[2] if len(rest) > 2 else 0
     seed = int(src.name.rsplit('-s', 1)[1])
     eye_tag, adapt = GIVEN_EYES.get(eyes, ("", None))
     tag = ("-scratch-eyes" if scratch else eye_tag or ("-elevated" if elevation else "")
            ) + {"count": "-held", "optics": "-fixed"}.get(hold or "", "") + ("-common" if common else "") \
         + ("-tworound" if rounds else "") + (f"-pop{population}" if population else "") \
-        + RULE_TAGS.get(level_rule, "")
+        + (f"-mut{mutation:g}" if mutation else "") + RULE_TAGS.get(level_rule, "")
     dst = RUNS / f"{'paired-' if paired else ''}grouped{groups}{tag}-{task_name}-s{seed}"
     rec0 = {"unconfirmed": 0, "confirmed": None, "level_trials": level_trials, "level_rule": level_rule}
     if scratch:
@@ -569,7 +573,7 @@ def _regroup(job) -> str:
         {"trial_groups": groups, "generations": budget, "receptor_elevation": bool(elevation or eyes or scratch),
          "paired_swaps": paired, "hold_receptor_count": hold == "count", "hold_optics": hold == "optics",
          "common_trials": bool(common), "challenge_trials": rounds,
-         **({"population": population} if population else {})},
+         **({"population": population} if population else {}), **({"mutation": mutation} if mutation else {})},
         adapt, rec0)
     _set_level(ev, task, rec, level_trials)
     _climb(ev, task.level, rec, rec_path)
@@ -608,7 +612,7 @@ def regroup(args) -> None:
             else "side" if args.side_eyes else "front" if args.eyes else None)
     jobs = [(d, args.task, args.generations, args.groups, args.level_trials, args.level_rule, args.elevation, eyes,
              args.paired, args.random_networks, "optics" if args.hold_optics else "count" if args.hold_count else "",
-             args.common_trials, args.challenge_trials, args.population)
+             args.common_trials, args.challenge_trials, args.population, args.mutation)
             for d in _source_runs(args)]
     _in_pool(_regroup, jobs, args.workers)
 
@@ -831,6 +835,9 @@ def main(argv=None) -> None:
     g.add_argument("--population", type=int, default=0,
                    help="robots a generation, a multiple of the seed population's, generation 0 that many copies of "
                         "each seed robot (...-popN-...); 0: the stored stage's [0]")
+    g.add_argument("--mutation", type=float, default=0,
+                   help="expected flipped bits per genotype (Experiment.mutation; ...-mutM-...); 0: the stored "
+                        "stage's, 1 [0]")
     g.add_argument("--paired", action="store_true",
                    help="a swap task's trials paired (Experiment.paired_swaps: the odd trial its partner's start "
                         "half turned; paired-groupedK-...); the stored stage ran without")

@@ -519,3 +519,17 @@ def test_a_stage_with_a_larger_population_starts_from_copies_of_the_seed_stages_
     args = SimpleNamespace(population=6, seeds="3", source="tolevel-wander-gantry", task="triangle-not-square")
     with pytest.raises(SystemExit, match="not a multiple of tolevel-wander-gantry-s3's seed population of 4"):
         curriculum_report.regroup(args)
+
+
+def test_a_stage_with_another_mutation_rate_has_its_own_folder_and_flips_that_many_bits(tmp_path, monkeypatch):
+    src, _ = _source(tmp_path, monkeypatch, 3, ["approach-target", "triangle-not-square"])
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
+                                       True, 0, 0, 2.0))
+    name = "paired-grouped1-side-eyes-held-common-mut2-onbest-triangle-not-square-s3"
+    assert line.startswith(name)
+    ev = _reopened(tmp_path / name / "run")
+    assert ev.exp.mutation == 2.0 and ev.exp.common_trials
+    line = curriculum_report._regroup((src, "triangle-not-square", 1, 1, 8, "best", False, "side", True, False, "count",
+                                       True, 0, 0, 0))
+    assert _reopened(tmp_path / "paired-grouped1-side-eyes-held-common-onbest-triangle-not-square-s3" / "run"
+                     ).exp.mutation == 1.0   # 0: the stored stage's
