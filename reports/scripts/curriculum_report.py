@@ -675,7 +675,8 @@ def _from_champion(job, watch=None) -> str:
     evolution does from one champion, not a method: it starts from a single genotype, with none of
     the population's variety. ``grouped.json`` records the source and the replicate. A run under
     way resumes; one that reached its level or its budget is not run again. ``watch``: as
-    ``_climb``'s."""
+    ``_climb``'s. A 6th item, ``mutation`` > 0, sets the expected flipped bits per genotype
+    (``Experiment.mutation``, recorded as ``mutation``); 0 (or none) keeps the best's stored setting."""
     import json
 
     from evolution.config import stored_experiment
@@ -684,7 +685,8 @@ def _from_champion(job, watch=None) -> str:
     from evolution.rundir import RunDir
     from evolution.tasks import get_task
 
-    src, dst, task_name, gens, replicate = job
+    src, dst, task_name, gens, replicate, *rest = job
+    mutation = rest[0] if rest else 0
     task = get_task(task_name)
     run = RunDir(dst / "run")
     rec_path = dst / "grouped.json"
@@ -700,7 +702,7 @@ def _from_champion(job, watch=None) -> str:
         g = load_genotype(best_path)
         seed = clone_seed(int(src.name.rsplit("-s", 1)[1]), replicate)
         exp = stored_experiment(info["config"]["experiment"], str(best_path)).replace(
-            seed=seed, generations=gens, record="none")
+            seed=seed, generations=gens, record="none", **({"mutation": mutation} if mutation else {}))
         if exp.task != task.name:
             raise ValueError(f"{best_path}: a {exp.task} champion, not {task.name}")
         dst.mkdir(parents=True, exist_ok=True)
@@ -710,7 +712,7 @@ def _from_champion(job, watch=None) -> str:
                "level_trials": source["level_trials"], "level_rule": source["level_rule"],
                "from_champion": {"folder": src.name, "generation": info["generation"],
                                  "individual": info["individual"]},
-               "replicate": replicate, "run_seed": seed}
+               "replicate": replicate, "run_seed": seed, **({"mutation": mutation} if mutation else {})}
         rec_path.write_text(json.dumps(rec))
     _set_level(ev, task, rec, rec["level_trials"])
     _climb(ev, task.level, rec, rec_path, watch=watch)
@@ -723,8 +725,8 @@ def from_champion(args) -> None:
     missing = [d.name for d in srcs if not (d / "run" / "best.json").is_file() or not (d / "grouped.json").is_file()]
     if missing:
         sys.exit(f"from-champion: no run/best.json or grouped.json in {', '.join(missing)}")
-    jobs = [(d, RUNS / f"{args.dst}-{args.task}-s{d.name.rsplit('-s', 1)[1]}-r{r}", args.task, args.generations, r)
-            for d in srcs for r in _seeds(args.replicates)]
+    jobs = [(d, RUNS / f"{args.dst}-{args.task}-s{d.name.rsplit('-s', 1)[1]}-r{r}", args.task, args.generations, r,
+             args.mutation) for d in srcs for r in _seeds(args.replicates)]
     _in_pool(_from_champion, jobs, args.workers)
 
 
@@ -887,6 +889,8 @@ def main(argv=None) -> None:
     f.add_argument("generations", type=int)
     f.add_argument("--seeds", default="1-8")
     f.add_argument("--replicates", default="1-8", help="the replicates (a-b), each its own run seed (clone_seed)")
+    f.add_argument("--mutation", type=float, default=0,
+                   help="expected flipped bits per genotype (Experiment.mutation); 0: the best's stored setting [0]")
     f.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)

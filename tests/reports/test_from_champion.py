@@ -182,3 +182,26 @@ def test_seeds_are_ranges_single_seeds_or_several_comma_separated():
     assert curriculum_report._seeds("1-8") == list(range(1, 9))
     assert curriculum_report._seeds("7") == [7]
     assert curriculum_report._seeds("1,2,4-6,8") == [1, 2, 4, 5, 6, 8]
+
+
+def test_replicates_with_another_mutation_rate_run_and_record_it_and_none_keeps_the_best_s(tmp_path, monkeypatch):
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    arm = _arm(tmp_path, monkeypatch)
+    two, one = tmp_path / f"clones-mut2-{TASK}-s6-r1", tmp_path / f"clones-{TASK}-s6-r1"
+    curriculum_report._from_champion((arm, two, TASK, 2, 1, 2.0))
+    curriculum_report._from_champion((arm, one, TASK, 2, 1))
+    exps, pops = [], []
+    for d in (two, one):
+        ev = Evolution.resume(RunDir(d / "run"), get_task(TASK).scene)
+        ev.close()
+        exps.append(ev.exp)
+        pops.append(ev.population)
+    assert (exps[0].mutation, exps[1].mutation) == (2.0, 1.0)
+    assert exps[0].replace(mutation=1.0) == exps[1]                  # nothing else differs
+    assert json.loads((two / "grouped.json").read_text())["mutation"] == 2.0
+    assert "mutation" not in json.loads((one / "grouped.json").read_text())
+    assert _gen0(two / "run") == _gen0(one / "run")                   # the same copies, the same trials
+    assert [g.network for g in pops[0]] != [g.network for g in pops[1]]  # but bred differently, the seed the same
