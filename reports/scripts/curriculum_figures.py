@@ -870,6 +870,12 @@ GROUPED_ARMS = (
      "continue paired-grouped1-side-eyes-travel-held-common-onbest "
      "paired-grouped1-side-eyes-travel-held-common-onbest-to2000 triangle-not-square 2000", "paired",
      "paired-grouped1-side-eyes-travel-held-common-onbest"),
+    ("paired-grouped1-side-eyes-travel-held-common-mut2-onbest", "the common-trials arm with two bits flipped per "
+     "genotype on average in place of one (`Experiment.mutation`; still of the paper's \"order of one bit per "
+     "genotype\"), so that each site of a genotype is tried twice as often; the populations are the common-trials "
+     "arm's at generation 0", 1000,
+     "regroup triangle-not-square 1000 --groups 1 --side-eyes-facing-travel --hold-count --paired --level-rule best "
+     "--level-trials 128 --common-trials --mutation 2", "paired", "paired-grouped1-side-eyes-travel-held-common-onbest"),
     ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest", "the common-trials arm with 60 robots a generation "
      "for 500 generations in place of 30 for 1000, the same number of evaluations; generation 0 each follow-target "
      "robot twice (`regroup --population 60`)", 500,
@@ -938,7 +944,7 @@ GROUPED_ARMS = (
      "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at1000 triangle-not-square 1500 --steps 200 "
      "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last fifteen arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last sixteen arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
