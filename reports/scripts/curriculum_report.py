@@ -182,15 +182,29 @@ def _continue(job) -> str:
     but the wall time. From that arm on, each run's last checkpoint (about 40 kB) is committed
     with it, so it can be continued as it stands; so are those of the 60-robot arm at 500
     (``...-pop60-onbest``) and at 1000 (``...-pop60-onbest-to1000``), made again so, with
-    numpy's AVX-512 loops off (README, "Same seed, same run")."""
+    numpy's AVX-512 loops off (README, "Same seed, same run").
+
+    A 5th item, ``mutation`` > 0, continues the copy with that many expected flipped bits per
+    genotype from the source's generation on (``Experiment.mutation``; the record's
+    ``mutation``: the bits and the generation it changed at); 0 (or none) changes nothing."""
+    import json
+
+    from evolution.loop import Evolution
+    from evolution.rundir import atomic_write
     from evolution.tasks import get_task
 
-    src, dst, task_name, gens = job
+    src, dst, task_name, gens, *rest = job
+    mutation = rest[0] if rest else 0
     run, rec, rec_path, note = _copied(src, dst)
     if note:
         return note
     task = get_task(task_name)
     ev = _resumed(run, task.scene, gens)
+    if mutation and ev.exp.mutation != mutation:   # set once, at the copy's first generation
+        rec["mutation"] = {"bits": mutation, "from": ev.generation}
+        atomic_write(rec_path, json.dumps(rec))
+        ev.close()
+        ev = Evolution.resume(run, task.scene, ev.exp.replace(mutation=mutation), allow_changes=True)
     _set_level(ev, task, rec, rec["level_trials"])
     _climb(ev, task.level, rec, rec_path)
     return f"{dst.name}: reached at {rec['reached_at']}, {ev.generation} generations, {rec['unconfirmed']} refused"
@@ -636,7 +650,7 @@ def continue_arm(args) -> None:
     if args.what == "shaped":
         _in_pool(_shaped, [j + (args.steps, args.short_generations) for j in jobs], args.workers)
     else:
-        _in_pool(_continue, jobs, args.workers)
+        _in_pool(_continue, [j + (args.mutation,) for j in jobs], args.workers)
 
 
 def elevate(args) -> None:
@@ -879,6 +893,10 @@ def main(argv=None) -> None:
         if name == "shaped":
             c.add_argument("--steps", type=int, default=100)
             c.add_argument("--short-generations", type=int, default=250)
+        else:
+            c.add_argument("--mutation", type=float, default=0,
+                           help="from the copy's first generation on, this many expected flipped bits per genotype "
+                                "(Experiment.mutation); 0: as the source ran [0]")
         c.add_argument("--seeds", default="1-8")
         c.add_argument("--workers", type=int, default=2)
     f = sub.add_parser("from-champion", help="a test: REPLICATES new runs of TASK from each seed's saved best of "

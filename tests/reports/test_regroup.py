@@ -533,3 +533,21 @@ def test_a_stage_with_another_mutation_rate_has_its_own_folder_and_flips_that_ma
                                        True, 0, 0, 0))
     assert _reopened(tmp_path / "paired-grouped1-side-eyes-held-common-onbest-triangle-not-square-s3" / "run"
                      ).exp.mutation == 1.0   # 0: the stored stage's
+
+
+def test_a_continued_arm_with_another_mutation_rate_breeds_with_it_from_the_copys_first_generation(tmp_path, monkeypatch):
+    name = "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    _regrouped(tmp_path, monkeypatch, 2, "side", "count", name)
+    src = tmp_path / name
+    plain = tmp_path / "paired-grouped1-side-eyes-held-to4-triangle-not-square-s6"
+    two = tmp_path / "paired-grouped1-side-eyes-held-mut2-triangle-not-square-s6"
+    curriculum_report._continue((src, plain, "triangle-not-square", 4))
+    curriculum_report._continue((src, two, "triangle-not-square", 3, 2.0))
+    assert json.loads((two / "grouped.json").read_text())["mutation"] == {"bits": 2.0, "from": 2}
+    assert _reopened(two / "run").exp.mutation == 2.0 and _reopened(plain / "run").exp.mutation == 1.0
+    curriculum_report._continue((two, tmp_path / "x-s6", "triangle-not-square", 3))   # a copy of it keeps it
+    assert _reopened(tmp_path / "x-s6" / "run").exp.mutation == 2.0
+    line = curriculum_report._continue((src, two, "triangle-not-square", 4, 2.0))      # resumed, budget grown
+    assert "4 generations" in line and json.loads((two / "grouped.json").read_text())["mutation"]["from"] == 2
+    rows, other = _rows_but_time(two / "run" / "fitness.csv"), _rows_but_time(plain / "run" / "fitness.csv")
+    assert rows[:2] == other[:2] and rows[2:] != other[2:]   # the source's generations, then bred otherwise
