@@ -942,9 +942,15 @@ GROUPED_ARMS = (
      "300), to 1500; set against the 60-robot arm continued on 300 steps to 1500, from the same generation 1000", 1500,
      "shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000 "
      "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200at1000 triangle-not-square 1500 --steps 200 "
-     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500"))
+     "--short-generations 250", "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500"),
+    ("paired-grouped1-side-eyes-travel-held-common-pop60-onbest-mut2at1000", "the 60-robot arm's runs continued from "
+     "generation 1000 to 1500 with two bits flipped per genotype on average in place of one (`continue --mutation 2`); "
+     "set against the same runs continued at one bit, from the same generation 1000", 1500,
+     "continue paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000 "
+     "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-mut2at1000 triangle-not-square 1500 --mutation 2",
+     "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500"))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last sixteen arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last seventeen arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
