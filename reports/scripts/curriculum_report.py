@@ -24,6 +24,8 @@ several stages, comma-separated, each seeded from the last (``--name fade`` with
 ``triangle-not-square-50,triangle-not-square-75``: ``paired-fade-eyes-...``).
 ``continue SRC DST TASK G`` copies each seed's run of the regrouped arm SRC (with its
 checkpoint) to DST and continues it to G generations, nothing else changed (``DST-TASK-sN/``).
+``regroup``, ``continue`` and ``from-champion`` take ``--mutation M``: M expected flipped bits
+per genotype in place of the source's (``Experiment.mutation``; the paper's is 1).
 ``from-champion SRC DST TASK G --seeds S --replicates 1-8`` is a test, not a method: new runs of
 TASK whose generation 0 is copies of each seed's saved best of the arm SRC, each replicate its own
 run seed (``DST-TASK-sN-rR/``), to the level or G.
@@ -912,6 +914,10 @@ def main(argv=None) -> None:
     f.add_argument("--workers", type=int, default=2)
     sub.add_parser("report")
     args = p.parse_args(argv)
+    from evolution.config import MAX_MUTATION
+    if not 0 <= getattr(args, "mutation", 0) <= MAX_MUTATION:   # Experiment's bounds, refused before any run starts
+        sys.exit(f"{args.what}: --mutation must be from 0 to {MAX_MUTATION:g} expected flipped bits per genotype, "
+                 f"got {args.mutation:g}")
     if args.what == "run":
         run(args)
     elif args.what == "extend":

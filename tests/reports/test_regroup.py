@@ -551,3 +551,13 @@ def test_a_continued_arm_with_another_mutation_rate_breeds_with_it_from_the_copy
     assert "4 generations" in line and json.loads((two / "grouped.json").read_text())["mutation"]["from"] == 2
     rows, other = _rows_but_time(two / "run" / "fitness.csv"), _rows_but_time(plain / "run" / "fitness.csv")
     assert rows[:2] == other[:2] and rows[2:] != other[2:]   # the source's generations, then bred otherwise
+
+
+@pytest.mark.parametrize("what", [["regroup", "triangle-not-square", "5"],
+                                  ["continue", "a", "b", "triangle-not-square", "5"],
+                                  ["from-champion", "a", "b", "triangle-not-square", "5"]])
+def test_a_negative_mutation_rate_is_refused_in_one_line_before_anything_is_made(tmp_path, monkeypatch, what):
+    monkeypatch.setattr(curriculum_report, "RUNS", tmp_path)
+    with pytest.raises(SystemExit, match=f"^{what[0]}: --mutation must be from 0 to 1e\\+06 .* got -1$"):
+        curriculum_report.main(what + ["--mutation", "-1"])
+    assert not any(tmp_path.iterdir())
