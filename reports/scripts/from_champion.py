@@ -145,8 +145,9 @@ def trace(rep: Path, bits: list[int], every: int) -> list[str]:
     seen: list[tuple] = []
     with tempfile.TemporaryDirectory() as tmp:
         dst = Path(tmp) / rep.name
-        curriculum_report._from_champion((src, dst, exp["task"], int(exp["generations"]), rec["replicate"],
-                                          rec.get("mutation", 0)), watch=lambda ev: seen.append((ev.generation, *carriers(ev.population, champion, bits))))
+        job = (src, dst, exp["task"], int(exp["generations"]), rec["replicate"], rec.get("mutation", 0))
+        curriculum_report._from_champion(
+            job, watch=lambda ev: seen.append((ev.generation, *carriers(ev.population, champion, bits))))
         same = _rows(dst / "run" / "fitness.csv") == _rows(rep / "run" / "fitness.csv")
     names = ", ".join(f"bit {b}" for b in bits)
     out = [f"{rep.name}, made again: robots of the champion's network length, and of them those with {names} "
