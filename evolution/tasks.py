@@ -243,13 +243,32 @@ def score_explore(poses, scene, *, cell: float = 0.2, centre_clear: float = 0.2,
     return np.array([len(np.unique(c[c >= 0])) for c in codes], dtype=float)
 
 
-def score_return(poses, scene, *, reach: float = 0.2, leave: float = 0.3, radius: float = 0.1) -> np.ndarray:
-    """Leave the start place and come back: the farthest excursion beyond ``leave`` m
-    (capped at 1 m) times exp(−d_end²/reach²), d_end the distance from the start at the
-    end. Spinning or circling near the start never leaves it, so scores 0."""
+AWAY_CREDIT = 0.2
+"""The share of ``score_return``'s credit that an excursion earns however far from its start a
+robot ends (a fifth, as the square's share in ``evolution.visual_tasks.score_shapes``)."""
+
+
+def score_return(poses, scene, *, reach: float = 0.35, leave: float = 0.3, radius: float = 0.1,
+                 away_credit: float = AWAY_CREDIT) -> np.ndarray:
+    """Leave the start place and come back: the excursion E = clip(min(d_max, 1 m) − ``leave``,
+    0, 0.7), d_max the farthest the robot's centre went from its start, times
+    ``away_credit`` + (1 − ``away_credit``) · exp(−d_end²/``reach``²), d_end its distance from the
+    start at the end. Spinning or circling near the start never leaves it, so scores 0.
+
+    Why not E · exp(−d_end²/0.2²), the score until 2026-12-25: a robot that left and did not
+    come back scored nothing, and one that came back only to within half a metre almost
+    nothing (exp(−6) of its excursion), so nothing but a full return scored, and evolution had
+    no slope to climb (every seed's best on fresh trials below 0.01 of the level of 0.3 after 40
+    generations, reports/curriculum). Now the slope runs: still (0) < leaving and ending
+    anywhere (a fifth of the excursion, at most 0.14) < ending nearer the start, over the
+    ``reach`` of 0.35 m < the scripted out-and-back (≈ 0.45 as the worst of four). The level
+    (0.3) needs an excursion and an end within about 0.35 m of the start: no degenerate
+    controller of the panel passes it (``tests/evolution/test_task_panel.py``).
+    """
     start = poses[:, :1, :2]
     d = np.hypot(*(poses[..., :2] - start).transpose(2, 0, 1))
-    return np.clip(d.max(axis=-1) - leave, 0.0, 1.0) * np.exp(-(d[:, -1] ** 2) / reach**2)
+    away = np.clip(np.minimum(d.max(axis=-1), 1.0) - leave, 0.0, 1.0 - leave)
+    return away * (away_credit + (1.0 - away_credit) * np.exp(-(d[:, -1] ** 2) / reach**2))
 
 
 def score_navigate(poses, scene, *, a=(-0.7, 0.25), b=(0.8, -0.2), reach: float = 0.2, radius: float = 0.1) -> np.ndarray:
