@@ -686,6 +686,57 @@ def _confirmation_line(curs: dict, tasks: list[str]) -> list[str]:
             + "; ".join(parts) + "."]
 
 
+CONFIRMED_PAPER = "confirmed-paper"
+"""The paper succession run again with each level judged by the ``best`` rule on 128 trials of
+its own (``curriculum_report.py run --successions paper --name confirmed --level-rule best
+--level-trials 128 --scratch ''``): ``confirmed_paper_section``."""
+
+
+def confirmed_paper_section(runs: Path, prefix: str = CONFIRMED_PAPER, base: str = "incremental-paper") -> list[str]:
+    """The paper succession with each level judged as a plan made now judges it, beside the
+    committed succession (judged on the champion's 8 re-evaluation trials, every generation),
+    seed for seed: per task, the seeds that reached the level, the tries refused, and the
+    best fitness on fresh trials."""
+    from evolution.stats import wilson_interval
+
+    curs, committed = _arm_curricula(runs, prefix), _arm_curricula(runs, base)
+    if not curs:
+        return []
+    first = next(iter(curs.values()))
+    tasks = [st.task for st in first.stages]
+    trials = sorted({st.level_trials for c in curs.values() for st in c.stages})
+    rules = sorted({st.level_rule for c in curs.values() for st in c.stages})
+    out = ["## Succession `paper` with each level judged on trials of its own", "",
+           "The committed succession's experiment, seeds and budgets (40 generations a stage), with one change: a "
+           f"stage reaches its level only when a new best, chosen and kept on the level's scale, passes the `{rules[0]}` "
+           f"rule on {', '.join(map(str, trials))} fresh trials drawn for that alone: the lower confidence bound of its "
+           "fitness, its error spent over the stage's tries (`evolution.champions.confirm_level`; "
+           "`python reports/scripts/curriculum_report.py run --successions paper --name confirmed --level-rule best "
+           "--level-trials 128 --scratch ''`). The committed succession moved on when a generation's champion "
+           "reached the level on its 8 re-evaluation trials, tried every generation: a champion below the level "
+           "passes such a try by luck, the more often the more generations it is tried. Each comparison pairs the "
+           "same seeds; a stage of either arm starts from its own previous stage's population, so after the first "
+           "stage whose reach differs the two arms' populations differ.", ""]
+    for i, t in enumerate(tasks):
+        here = max(c.stages[i].budget for c in curs.values())
+        hit = {s: _reached(c, t, here) for s, c in curs.items()}
+        k, n = sum(bool(v) for v in hit.values()), len(hit)
+        lo, hi = wilson_interval(k, n)
+        refused = sum(c.stages[i].unconfirmed for c in curs.values())
+        fresh = [c.stages[i].best_fresh for c in curs.values() if c.stages[i].best_fresh is not None]
+        line = (f"- `{t}`: {k} of {n} reached the level within {here} generations [Wilson 95 % {100 * lo:.0f}%, "
+                f"{100 * hi:.0f}%], {refused} tr{'y' if refused == 1 else 'ies'} refused; best on fresh trials, "
+                f"median {np.median(fresh):.3g}" if fresh else "")
+        pair = _paired_line(hit, {s: _reached(c, t, here) for s, c in committed.items()},
+                            "the committed succession, judged on 8 re-evaluation trials")
+        out.append(line + ("; " + pair if pair else "") + ".")
+    out += ["", "| seed | " + " | ".join(f"{t}: reached at | generations | best on fresh trials" for t in tasks) + " |",
+            "|---|" + "---|---|---|" * len(tasks)]
+    for s in sorted(curs):
+        out.append("| " + " | ".join([str(s)] + [c for st in curs[s].stages for c in _stage_cell(st)]) + " |")
+    return out + [""]
+
+
 @functools.lru_cache(maxsize=None)   # the to-level champions are scored in two sections: once is enough
 def fresh_level(path, swaps=None):
     from fresh_level import fresh_level as level
@@ -749,10 +800,16 @@ def _fisher_line(k1: int, n1: int, k2: int, n2: int) -> str:
     return f"Fisher's exact test, two-sided: p = {p:.2g}."
 
 
-def extended_section(runs: Path) -> list[str]:
-    """The incremental stages that did not reach their level, continued for longer
-    (``curriculum_report.py extend``), judged on fresh trials as the curriculum judges."""
+EXTENDED_TRIALS = 128
+"""New trials each extended stage's saved best is scored on (``extended_section``)."""
 
+
+def extended_section(runs: Path, again: bool = True) -> list[str]:
+    """The incremental stages that did not reach their level, continued for longer
+    (``curriculum_report.py extend``), judged on fresh trials as the curriculum judges; beside
+    each (``again``), the run's saved best scored on ``EXTENDED_TRIALS`` new trials on the
+    level's scale (``fresh_level.py``), the plain check of a reach judged on 8 trials a try."""
+    from evolution.tasks import get_task
 
     by_task: dict = {}
     for d in sorted(runs.glob("extended-*-s*"), key=_seed_of):
@@ -763,26 +820,50 @@ def extended_section(runs: Path) -> list[str]:
         rows = list(csv.DictReader((d / "fitness.csv").read_text().splitlines()))
         rec = json.loads((d / "extended.json").read_text()) if (d / "extended.json").exists() else {}
         if rows:
-            by_task.setdefault(task, []).append((_seed_of(d), rows, rec))
+            by_task.setdefault(task, []).append((_seed_of(d), rows, rec, d))
     out = []
     for task, runs_ in by_task.items():
-        out += [f"## `{task.split(' ')[0]}` continued to {max(len(r) for _, r, _ in runs_)} generations"
+        level = get_task(task.split(" ")[0]).level
+        scored = {seed: _extended_again(d) for seed, _, _, d in runs_} if again else {}
+        out += [f"## `{task.split(' ')[0]}` continued to {max(len(r) for _, r, _, _ in runs_)} generations"
                 + task.partition(" ")[2].replace("(", ", ").replace(")", ""), "",
                 "Each seed's incremental stage that had not reached the level within its budget, continued (a copy) "
                 "until its champion reached the level on fresh trials: the generation that did (— none), the best "
                 "champion fitness on fresh trials, the best noisy fitness, and the population's median fitness "
-                "over its last 5 generations.", "",
-                "| seed | generations | reached (fresh trials) | best on fresh trials | best noisy | median of the last 5 "
-                "generations' medians |", "|---|---|---|---|---|---|"]
-        for seed, rows, rec in runs_:
+                "over its last 5 generations"
+                + (f"; and the run's saved best (`best.json`, kept by the run's challenge rule) on {EXTENDED_TRIALS} "
+                   "new trials, the mean of its groups' worsts with its Student-t 95 % interval "
+                   f"(`python reports/scripts/fresh_level.py --trials {EXTENDED_TRIALS} BEST.json`), against the "
+                   f"level of {level:g}." if again else "."), ""]
+        if scored:
+            reached = [seed for seed, _, rec, _ in runs_ if rec.get("reached_at") is not None]
+            above = [seed for seed, a in scored.items() if a is not None and a.lo >= level]
+            mean_above = [seed for seed, a in scored.items() if a is not None and a.mean >= level]
+            out += [f"Reached as the curriculum judges: {len(reached)} of {len(runs_)}. On the new trials, the saved "
+                    f"best's mean at or above the level in {len(mean_above)} of {len(runs_)}, its interval wholly "
+                    f"above it in {len(above)} of {len(runs_)}.", ""]
+        out += ["| seed | generations | reached (fresh trials) | best on fresh trials | best noisy | median of the last 5 "
+                "generations' medians |" + (f" saved best on {EXTENDED_TRIALS} new trials [95 %] |" if again else ""),
+                "|---|---|---|---|---|---|" + ("---|" if again else "")]
+        for seed, rows, rec, _ in runs_:
             best = [float(r["best"]) for r in rows]
             reached = rec.get("reached_at")
             fresh = rec.get("best_fresh")
             med = float(np.median([float(r["median"]) for r in rows[-5:]]))
+            a = scored.get(seed)
+            tail = ("" if not again else " " + ("" if a is None else f"{a.mean:.3g} [{a.lo:.3g}, {a.hi:.3g}]") + " |")
             out.append(f"| {seed} | {len(rows)} | {'—' if reached is None else reached} | "
-                       f"{'' if fresh is None else f'{fresh:.3g}'} | {max(best):.3g} | {med:.3g} |")
+                       f"{'' if fresh is None else f'{fresh:.3g}'} | {max(best):.3g} | {med:.3g} |" + tail)
         out.append("")
     return out
+
+
+def _extended_again(run_root: Path):
+    """An extended stage's saved best on ``EXTENDED_TRIALS`` new trials (an Interval), or None
+    without one."""
+    from fresh_level import fresh_level as level
+    best = run_root / "best.json"
+    return level(best, trials=EXTENDED_TRIALS) if best.exists() else None
 
 
 GROUPED_ARMS = (
@@ -1224,6 +1305,7 @@ def report(out: Path, runs: Path, successions: dict) -> None:
         except Exception as e:                                   # a figure must not lose the tables
             lines += [f"(figures failed: {e})", ""]
     lines += extended_section(runs)
+    lines += confirmed_paper_section(runs)
     lines += elevated_section(runs)
     lines += tolevel_section(runs, out_dir=out)
     lines += grouped_section(runs, out_dir=out)
