@@ -725,8 +725,8 @@ def confirmed_paper_section(runs: Path, prefix: str = CONFIRMED_PAPER, base: str
         refused = sum(c.stages[i].unconfirmed for c in curs.values())
         fresh = [c.stages[i].best_fresh for c in curs.values() if c.stages[i].best_fresh is not None]
         line = (f"- `{t}`: {k} of {n} reached the level within {here} generations [Wilson 95 % {100 * lo:.0f}%, "
-                f"{100 * hi:.0f}%], {refused} tr{'y' if refused == 1 else 'ies'} refused; best on fresh trials, "
-                f"median {np.median(fresh):.3g}" if fresh else "")
+                f"{100 * hi:.0f}%], {refused} tr{'y' if refused == 1 else 'ies'} refused"
+                + (f"; best on fresh trials, median {np.median(fresh):.3g}" if fresh else ""))
         pair = _paired_line(hit, {s: _reached(c, t, here) for s, c in committed.items()},
                             "the committed succession, judged on 8 re-evaluation trials")
         out.append(line + ("; " + pair if pair else "") + ".")
@@ -738,9 +738,9 @@ def confirmed_paper_section(runs: Path, prefix: str = CONFIRMED_PAPER, base: str
 
 
 @functools.lru_cache(maxsize=None)   # the to-level champions are scored in two sections: once is enough
-def fresh_level(path, swaps=None):
+def fresh_level(path, swaps=None, trials: int = 64):
     from fresh_level import fresh_level as level
-    return level(path, swaps=swaps)
+    return level(path, trials=trials, swaps=swaps)
 
 
 def _alpha_brought(run_root: Path) -> float:
@@ -861,9 +861,8 @@ def extended_section(runs: Path, again: bool = True) -> list[str]:
 def _extended_again(run_root: Path):
     """An extended stage's saved best on ``EXTENDED_TRIALS`` new trials (an Interval), or None
     without one."""
-    from fresh_level import fresh_level as level
     best = run_root / "best.json"
-    return level(best, trials=EXTENDED_TRIALS) if best.exists() else None
+    return fresh_level(best, trials=EXTENDED_TRIALS) if best.exists() else None
 
 
 GROUPED_ARMS = (
