@@ -228,8 +228,11 @@ def _copied(src: Path, dst: Path):
     ``grouped.json`` given ``continued_from`` (and the source's ``shaped``, if it was shaped,
     moved to ``shaped_before``, so that a copy shaped again runs its own short trials). A source
     as committed keeps its checkpoint but not ``population.csv`` (1 MB a run): the copy's then
-    holds the generations from the copy on, their fitness.csv rows all. Returns (the copy's run, its record, the record's path,
-    a line to return instead of running, or "")."""
+    holds the generations from the copy on, their fitness.csv rows all. A source that had reached
+    its level and was committed without its checkpoint (the arms before ``...-shaped200at0`` kept
+    none) is copied all the same, so that an arm continued from it still counts every seed, and
+    is never run. Returns (the copy's run, its record, the record's path, a line to return
+    instead of running, or "")."""
     import json
     import shutil
 
@@ -237,18 +240,24 @@ def _copied(src: Path, dst: Path):
 
     run = RunDir(dst / "run")
     if not run.checkpoint.exists():
+        reached = None
         if not RunDir(src / "run").checkpoint.exists():
-            return run, None, None, f"{dst.name}: not continued: {src.name} has no checkpoint (run its regroup command first)"
+            if (src / "grouped.json").exists():
+                reached = json.loads((src / "grouped.json").read_text()).get("reached_at")
+            if reached is None:
+                return run, None, None, f"{dst.name}: not continued: {src.name} has no checkpoint (run its regroup command first)"
         if dst.exists():
             shutil.rmtree(dst)   # a copy that did not finish
         shutil.copytree(src, dst, ignore=shutil.ignore_patterns("rig.lock"))
-        if not run.population_csv.exists():   # a committed run: its checkpoint is kept, its 1 MB population rows are not
+        if reached is None and not run.population_csv.exists():   # a committed run: its checkpoint is kept, its 1 MB population rows are not
             atomic_write(run.population_csv, ",".join(POPULATION_HEADER) + "\n")
         rec = json.loads((dst / "grouped.json").read_text())
         rec["continued_from"] = {"folder": src.name, "generation": rec["generations"]}
         if "shaped" in rec:   # the source's shaping is history; a shaped copy records its own
             rec["shaped_before"] = rec.get("shaped_before", []) + [rec.pop("shaped")]
         (dst / "grouped.json").write_text(json.dumps(rec))
+        if reached is not None:   # committed without its checkpoint, having reached its level: copied, never run
+            return run, rec, dst / "grouped.json", f"{dst.name}: reached at {reached} (copied, not run)"
     rec_path = dst / "grouped.json"
     return run, json.loads(rec_path.read_text()), rec_path, ""
 

@@ -434,6 +434,31 @@ def test_an_arm_without_checkpoints_is_not_continued_and_nothing_is_made(tmp_pat
         curriculum_report.main(["continue", "no-such-arm", "x", "triangle-not-square", "4"])
 
 
+@pytest.mark.parametrize("what", ["continue", "shaped"])
+def test_a_seed_that_reached_its_level_without_a_checkpoint_is_copied_into_the_continued_arm_and_not_run(
+        tmp_path, monkeypatch, what):
+    """As committed before the arms kept their checkpoints: a seed that had reached its level is
+    still a seed of an arm continued from it, its record and rows as they stood."""
+    name = "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    _regrouped(tmp_path, monkeypatch, 1, "side", "count", name)
+    src = tmp_path / name
+    (src / "run" / "checkpoint.json").unlink()
+    rec = json.loads((src / "grouped.json").read_text())
+    (src / "grouped.json").write_text(json.dumps(rec | {"reached_at": 0, "shaped": {"steps": 5}}))
+    dst = tmp_path / "paired-grouped1-side-eyes-held-to4-triangle-not-square-s6"
+    for _ in range(2):   # asked again, the same copy
+        if what == "continue":
+            line = curriculum_report._continue((src, dst, "triangle-not-square", 4))
+        else:
+            line = curriculum_report._shaped((src, dst, "triangle-not-square", 4, 5, 1))
+        assert line == f"{dst.name}: reached at 0 (copied, not run)"
+        got = json.loads((dst / "grouped.json").read_text())
+        assert got["continued_from"] == {"folder": src.name, "generation": rec["generations"]}
+        assert got["reached_at"] == 0 and got["shaped_before"] == [{"steps": 5}] and "shaped" not in got
+        assert (dst / "run" / "fitness.csv").read_text() == (src / "run" / "fitness.csv").read_text()
+        assert not (dst / "run" / "checkpoint.json").exists()
+
+
 def test_a_shaped_continuation_runs_its_first_generations_on_short_trials_then_the_tasks_own_and_resumes_exactly(
         tmp_path, monkeypatch):
     from evolution.loop import Evolution
