@@ -1028,9 +1028,19 @@ GROUPED_ARMS = (
      "set against the same runs continued at one bit, from the same generation 1000", 1500,
      "continue paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1000 "
      "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-mut2at1000 triangle-not-square 1500 --mutation 2",
-     "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500"))
+     "paired", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-to1500")) + tuple(
+    (f"paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200x{k}",
+     f"the 200-step arm's runs shaped a {('third', 'fourth', 'fifth', 'sixth', 'seventh')[k - 3]} time, from "
+     f"generation {1500 + 500 * (k - 1)} (250 generations on 200 steps, then 250 on 300, to {1500 + 500 * k}): one "
+     "round of the plan fixed before any round past 2500 ran (commit 7edd412), rounds of this shaping to generation "
+     "5000, counted there however the count stands; the seeds that had not reached the level made again from the "
+     "60-robot arm's checkpoints at 1000 first (fitness.csv the same as committed), the others copied", 1500 + 500 * k,
+     f"shaped paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200x{k - 1} "
+     f"paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200x{k} triangle-not-square {1500 + 500 * k} "
+     "--steps 200 --short-generations 250", "paired",
+     f"paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200x{k - 1}") for k in range(3, 8))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last seventeen arms: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the last seventeen arms and the rounds after them: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
