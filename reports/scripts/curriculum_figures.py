@@ -1040,7 +1040,7 @@ GROUPED_ARMS = (
      "--steps 200 --short-generations 250", "paired",
      f"paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200x{k - 1}") for k in range(3, 8))
 """The shape stage run again from each to-level seed's follow-target population, levels confirmed
-on 32 trials by the point rule (the last seventeen arms and the rounds after them: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
+on 32 trials by the point rule (the arms from ``paired-grouped1-side-eyes-travel-held-bound`` on: on 128 by the bound and best rules; ``curriculum_report.py regroup ...``, ``continue ...`` or ``shaped ...``): prefix, what changes, budget, the command,
 the new trials' swaps (``Experiment.paired_swaps``; None: the run's own setting), and the arm it
 differs from in one thing only, seed for seed (or None). A paired arm's champions, and the
 champions they are compared with, are scored on paired trials."""
