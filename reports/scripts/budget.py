@@ -112,7 +112,7 @@ def main(argv=None) -> None:
         sys.exit(f"error: --at takes generations, comma-separated (got {a.at!r})")
     if a.start < 0 or a.target < 0 or any(g < 0 for g in ats):
         sys.exit("error: --from, --target and --at must not be negative")
-    dirs = sorted(a.runs.glob(f"{a.prefix}-s*"), key=lambda d: d.name)
+    dirs = sorted(a.runs.glob(f"{a.prefix}-s*"))
     recs = {}
     for d in dirs:
         tail = d.name.rsplit("-s", 1)[1]
