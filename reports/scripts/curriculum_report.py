@@ -280,7 +280,15 @@ def _shaped(job) -> str:
     then, and the first challenge on the task's own trials scores both on those again. The
     record's ``shaped`` holds the steps, the generations they ran over and the task's own
     steps, which the second part resumes with (resumable at any generation, like
-    ``continue``). A seed whose source had reached its level is copied and not run."""
+    ``continue``). A seed whose source had reached its level is copied and not run.
+
+    A 7th item, ``challenge_trials`` (not None), runs the copy from its first generation with
+    that second challenge round (``Experiment.challenge_trials``; the record's
+    ``challenge_trials``: the trials and the generation it changed at); None (or no 7th item)
+    keeps the source's. Nothing the population is bred from depends on it (the challenge's
+    extra trials have a stream of their own, ``champions.CHALLENGE_STREAM``): the copy's
+    fitness.csv is the source rule's, row for row, and only the run's best and its tries at the
+    level differ."""
     import json
     import math
 
@@ -288,7 +296,8 @@ def _shaped(job) -> str:
     from evolution.rundir import RunDir, atomic_write
     from evolution.tasks import get_task
 
-    src, dst, task_name, gens, short_steps, short_gens = job
+    src, dst, task_name, gens, short_steps, short_gens, *rest = job
+    challenge = rest[0] if rest else None
     task = get_task(task_name)
     source = RunDir(src / "run")
     if source.checkpoint.exists():
@@ -305,6 +314,8 @@ def _shaped(job) -> str:
         g = int(state["generation"])
         rec["shaped"] = {"steps": short_steps, "from": g, "to": g + short_gens,
                          "task_steps": int(state["experiment"]["steps"])}
+        if challenge is not None and int(state["experiment"].get("challenge_trials", 0)) != challenge:
+            rec["challenge_trials"] = {"trials": challenge, "from": g}   # set once, at the copy's first generation
         atomic_write(rec_path, json.dumps(rec))
     shaped = rec["shaped"]
     for steps, until, level in ((shaped["steps"], shaped["to"], math.inf), (shaped["task_steps"], gens, task.level)):
@@ -312,7 +323,8 @@ def _shaped(job) -> str:
         if ev.generation >= until or rec["reached_at"] is not None:
             ev.close()
             continue
-        exp = ev.exp.replace(steps=steps, generations=until)
+        exp = ev.exp.replace(steps=steps, generations=until,
+                             **({"challenge_trials": rec["challenge_trials"]["trials"]} if "challenge_trials" in rec else {}))
         if exp != ev.exp:
             ev.close()
             ev = Evolution.resume(run, task.scene, exp, allow_changes=True)
@@ -653,13 +665,16 @@ def _arm_runs(args) -> list[Path]:
 
 def continue_arm(args) -> None:
     """``continue`` (``_continue``) or ``shaped`` (``_shaped``) for each seed of the arm SRC."""
+    if getattr(args, "challenge_trials", None) is not None and args.challenge_trials < 0:
+        sys.exit(f"shaped: --challenge-trials must be >= 0 (0: one round), got {args.challenge_trials}")
     srcs = _arm_runs(args)
     if args.dst == args.src:
         sys.exit(f"{args.what}: DST must differ from SRC (the source arm stays as it stood)")
     jobs = [(d, RUNS / f"{args.dst}-{args.task}-s{d.name.rsplit('-s', 1)[1]}", args.task, args.generations)
             for d in srcs]
     if args.what == "shaped":
-        _in_pool(_shaped, [j + (args.steps, args.short_generations) for j in jobs], args.workers)
+        _in_pool(_shaped, [j + (args.steps, args.short_generations, args.challenge_trials) for j in jobs],
+                 args.workers)
     else:
         _in_pool(_continue, [j + (args.mutation,) for j in jobs], args.workers)
 
@@ -904,6 +919,9 @@ def main(argv=None) -> None:
         if name == "shaped":
             c.add_argument("--steps", type=int, default=100)
             c.add_argument("--short-generations", type=int, default=250)
+            c.add_argument("--challenge-trials", type=int, default=None,
+                           help="from the copy's first generation on, a challenge's second round to this many "
+                                "trials (Experiment.challenge_trials; 0: one round); default: as the source ran")
         else:
             c.add_argument("--mutation", type=float, default=0,
                            help="from the copy's first generation on, this many expected flipped bits per genotype "

@@ -520,6 +520,43 @@ def test_a_shaped_continuation_runs_its_first_generations_on_short_trials_then_t
         assert not (tmp_path / "x").exists()
 
 
+def test_a_shaped_continuation_with_another_challenge_rule_breeds_the_same_rows_and_records_the_change(
+        tmp_path, monkeypatch):
+    """``--challenge-trials``: the second challenge round's trials come from a stream of their
+    own, so the population is bred as under the source's rule, row for row; the rule is set
+    from the copy's first generation, kept on resume, and recorded."""
+    from evolution.loop import Evolution
+    from evolution.rundir import RunDir
+    from evolution.tasks import get_task
+
+    name = "paired-grouped1-side-eyes-held-triangle-not-square-s6"
+    _regrouped(tmp_path, monkeypatch, 2, "side", "count", name)
+    src = tmp_path / name
+    scene = get_task("triangle-not-square").scene
+    ev = Evolution.resume(RunDir(src / "run"), scene)
+    ev.close()
+    own = ev.exp.challenge_trials
+    other = 0 if own else 64
+    same = tmp_path / "paired-grouped1-side-eyes-held-shaped-triangle-not-square-s6"
+    curriculum_report._shaped((src, same, "triangle-not-square", 4, 5, 1))
+    changed = tmp_path / "paired-grouped1-side-eyes-held-shapedc-triangle-not-square-s6"
+    curriculum_report._shaped((src, changed, "triangle-not-square", 3, 5, 1, other))   # stopped, then resumed
+    curriculum_report._shaped((src, changed, "triangle-not-square", 4, 5, 1, other))
+    assert _rows_but_time(changed / "run" / "fitness.csv") == _rows_but_time(same / "run" / "fitness.csv")
+    assert json.loads((changed / "grouped.json").read_text())["challenge_trials"] == {"trials": other, "from": 2}
+    assert "challenge_trials" not in json.loads((same / "grouped.json").read_text())
+    for d, want in ((same, own), (changed, other)):
+        ev = Evolution.resume(RunDir(d / "run"), scene)
+        ev.close()
+        assert (ev.generation, ev.exp.challenge_trials) == (4, want)
+    again = tmp_path / "paired-grouped1-side-eyes-held-shapedc2-triangle-not-square-s6"   # asked for the rule it has
+    curriculum_report._shaped((src, again, "triangle-not-square", 4, 5, 1, own))
+    assert "challenge_trials" not in json.loads((again / "grouped.json").read_text())
+    with pytest.raises(SystemExit, match="--challenge-trials must be >= 0"):
+        curriculum_report.main(["shaped", "paired-grouped1-side-eyes-travel-held-common-pop60-onbest-shaped200x4",
+                                "x", "triangle-not-square", "4000", "--challenge-trials", "-1"])
+
+
 def test_a_stage_with_a_larger_population_starts_from_copies_of_the_seed_stages_robots(tmp_path, monkeypatch):
     from types import SimpleNamespace
 
