@@ -58,6 +58,11 @@ def main(argv=None) -> None:
         p.error("give the files in pairs: INCUMBENT.json CHALLENGER.json")
     if a.trials < 2 * GROUP or a.trials % GROUP:
         p.error(f"--trials must be a multiple of {GROUP}, at least {2 * GROUP}")
+    if a.resamples < 100:
+        p.error("--resamples must be at least 100")
+    for f in a.files:
+        if not f.is_file():
+            p.error(f"{f}: no such file")
     from evolution.stats import mean_interval
     from level_bar import best_worsts
 

@@ -77,3 +77,7 @@ def test_the_script_refuses_an_odd_number_of_files_and_trials_not_in_groups(scri
     assert r.returncode == 2 and "in pairs" in r.stderr
     r = script("challenge_odds.py", "--trials", "30", str(f), str(f))
     assert r.returncode == 2 and "multiple of 4" in r.stderr
+    r = script("challenge_odds.py", str(f), str(tmp_path / "missing.json"))
+    assert r.returncode == 2 and "missing.json: no such file" in r.stderr
+    r = script("challenge_odds.py", "--resamples", "0", str(f), str(f))
+    assert r.returncode == 2 and "at least 100" in r.stderr
